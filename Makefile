@@ -1,0 +1,100 @@
+# rcsim - build, tests, benchmarks and runs.
+#
+#   make          build build/rcsim
+#   make run      the main job (see README)
+#   make test     every test, plain and under ASan+UBSan (build/asan/)
+#   make bench    benchmark figures as "bench: NAME VALUE UNIT" lines
+#
+# Every target first installs the Debian packages it needs (as root), or
+# prints the exact apt-get line and stops with exit code 2.
+
+CC      ?= gcc
+BUILD   ?= build
+SAN     ?=
+CFLAGS  ?= -O2 -g
+WARN    := -Wall -Wextra -Wshadow -Wstrict-prototypes -Werror
+CPPFLAGS := -std=c11 -D_DEFAULT_SOURCE -Isrc -Isim -Imodel -MMD -MP
+LDLIBS  := -lembree3 -linih -lpng -lpthread -lm
+
+ifeq ($(SAN),asan)
+  CFLAGS  := -O1 -g -fno-omit-frame-pointer
+  SANFLAGS := -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
+endif
+
+PACKAGES := gcc make libembree-dev libsqlite3-dev sqlite3 gnuplot-nox libpng-dev \
+            libinih-dev libcmocka-dev povray-examples
+
+SRC      := $(wildcard src/*.c sim/*.c model/*.c)
+APP_OBJ  := $(patsubst %.c,$(BUILD)/obj/%.o,$(SRC))
+LIB_OBJ  := $(filter-out $(BUILD)/obj/src/main.o,$(APP_OBJ))
+TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
+BENCHES  := $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(wildcard tests/bench/*.c))
+
+.PHONY: all deps run test test-plain test-asan bench clean
+all: $(BUILD)/rcsim
+
+deps:
+	@missing=""; for p in $(PACKAGES); do \
+	  dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed' \
+	    || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    echo "installing:$$missing"; \
+	    apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q $$missing \
+	      || { echo "apt-get install failed for:$$missing"; exit 2; }; \
+	  else \
+	    echo "rcsim needs these Debian packages. Run:"; \
+	    echo "  sudo apt-get install -y$$missing"; exit 2; \
+	  fi; \
+	fi
+
+$(BUILD)/rcsim: $(APP_OBJ) | deps
+	$(CC) $(SANFLAGS) -o $@ $^ $(LDLIBS)
+
+$(BUILD)/obj/%.o: %.c | deps
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) $(WARN) $(SANFLAGS) -c -o $@ $<
+
+$(BUILD)/tests/%: tests/%.c $(LIB_OBJ) | deps
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) $(WARN) $(SANFLAGS) -o $@ $< $(LIB_OBJ) $(LDLIBS) -lcmocka
+
+$(BUILD)/bench/%: tests/bench/%.c $(LIB_OBJ) | deps
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) $(WARN) -o $@ $< $(LIB_OBJ) $(LDLIBS)
+
+# The tests run from the repository root and find the binary under test in
+# RCSIM (the CLI tests run it as a user would).
+test-plain: $(BUILD)/rcsim $(TESTS)
+	@status=0; for t in $(TESTS); do \
+	  echo "== $$t"; RCSIM=$(BUILD)/rcsim $$t || status=1; done; exit $$status
+
+test-asan: deps
+	@$(MAKE) --no-print-directory BUILD=build/asan SAN=asan test-plain
+
+# Both builds always run; the target fails if either had a failure.
+test: deps
+	@status=0; \
+	$(MAKE) --no-print-directory test-plain || status=1; \
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  $(MAKE) --no-print-directory test-asan || status=1; \
+	if [ $$status = 0 ]; then echo "make test: all test programs passed (plain and ASan+UBSan)"; \
+	else echo "make test: FAILURES (see above)"; fi; exit $$status
+
+bench: $(BUILD)/rcsim $(BENCHES)
+	@mkdir -p results
+	@for b in $(BENCHES); do $$b; done | tee results/bench.txt
+
+# The main job: reference images of both scenes at the first camera.
+run: $(BUILD)/rcsim
+	@mkdir -p results
+	$(BUILD)/rcsim render --scene configs/scenes/teapot.ini --width 512 --height 512 \
+	  --out results/teapot.png
+	$(BUILD)/rcsim render --scene configs/scenes/room.ini --width 512 --height 512 \
+	  --out results/room.png
+	@echo "images: results/teapot.png results/room.png"
+
+clean:
+	rm -rf build results/bench.txt
+
+-include $(APP_OBJ:.o=.d)

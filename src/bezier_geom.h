@@ -1,0 +1,24 @@
+/* bezier_geom.h - Bezier leaves as Embree user geometry. */
+#ifndef RC_BEZIER_GEOM_H
+#define RC_BEZIER_GEOM_H
+
+#include <embree3/rtcore.h>
+#include <stdint.h>
+
+#include "bezier.h"
+
+/* What a trace passes to Embree: the standard context first, so Embree's
+ * callbacks can cast back to it and count the work that the cost model
+ * will charge (Newton iterations are a cost-table entry). */
+typedef struct {
+    struct RTCIntersectContext rtc;
+    uint64_t newton_iterations;
+    uint64_t leaf_tests;
+} trace_context;
+
+void trace_context_init(trace_context *tc);
+
+/* A user geometry with one primitive per leaf; set must outlive it. */
+RTCGeometry bezier_geom_new(RTCDevice dev, const bezier_set *set);
+
+#endif

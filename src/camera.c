@@ -1,0 +1,70 @@
+/* camera.c - keyframe interpolation and primary ray directions. */
+#include "camera.h"
+
+static double smoothstep(double s) { return s * s * (3.0 - 2.0 * s); }
+
+static int keys_equal(const camera_key *a, const camera_key *b)
+{
+    return a->pos.x == b->pos.x && a->pos.y == b->pos.y && a->pos.z == b->pos.z &&
+           a->look.x == b->look.x && a->look.y == b->look.y && a->look.z == b->look.z &&
+           a->fov == b->fov;
+}
+
+/* Index i of the segment [keys[i], keys[i+1]] holding t, and the eased
+ * fraction along it; -1 before the first key or after the last. */
+static int segment_of(const camera_path *p, double t, double *frac)
+{
+    if (p->nkeys < 2 || !(t > p->keys[0].time) || !(t < p->keys[p->nkeys - 1].time))
+        return -1;
+    int i = 0;
+    while (i + 2 < p->nkeys && t >= p->keys[i + 1].time)
+        i++;
+    double span = p->keys[i + 1].time - p->keys[i].time;
+    *frac = smoothstep((t - p->keys[i].time) / span);
+    return i;
+}
+
+camera camera_look(vec3 pos, vec3 look, vec3 up_hint, double fov, double near, int w, int h)
+{
+    camera c;
+    c.pos = pos;
+    c.fwd = v_norm(v_sub(look, pos));
+    c.right = v_norm(v_cross(c.fwd, up_hint));
+    if (v_len(c.right) == 0.0) /* looking along up: any perpendicular will do */
+        c.right = v_norm(v_cross(c.fwd, fabs(c.fwd.x) < 0.9 ? v3(1, 0, 0) : v3(0, 1, 0)));
+    c.up = v_cross(c.right, c.fwd);
+    c.tan_half = tan(fov * M_PI / 360.0);
+    c.near = near;
+    c.width = w;
+    c.height = h;
+    return c;
+}
+
+camera camera_at(const camera_path *p, double t, int width, int height)
+{
+    double s;
+    int i = segment_of(p, t, &s);
+    const camera_key *k;
+    if (i < 0) {
+        k = !(t > p->keys[0].time) ? &p->keys[0] : &p->keys[p->nkeys - 1];
+        return camera_look(k->pos, k->look, p->up, k->fov, p->near, width, height);
+    }
+    const camera_key *a = &p->keys[i], *b = &p->keys[i + 1];
+    return camera_look(v_lerp(a->pos, b->pos, s), v_lerp(a->look, b->look, s), p->up,
+                 a->fov + (b->fov - a->fov) * s, p->near, width, height);
+}
+
+int camera_moving(const camera_path *p, double t)
+{
+    double s;
+    int i = segment_of(p, t, &s);
+    return i >= 0 && !keys_equal(&p->keys[i], &p->keys[i + 1]);
+}
+
+vec3 camera_dir(const camera *c, double px, double py)
+{
+    double aspect = (double)c->width / (double)c->height;
+    double sx = (2.0 * px / c->width - 1.0) * c->tan_half * aspect;
+    double sy = (1.0 - 2.0 * py / c->height) * c->tan_half;
+    return v_norm(v_add(c->fwd, v_add(v_mul(c->right, sx), v_mul(c->up, sy))));
+}

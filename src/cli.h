@@ -1,0 +1,14 @@
+/* cli.h - command-line value parsing with messages that name the flag. */
+#ifndef RC_CLI_H
+#define RC_CLI_H
+
+#include "err.h"
+
+int cli_long(const char *flag, const char *value, long lo, long hi, long *out, rc_err *err);
+int cli_double(const char *flag, const char *value, double lo, double hi, double *out,
+               rc_err *err);
+
+/* Commands; each returns the process exit code (0, 1 or 2). */
+int cmd_render(int argc, char **argv);
+
+#endif

@@ -1,0 +1,28 @@
+/* main.c - rcsim's command dispatch. Exit codes: 0 success, 2 bad input,
+ * 1 failure while running. */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+
+static const char *usage =
+    "usage: rcsim COMMAND [options]\n"
+    "commands:\n"
+    "  render --scene FILE --width W --height H --out FILE.png [--time T]\n"
+    "         trace the full image of the scene's camera at time T (default 0)\n";
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fputs(usage, stderr);
+        return 2;
+    }
+    if (strcmp(argv[1], "render") == 0)
+        return cmd_render(argc - 2, argv + 2);
+    if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "help") == 0) {
+        fputs(usage, stdout);
+        return 0;
+    }
+    fprintf(stderr, "rcsim: unknown command '%s'\n%s", argv[1], usage);
+    return 2;
+}

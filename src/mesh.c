@@ -1,0 +1,99 @@
+/* mesh.c - triangle mesh building blocks for generated scenes. */
+#include "mesh.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+void mesh_init(mesh *m) { memset(m, 0, sizeof *m); }
+
+void mesh_free(mesh *m)
+{
+    free(m->verts);
+    free(m->tris);
+    free(m->tri_mat);
+    mesh_init(m);
+}
+
+static int grow(void **p, size_t *cap, size_t need, size_t elem)
+{
+    if (need <= *cap)
+        return 0;
+    size_t n = *cap ? *cap : 1024;
+    while (n < need)
+        n *= 2;
+    void *q = realloc(*p, n * elem);
+    if (!q)
+        return -1;
+    *p = q;
+    *cap = n;
+    return 0;
+}
+
+unsigned mesh_vertex(mesh *m, vec3 p)
+{
+    if (m->failed || grow((void **)&m->verts, &m->cap_verts, m->nverts + 1, 3 * sizeof(float))) {
+        m->failed = 1;
+        return 0;
+    }
+    float *v = m->verts + 3 * m->nverts;
+    v[0] = (float)p.x, v[1] = (float)p.y, v[2] = (float)p.z;
+    return (unsigned)m->nverts++;
+}
+
+void mesh_tri(mesh *m, unsigned a, unsigned b, unsigned c, int mat)
+{
+    size_t cap = m->cap_tris;
+    if (m->failed || grow((void **)&m->tris, &m->cap_tris, m->ntris + 1, 3 * sizeof(unsigned))) {
+        m->failed = 1;
+        return;
+    }
+    if (m->cap_tris != cap) {
+        uint8_t *q = realloc(m->tri_mat, m->cap_tris);
+        if (!q) {
+            m->failed = 1;
+            return;
+        }
+        m->tri_mat = q;
+    }
+    unsigned *t = m->tris + 3 * m->ntris;
+    t[0] = a, t[1] = b, t[2] = c;
+    m->tri_mat[m->ntris++] = (uint8_t)mat;
+}
+
+void mesh_quad(mesh *m, vec3 a, vec3 b, vec3 c, vec3 d, int mat)
+{
+    unsigned ia = mesh_vertex(m, a), ib = mesh_vertex(m, b);
+    unsigned ic = mesh_vertex(m, c), id = mesh_vertex(m, d);
+    mesh_tri(m, ia, ib, ic, mat);
+    mesh_tri(m, ia, ic, id, mat);
+}
+
+void mesh_box(mesh *m, vec3 lo, vec3 hi, int mat)
+{
+    vec3 c[8];
+    for (int i = 0; i < 8; i++)
+        c[i] = v3(i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z);
+    static const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                    {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    for (int f = 0; f < 6; f++)
+        mesh_quad(m, c[faces[f][0]], c[faces[f][1]], c[faces[f][2]], c[faces[f][3]], mat);
+}
+
+static uint64_t fnv(uint64_t h, const void *data, size_t n)
+{
+    const unsigned char *p = data;
+    for (size_t i = 0; i < n; i++) {
+        h ^= p[i];
+        h *= 1099511628211ULL;
+    }
+    return h;
+}
+
+uint64_t mesh_hash(const mesh *m)
+{
+    uint64_t h = 14695981039346656037ULL;
+    h = fnv(h, m->verts, m->nverts * 3 * sizeof(float));
+    h = fnv(h, m->tris, m->ntris * 3 * sizeof(unsigned));
+    h = fnv(h, m->tri_mat, m->ntris);
+    return h;
+}

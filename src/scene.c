@@ -1,0 +1,316 @@
+/* scene.c - scene configs read into Embree scenes.
+ *
+ * Every key is validated here; an error names the config file, line,
+ * section and key. Geometry errors from the patch file name that file. */
+#include "scene.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "bezier_geom.h"
+#include "config.h"
+#include "patch_io.h"
+#include "room.h"
+
+/* Coordinates beyond this are surely a mistake, and float overflow would
+ * follow in Embree's boxes. */
+#define COORD_MAX 1e15
+
+static int load_material(cfg_file *cf, const char *sec, material *m, rc_err *err)
+{
+    snprintf(m->name, sizeof m->name, "%s", sec + strlen("material "));
+    if (cfg_vec3(cf, sec, "diffuse", 1, v3(0, 0, 0), 0, 1, &m->diffuse, err) ||
+        cfg_vec3(cf, sec, "specular", 0, v3(0, 0, 0), 0, 1, &m->specular, err) ||
+        cfg_double(cf, sec, "shininess", 0, 20, 1, 10000, &m->shininess, err) ||
+        cfg_double(cf, sec, "reflect", 0, 0, 0, 1, &m->reflect, err))
+        return -1;
+    return 0;
+}
+
+static int load_materials(cfg_file *cf, scene *s, rc_err *err)
+{
+    int cur = 0;
+    const char *sec;
+    while ((sec = cfg_next_section(cf, "material ", &cur))) {
+        if (s->nmaterials == SCENE_MAX_MATERIALS)
+            return rc_fail(err, "%s: more than %d materials", cf->path, SCENE_MAX_MATERIALS);
+        if (load_material(cf, sec, &s->materials[s->nmaterials], err))
+            return -1;
+        s->nmaterials++;
+    }
+    return 0;
+}
+
+static int find_material(const scene *s, const char *name)
+{
+    for (int i = 0; i < s->nmaterials; i++)
+        if (strcmp(s->materials[i].name, name) == 0)
+            return i;
+    return -1;
+}
+
+/* The material a geometry section names, as an index. */
+static int material_key(cfg_file *cf, const char *sec, const scene *s, int *out, rc_err *err)
+{
+    const char *name;
+    if (cfg_string(cf, sec, "material", 1, NULL, &name, err))
+        return -1;
+    *out = find_material(s, name);
+    if (*out < 0)
+        return cfg_bad(cf, cfg_peek(cf, sec, "material"), err,
+                       "no [material %s] section in this file", name);
+    return 0;
+}
+
+static int load_bezier(cfg_file *cf, scene *s, rc_err *err)
+{
+    char path[512];
+    long expect, depth;
+    if (cfg_path(cf, "bezier", "patch_file", 1, path, sizeof path, err) ||
+        cfg_long(cf, "bezier", "patch_count", 1, 0, 1, 1000000, &expect, err) ||
+        cfg_long(cf, "bezier", "subdivision_depth", 0, 3, 0, 8, &depth, err) ||
+        material_key(cf, "bezier", s, &s->bezier_material, err))
+        return -1;
+    bezier_patch *patches;
+    int n;
+    if (patch_load(path, &patches, &n, err))
+        return -1;
+    int rc = 0;
+    for (int k = 0; k < n && !rc; k++)
+        for (int i = 0; i < 16 && !rc; i++) {
+            vec3 p = patches[k].p[i / 4][i % 4];
+            if (fabs(p.x) > COORD_MAX || fabs(p.y) > COORD_MAX || fabs(p.z) > COORD_MAX)
+                rc = rc_fail(err, "%s: patch %d has a coordinate beyond %g", path, k + 1,
+                             COORD_MAX);
+        }
+    if (!rc && n != expect)
+        rc = cfg_bad(cf, cfg_peek(cf, "bezier", "patch_count"), err,
+                     "the patch file %s holds %d patches", path, n);
+    if (!rc)
+        rc = bezier_build(patches, n, (int)depth, &s->bezier, err);
+    free(patches);
+    s->patch_count = n;
+    return rc;
+}
+
+static int add_light(scene *s, vec3 pos, vec3 color, rc_err *err)
+{
+    point_light *l = realloc(s->lights, (size_t)(s->nlights + 1) * sizeof *l);
+    if (!l)
+        return rc_fail(err, "out of memory for lights");
+    s->lights = l;
+    s->lights[s->nlights].pos = pos;
+    s->lights[s->nlights].color = color;
+    s->nlights++;
+    return 0;
+}
+
+static int load_room(cfg_file *cf, scene *s, rc_err *err)
+{
+    long seed, tris, nlights;
+    vec3 color;
+    if (cfg_long(cf, "room", "seed", 0, 1, 0, 2147483647L, &seed, err) ||
+        cfg_long(cf, "room", "triangles", 0, 846563, ROOM_MIN_TRIANGLES, ROOM_MAX_TRIANGLES,
+                 &tris, err) ||
+        cfg_long(cf, "room", "lights", 0, 80, 1, ROOM_MAX_LIGHTS, &nlights, err) ||
+        cfg_vec3(cf, "room", "light_color", 1, v3(0, 0, 0), 0, 100, &color, err))
+        return -1;
+    for (int r = 0; r < RM_COUNT; r++) {
+        char sec[64];
+        snprintf(sec, sizeof sec, "material %s", room_material_names[r]);
+        s->role_material[r] = find_material(s, room_material_names[r]);
+        if (s->role_material[r] < 0)
+            return rc_fail(err, "%s: [room] needs a [%s] section", cf->path, sec);
+    }
+    vec3 *pos = malloc((size_t)nlights * sizeof *pos);
+    if (!pos)
+        return rc_fail(err, "out of memory for lights");
+    room_params rp = {(uint64_t)seed, tris, (int)nlights};
+    int rc = room_generate(&rp, &s->tris, pos, err);
+    for (int i = 0; i < nlights && !rc; i++)
+        rc = add_light(s, pos[i], color, err);
+    free(pos);
+    s->hash = rc ? 0 : mesh_hash(&s->tris);
+    return rc;
+}
+
+static int load_lights(cfg_file *cf, scene *s, rc_err *err)
+{
+    int cur = 0;
+    const char *sec;
+    while ((sec = cfg_next_section(cf, "light ", &cur))) {
+        vec3 pos, color;
+        if (cfg_vec3(cf, sec, "position", 1, v3(0, 0, 0), -COORD_MAX, COORD_MAX, &pos, err) ||
+            cfg_vec3(cf, sec, "color", 1, v3(0, 0, 0), 0, 100, &color, err) ||
+            add_light(s, pos, color, err))
+            return -1;
+    }
+    return 0;
+}
+
+/* keyN = time  px py pz  lx ly lz  fov */
+static int parse_key(cfg_file *cf, const cfg_entry *e, camera_key *k, rc_err *err)
+{
+    double v[8];
+    const char *p = e->value;
+    for (int i = 0; i < 8; i++) {
+        char *end;
+        v[i] = strtod(p, &end);
+        if (end == p || !isfinite(v[i]) || fabs(v[i]) > COORD_MAX)
+            return cfg_bad(cf, e, err, "expected 8 finite numbers: time px py pz lx ly lz fov");
+        p = end;
+    }
+    while (*p == ' ' || *p == '\t')
+        p++;
+    if (*p)
+        return cfg_bad(cf, e, err, "expected exactly 8 numbers: time px py pz lx ly lz fov");
+    k->time = v[0];
+    k->pos = v3(v[1], v[2], v[3]);
+    k->look = v3(v[4], v[5], v[6]);
+    k->fov = v[7];
+    if (k->time < 0)
+        return cfg_bad(cf, e, err, "time must be >= 0 seconds");
+    if (!(k->fov > 0 && k->fov < 180))
+        return cfg_bad(cf, e, err, "field of view %g out of range (allowed: (0, 180) degrees)",
+                       k->fov);
+    if (v_len(v_sub(k->look, k->pos)) == 0)
+        return cfg_bad(cf, e, err, "look-at point equals the camera position");
+    return 0;
+}
+
+static int load_camera(cfg_file *cf, scene *s, rc_err *err)
+{
+    camera_path *p = &s->path;
+    if (cfg_vec3(cf, "camera", "up", 0, v3(0, 1, 0), -1e6, 1e6, &p->up, err) ||
+        cfg_double(cf, "camera", "near", 0, 1e-4, 1e-12, 1e12, &p->near, err))
+        return -1;
+    if (v_len(p->up) == 0)
+        return cfg_bad(cf, cfg_peek(cf, "camera", "up"), err, "up vector has zero length");
+    p->nkeys = 0;
+    for (int i = 0; i < CAMERA_MAX_KEYS; i++) {
+        char key[16];
+        snprintf(key, sizeof key, "key%d", i);
+        const cfg_entry *e = cfg_peek(cf, "camera", key);
+        if (!e)
+            break;
+        ((cfg_entry *)e)->used = 1;
+        camera_key *k = &p->keys[p->nkeys];
+        if (parse_key(cf, e, k, err))
+            return -1;
+        if (p->nkeys > 0 && !(k->time > p->keys[p->nkeys - 1].time))
+            return cfg_bad(cf, e, err, "keyframe times must increase");
+        p->nkeys++;
+    }
+    if (p->nkeys == 0)
+        return rc_fail(err, "%s: [camera] key0: missing (a camera path needs at least one "
+                       "keyframe 'key0 = time px py pz lx ly lz fov')", cf->path);
+    return 0;
+}
+
+static void device_error(void *user, enum RTCError code, const char *str)
+{
+    (void)user;
+    fprintf(stderr, "rcsim: embree error %d: %s\n", (int)code, str ? str : "");
+}
+
+static void add_bounds(scene *s, vec3 lo, vec3 hi, int *first)
+{
+    s->lo = *first ? lo : v_min(s->lo, lo);
+    s->hi = *first ? hi : v_max(s->hi, hi);
+    *first = 0;
+}
+
+static int build_bvh(scene *s, rc_err *err)
+{
+    s->dev = rtcNewDevice(NULL);
+    if (!s->dev)
+        return rc_fail(err, "cannot create an Embree device");
+    rtcSetDeviceErrorFunction(s->dev, device_error, NULL);
+    s->rtc = rtcNewScene(s->dev);
+    rtcSetSceneFlags(s->rtc, RTC_SCENE_FLAG_ROBUST);
+    int first = 1;
+    if (s->bezier.nleaves) {
+        RTCGeometry g = bezier_geom_new(s->dev, &s->bezier);
+        s->bezier_geom = rtcAttachGeometry(s->rtc, g);
+        rtcReleaseGeometry(g);
+        for (int i = 0; i < s->bezier.nleaves; i++)
+            add_bounds(s, s->bezier.leaves[i].lo, s->bezier.leaves[i].hi, &first);
+    }
+    if (s->tris.ntris) {
+        RTCGeometry g = rtcNewGeometry(s->dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                   s->tris.verts, 0, 3 * sizeof(float), s->tris.nverts);
+        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, s->tris.tris,
+                                   0, 3 * sizeof(unsigned), s->tris.ntris);
+        rtcCommitGeometry(g);
+        s->tri_geom = rtcAttachGeometry(s->rtc, g);
+        rtcReleaseGeometry(g);
+        for (size_t i = 0; i < s->tris.nverts; i++) {
+            const float *v = s->tris.verts + 3 * i;
+            vec3 p = v3(v[0], v[1], v[2]);
+            add_bounds(s, p, p, &first);
+        }
+    }
+    rtcCommitScene(s->rtc);
+    if (rtcGetDeviceError(s->dev) != RTC_ERROR_NONE)
+        return rc_fail(err, "Embree failed to build the scene");
+    /* Self-intersection offset: relative to the scene's size, so that a
+     * scene scaled by 1e-6 or 1e6 behaves the same. */
+    s->eps = 1e-6 * v_len(v_sub(s->hi, s->lo));
+    if (!(s->eps > 0))
+        s->eps = 1e-9;
+    return 0;
+}
+
+static int load_all(cfg_file *cf, scene *s, rc_err *err)
+{
+    const char *name;
+    long depth;
+    if (cfg_string(cf, "scene", "name", 1, NULL, &name, err) ||
+        cfg_vec3(cf, "scene", "background", 0, v3(0, 0, 0), 0, 100, &s->background, err) ||
+        cfg_double(cf, "scene", "ambient", 0, 0.05, 0, 1, &s->ambient, err) ||
+        cfg_long(cf, "scene", "max_depth", 0, 1, 1, 16, &depth, err))
+        return -1;
+    snprintf(s->name, sizeof s->name, "%s", name);
+    s->max_depth = (int)depth;
+    if (load_materials(cf, s, err) || load_camera(cf, s, err) || load_lights(cf, s, err))
+        return -1;
+    int has_bezier = cfg_peek(cf, "bezier", "patch_file") || cfg_peek(cf, "bezier", "patch_count");
+    int has_room = cfg_next_section(cf, "room", &(int){0}) != NULL;
+    if (!has_bezier && !has_room)
+        return rc_fail(err, "%s: no geometry: add a [bezier] or a [room] section", cf->path);
+    if (has_bezier && load_bezier(cf, s, err))
+        return -1;
+    if (has_room && load_room(cf, s, err))
+        return -1;
+    if (cfg_check_unused(cf, err))
+        return -1;
+    return build_bvh(s, err);
+}
+
+int scene_load(const char *path, scene *s, rc_err *err)
+{
+    memset(s, 0, sizeof *s);
+    mesh_init(&s->tris);
+    cfg_file cf;
+    if (cfg_load(path, &cf, err))
+        return -1;
+    int rc = load_all(&cf, s, err);
+    cfg_free(&cf);
+    if (rc)
+        scene_free(s);
+    return rc;
+}
+
+void scene_free(scene *s)
+{
+    if (s->rtc)
+        rtcReleaseScene(s->rtc);
+    if (s->dev)
+        rtcReleaseDevice(s->dev);
+    bezier_free(&s->bezier);
+    mesh_free(&s->tris);
+    free(s->lights);
+    memset(s, 0, sizeof *s);
+}

@@ -1,0 +1,63 @@
+/* scene.h - a scene as its config file describes it: geometry in an Embree
+ * BVH, materials, point lights and a camera path.
+ *
+ * Only what the config names is built: a [bezier] section makes Bezier
+ * leaves, a [room] section makes the generated room; lights exist only if
+ * a [light NAME] section or the room makes them. */
+#ifndef RC_SCENE_H
+#define RC_SCENE_H
+
+#include <embree3/rtcore.h>
+#include <stdint.h>
+
+#include "bezier.h"
+#include "camera.h"
+#include "err.h"
+#include "mesh.h"
+
+#define SCENE_MAX_MATERIALS 32
+
+typedef struct {
+    char name[32];
+    vec3 diffuse, specular;
+    double shininess; /* Phong exponent */
+    double reflect;   /* mirror weight in [0,1] */
+} material;
+
+typedef struct {
+    vec3 pos, color;
+} point_light;
+
+typedef struct {
+    char name[64];
+    RTCDevice dev;
+    RTCScene rtc;
+
+    bezier_set bezier; /* nleaves == 0 when the scene has no patches */
+    unsigned bezier_geom;
+    int bezier_material;
+    int patch_count;
+
+    mesh tris; /* ntris == 0 when the scene has no triangles */
+    unsigned tri_geom;
+    int role_material[16]; /* room material role -> index in materials */
+
+    material materials[SCENE_MAX_MATERIALS];
+    int nmaterials;
+    point_light *lights;
+    int nlights;
+
+    camera_path path;
+    vec3 background;
+    double ambient;
+    int max_depth; /* rays per path: 1 = no reflection */
+
+    vec3 lo, hi;   /* bounds of all geometry */
+    double eps;    /* offset against self-intersection, from the bounds */
+    uint64_t hash; /* identity of the generated triangles (0 without) */
+} scene;
+
+int scene_load(const char *path, scene *s, rc_err *err);
+void scene_free(scene *s);
+
+#endif

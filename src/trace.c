@@ -1,0 +1,111 @@
+/* trace.c - Whitted shading over Embree. */
+#include "trace.h"
+
+#include <float.h>
+
+#include "bezier_geom.h"
+
+/* Embree's ray distance is a float. */
+static float to_tfar(double t) { return t < FLT_MAX ? (float)t : FLT_MAX; }
+
+static void make_ray(struct RTCRay *r, vec3 o, vec3 d, double tnear, double tfar)
+{
+    r->org_x = (float)o.x, r->org_y = (float)o.y, r->org_z = (float)o.z;
+    r->dir_x = (float)d.x, r->dir_y = (float)d.y, r->dir_z = (float)d.z;
+    r->tnear = (float)tnear;
+    r->tfar = to_tfar(tfar);
+    r->time = 0;
+    r->mask = 0xFFFFFFFFu;
+    r->id = 0;
+    r->flags = 0;
+}
+
+static int occluded(const scene *s, vec3 o, vec3 d, double tfar, trace_counts *c)
+{
+    trace_context tc;
+    trace_context_init(&tc);
+    struct RTCRay r;
+    make_ray(&r, o, d, 0.0, tfar);
+    rtcOccluded1(s->rtc, &tc.rtc, &r);
+    c->shadow++;
+    c->newton += tc.newton_iterations;
+    return r.tfar < 0.0f;
+}
+
+static const material *material_of(const scene *s, const struct RTCHit *h)
+{
+    if (h->geomID == s->bezier_geom && s->bezier.nleaves)
+        return &s->materials[s->bezier_material];
+    return &s->materials[s->role_material[s->tris.tri_mat[h->primID]]];
+}
+
+static vec3 shade(const scene *s, const material *m, vec3 p, vec3 n, vec3 d, int depth,
+                  trace_counts *c)
+{
+    vec3 col = v_mul(m->diffuse, s->ambient);
+    vec3 view = v_mul(v_norm(d), -1.0);
+    /* Offset along the normal on the side the ray came from, so that shadow
+     * and reflection rays do not hit the surface they start on. */
+    vec3 start = v_add(p, v_mul(n, s->eps));
+    for (int i = 0; i < s->nlights; i++) {
+        vec3 tl = v_sub(s->lights[i].pos, start);
+        double dist = v_len(tl);
+        vec3 l = v_norm(tl);
+        double ndl = v_dot(n, l);
+        if (!(ndl > 0) || !(dist > 0))
+            continue;
+        if (occluded(s, start, l, dist * (1.0 - 1e-7), c))
+            continue;
+        c->shaded++;
+        vec3 r = v_sub(v_mul(n, 2.0 * ndl), l);
+        double spec = pow(fmax(v_dot(r, view), 0.0), m->shininess);
+        vec3 light = s->lights[i].color;
+        col = v_add(col, v_hadamard(light, v_add(v_mul(m->diffuse, ndl), v_mul(m->specular, spec))));
+    }
+    if (m->reflect > 0 && depth + 1 < s->max_depth) {
+        vec3 dn = v_norm(d);
+        vec3 rd = v_sub(dn, v_mul(n, 2.0 * v_dot(dn, n)));
+        int hit;
+        double th;
+        c->reflect++;
+        vec3 rc = trace_ray(s, start, rd, 0.0, depth + 1, c, &hit, &th);
+        col = v_add(v_mul(col, 1.0 - m->reflect), v_mul(rc, m->reflect));
+    }
+    return col;
+}
+
+vec3 trace_ray(const scene *s, vec3 o, vec3 d, double tnear, int depth, trace_counts *c,
+               int *hit, double *t_hit)
+{
+    trace_context tc;
+    trace_context_init(&tc);
+    struct RTCRayHit rh;
+    make_ray(&rh.ray, o, d, tnear, INFINITY);
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(s->rtc, &tc.rtc, &rh);
+    c->newton += tc.newton_iterations;
+    *hit = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+    if (!*hit) {
+        *t_hit = INFINITY;
+        return s->background;
+    }
+    *t_hit = rh.ray.tfar;
+    vec3 p = v_add(o, v_mul(d, rh.ray.tfar));
+    vec3 n = v_norm(v3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+    if (v_dot(n, d) > 0) /* face forward: patch and mesh orientation vary */
+        n = v_mul(n, -1.0);
+    vec3 col = shade(s, material_of(s, &rh.hit), p, n, d, depth, c);
+    return v_finite(col) ? col : v3(0, 0, 0);
+}
+
+void trace_pixel(const scene *s, const camera *cam, double px, double py, trace_sample *out,
+                 trace_counts *c)
+{
+    vec3 d = camera_dir(cam, px, py);
+    c->primary++;
+    double t;
+    out->color = trace_ray(s, cam->pos, d, cam->near, 0, c, &out->hit, &t);
+    out->t = out->hit ? t : INFINITY;
+    out->pos = out->hit ? v_add(cam->pos, v_mul(d, t)) : cam->pos;
+}

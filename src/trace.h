@@ -1,0 +1,38 @@
+/* trace.h - Whitted-style ray tracing of a scene: primary rays, hard shadows
+ * to every point light, Phong specular and optional mirror reflection.
+ *
+ * Every ray cast is counted, so that later the cost model can charge the
+ * work by counts (primary rays, shadow rays, Newton iterations). */
+#ifndef RC_TRACE_H
+#define RC_TRACE_H
+
+#include <stdint.h>
+
+#include "camera.h"
+#include "scene.h"
+
+typedef struct {
+    uint64_t primary;  /* camera rays */
+    uint64_t shadow;   /* occlusion rays toward lights */
+    uint64_t reflect;  /* mirror rays */
+    uint64_t shaded;   /* light contributions evaluated */
+    uint64_t newton;   /* Newton iterations in Bezier leaves */
+} trace_counts;
+
+/* What one primary ray found: enough for the render cache to store a
+ * point (position, colour) and for the depth test (distance). */
+typedef struct {
+    int hit;
+    double t;  /* distance along the unit primary direction */
+    vec3 pos;  /* hit point, world space */
+    vec3 color;
+} trace_sample;
+
+void trace_pixel(const scene *s, const camera *c, double px, double py, trace_sample *out,
+                 trace_counts *counts);
+
+/* Radiance along o + t d, t > tnear; d need not be unit. */
+vec3 trace_ray(const scene *s, vec3 o, vec3 d, double tnear, int depth, trace_counts *counts,
+               int *hit, double *t_hit);
+
+#endif
