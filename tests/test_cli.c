@@ -1,0 +1,191 @@
+/* test_cli.c - `rcsim render` as a user runs it: a good run writes a PNG
+ * of the asked size; every bad input exits with code 2, names the file,
+ * line and key (or the flag), and writes nothing. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "helpers.h"
+
+static const char *rcsim(void)
+{
+    const char *p = getenv("RCSIM");
+    return p ? p : "build/rcsim";
+}
+
+/* Runs rcsim with args (NULL-terminated); stderr goes into errbuf. */
+static int run(char *errbuf, size_t errsz, const char *const *args)
+{
+    char errpath[256];
+    snprintf(errpath, sizeof errpath, "%s/stderr.txt", test_dir());
+    pid_t pid = fork();
+    if (pid == 0) {
+        int fd = open(errpath, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        int out = open("/dev/null", O_WRONLY);
+        dup2(fd, 2);
+        dup2(out, 1);
+        const char *argv[32];
+        int n = 0;
+        argv[n++] = rcsim();
+        for (; args[n - 1] && n < 31; n++)
+            argv[n] = args[n - 1];
+        argv[n] = NULL;
+        execv(argv[0], (char *const *)argv);
+        _exit(127);
+    }
+    int st;
+    waitpid(pid, &st, 0);
+    char *e = read_all(errpath);
+    snprintf(errbuf, errsz, "%s", e ? e : "");
+    free(e);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+static char teapot_text[8192];
+
+static int setup(void **state)
+{
+    (void)state;
+    char *t = read_all("configs/scenes/teapot.ini");
+    if (!t)
+        return -1;
+    snprintf(teapot_text, sizeof teapot_text, "%s", t);
+    free(t);
+    return 0;
+}
+
+static const char *out_png(void)
+{
+    static char p[256];
+    snprintf(p, sizeof p, "%s/out.png", test_dir());
+    return p;
+}
+
+static int exists(const char *p)
+{
+    struct stat st;
+    return stat(p, &st) == 0;
+}
+
+/* Runs render on a scene file, expecting exit 2, the wanted words in the
+ * message and no output file. */
+static void bad_render(const char *scene, const char *w, const char *h, const char *want1,
+                       const char *want2)
+{
+    char err[2048];
+    unlink(out_png());
+    const char *args[] = {"render", "--scene", scene, "--width", w, "--height", h, "--out",
+                          out_png(), NULL};
+    int rc = run(err, sizeof err, args);
+    if (rc != 2 || !strstr(err, want1) || (want2 && !strstr(err, want2)))
+        fail_msg("exit %d, message '%s', wanted 2 and '%s' '%s'", rc, err, want1,
+                 want2 ? want2 : "");
+    assert_false(exists(out_png()));
+}
+
+/* The teapot config with one line replaced (or appended when absent). */
+static const char *teapot_with(const char *name, const char *from, const char *to)
+{
+    char text[8192];
+    const char *at = from ? strstr(teapot_text, from) : NULL;
+    if (at)
+        snprintf(text, sizeof text, "%.*s%s%s", (int)(at - teapot_text), teapot_text, to,
+                 at + strlen(from));
+    else
+        snprintf(text, sizeof text, "%s%s", teapot_text, to);
+    /* relative paths in the copy still point at the repository's files */
+    return write_text(name, text);
+}
+
+static void good_render_writes_png(void **state)
+{
+    (void)state;
+    char err[2048];
+    unlink(out_png());
+    const char *args[] = {"render", "--scene", "configs/scenes/teapot.ini", "--width", "48",
+                          "--height", "32", "--out", out_png(), "--time", "2.5", NULL};
+    assert_int_equal(run(err, sizeof err, args), 0);
+    char *png = read_all(out_png());
+    assert_non_null(png);
+    assert_memory_equal(png, "\x89PNG\r\n\x1a\n", 8);
+    /* IHDR: width and height, big-endian, at bytes 16..23 */
+    const unsigned char *u = (const unsigned char *)png;
+    assert_int_equal((u[16] << 24) | (u[17] << 16) | (u[18] << 8) | u[19], 48);
+    assert_int_equal((u[20] << 24) | (u[21] << 16) | (u[22] << 8) | u[23], 32);
+    free(png);
+}
+
+static void bad_sizes(void **state)
+{
+    (void)state;
+    const char *sc = "configs/scenes/teapot.ini";
+    bad_render(sc, "0", "16", "--width", "1..16384");
+    bad_render(sc, "16385", "16", "--width", "out of range");
+    bad_render(sc, "16", "-4", "--height", "out of range");
+    bad_render(sc, "16", "12abc", "--height", "not an integer");
+}
+
+static void bad_scene_files(void **state)
+{
+    (void)state;
+    bad_render("/nonexistent/scene.ini", "16", "16", "/nonexistent/scene.ini", "cannot open");
+    const char bin[] = "\x7f" "ELF\x02\x01\x01\x00\x00";
+    bad_render(write_test_file("bin.ini", bin, sizeof bin), "16", "16", "bin.ini", "binary");
+    bad_render(write_text("empty.ini", ""), "16", "16", "empty.ini", "empty");
+    bad_render(write_text("garbage.ini", "hello there\nthis is no config\n"), "16", "16",
+               "garbage.ini:1", "syntax error");
+    bad_render(teapot_with("unknown.ini", NULL, "[scene]\ncolour_of_sky = 1 2 3\n"), "16", "16",
+               "unknown.ini", "colour_of_sky");
+    bad_render(teapot_with("fov.ini", "0.2 0.0 1.4   35\nkey1", "0.2 0.0 1.4   180\nkey1"),
+               "16", "16", "[camera] key0", "(0, 180)");
+    bad_render(teapot_with("fov0.ini", "0.2 0.0 1.4   35\nkey1", "0.2 0.0 1.4   0\nkey1"), "16",
+               "16", "key0", "field of view");
+    bad_render(teapot_with("count.ini", "patch_count = 32", "patch_count = 31"), "16", "16",
+               "[bezier] patch_count = '31'", "holds 32 patches");
+    bad_render(teapot_with("dup.ini", "shininess = 60", "shininess = 60\nshininess = 70"), "16",
+               "16", "shininess", "duplicate");
+    /* a patch file that is truncated */
+    const char *trunc = write_text("trunc.bpt", "2\n3 3\n0 0 0\n1 0 0\n");
+    char line[300];
+    snprintf(line, sizeof line, "patch_file = %s", trunc);
+    bad_render(teapot_with("trunc.ini",
+                           "patch_file = /usr/share/doc/povray/examples/advanced/teapot/teapot.inc",
+                           line),
+               "16", "16", "trunc.bpt", "truncated");
+}
+
+static void bad_flags(void **state)
+{
+    (void)state;
+    char err[2048];
+    const char *a1[] = {"render", "--scene", "configs/scenes/teapot.ini", "--widht", "16", NULL};
+    assert_int_equal(run(err, sizeof err, a1), 2);
+    assert_non_null(strstr(err, "--widht"));
+    const char *a2[] = {"render", "--scene", "configs/scenes/teapot.ini", NULL};
+    assert_int_equal(run(err, sizeof err, a2), 2);
+    assert_non_null(strstr(err, "required"));
+    const char *a3[] = {"frobnicate", NULL};
+    assert_int_equal(run(err, sizeof err, a3), 2);
+    assert_non_null(strstr(err, "unknown command"));
+    const char *a4[] = {"render", "--scene", "configs/scenes/teapot.ini", "--width", "8",
+                        "--height", "8", "--out", out_png(), "--time", "nan", NULL};
+    assert_int_equal(run(err, sizeof err, a4), 2);
+    assert_non_null(strstr(err, "--time"));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(good_render_writes_png),
+        cmocka_unit_test(bad_sizes),
+        cmocka_unit_test(bad_scene_files),
+        cmocka_unit_test(bad_flags),
+    };
+    return cmocka_run_group_tests(tests, setup, NULL);
+}

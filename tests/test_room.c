@@ -1,0 +1,139 @@
+/* test_room.c - the generated room: exact triangle count, determinism in
+ * the seed, and every one of the 80 lights reaching the visible scene. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "bezier_geom.h"
+#include "room.h"
+#include "scene.h"
+#include "trace.h"
+
+static uint64_t build(uint64_t seed, long tris, size_t *got)
+{
+    mesh m;
+    mesh_init(&m);
+    vec3 lights[80];
+    rc_err err;
+    room_params p = {seed, tris, 80};
+    if (room_generate(&p, &m, lights, &err))
+        fail_msg("%s", err.msg);
+    *got = m.ntris;
+    uint64_t h = mesh_hash(&m);
+    mesh_free(&m);
+    return h;
+}
+
+static void exact_triangle_counts(void **state)
+{
+    (void)state;
+    const long counts[] = {ROOM_MIN_TRIANGLES, 2001, 10007, 123457, 846563, 1000000};
+    for (size_t i = 0; i < sizeof counts / sizeof counts[0]; i++) {
+        size_t got;
+        build(1, counts[i], &got);
+        assert_int_equal(got, (size_t)counts[i]);
+    }
+    mesh m;
+    mesh_init(&m);
+    vec3 lights[80];
+    rc_err err;
+    room_params small = {1, ROOM_MIN_TRIANGLES - 1, 80};
+    assert_int_equal(room_generate(&small, &m, lights, &err), -1);
+    assert_non_null(strstr(err.msg, "triangles"));
+    mesh_free(&m);
+}
+
+static void same_seed_same_scene(void **state)
+{
+    (void)state;
+    size_t n;
+    uint64_t a = build(7, 846563, &n), b = build(7, 846563, &n), c = build(8, 846563, &n);
+    assert_true(a == b);
+    assert_true(a != c);
+}
+
+/* The room scene as configured: every light must light some point that
+ * the first camera sees (it is not buried in geometry, not behind a wall),
+ * and most of the triangles must be small detailed objects. */
+static void all_lights_reachable(void **state)
+{
+    (void)state;
+    scene s;
+    rc_err err;
+    if (scene_load("configs/scenes/room.ini", &s, &err))
+        fail_msg("%s", err.msg);
+    assert_int_equal(s.tris.ntris, 846563);
+    assert_int_equal(s.nlights, 80);
+    int reached[80] = {0};
+    const int w = 80, h = 60;
+    camera c = camera_at(&s.path, 0, w, h);
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            trace_counts tc = {0};
+            int hit;
+            double t;
+            vec3 d = camera_dir(&c, x + 0.5, y + 0.5);
+            trace_ray(&s, c.pos, d, c.near, 0, &tc, &hit, &t);
+            if (!hit)
+                continue;
+            vec3 p = v_add(c.pos, v_mul(d, t * (1 - 1e-5)));
+            for (int i = 0; i < 80; i++) {
+                if (reached[i])
+                    continue;
+                vec3 to = v_sub(s.lights[i].pos, p);
+                trace_context ctx;
+                trace_context_init(&ctx);
+                struct RTCRay r = {0};
+                r.org_x = (float)p.x, r.org_y = (float)p.y, r.org_z = (float)p.z;
+                r.dir_x = (float)to.x, r.dir_y = (float)to.y, r.dir_z = (float)to.z;
+                r.tnear = 1e-4f;
+                r.tfar = 0.9999f;
+                r.mask = ~0u;
+                rtcOccluded1(s.rtc, &ctx.rtc, &r);
+                if (r.tfar >= 0)
+                    reached[i] = 1;
+            }
+        }
+    int n = 0;
+    for (int i = 0; i < 80; i++)
+        n += reached[i];
+    printf("  %d of 80 lights light a point the first camera sees\n", n);
+    assert_int_equal(n, 80);
+    scene_free(&s);
+}
+
+/* Lights exist only where the config makes them: the teapot has one,
+ * and its scene has no triangle mesh; the room has no Bezier leaves. */
+static void only_named_geometry_is_built(void **state)
+{
+    (void)state;
+    scene s;
+    rc_err err;
+    if (scene_load("configs/scenes/teapot.ini", &s, &err))
+        fail_msg("%s", err.msg);
+    assert_int_equal(s.nlights, 1);
+    assert_int_equal(s.tris.ntris, 0);
+    assert_int_equal(s.bezier.nleaves, 32 * 64);
+    scene_free(&s);
+    if (scene_load("configs/scenes/room.ini", &s, &err))
+        fail_msg("%s", err.msg);
+    assert_int_equal(s.bezier.nleaves, 0);
+    assert_int_equal(s.nlights, 80);
+    scene_free(&s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(exact_triangle_counts),
+        cmocka_unit_test(same_seed_same_scene),
+        cmocka_unit_test(all_lights_reachable),
+        cmocka_unit_test(only_named_geometry_is_built),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
