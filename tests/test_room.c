@@ -12,6 +12,7 @@
 #include "bezier_geom.h"
 #include "room.h"
 #include "scene.h"
+#include "render.h"
 #include "trace.h"
 
 static uint64_t build(uint64_t seed, long tris, size_t *got)
@@ -127,6 +128,33 @@ static void only_named_geometry_is_built(void **state)
     scene_free(&s);
 }
 
+/* The wall mirror reflects when max_depth allows a second ray, and only
+ * then: the image changes and reflection rays are counted. */
+static void mirror_reflects(void **state)
+{
+    (void)state;
+    scene s;
+    rc_err err;
+    if (scene_load("configs/scenes/room.ini", &s, &err))
+        fail_msg("%s", err.msg);
+    assert_int_equal(s.max_depth, 2);
+    camera c = camera_look(v3(2.2, 1.6, 6.0), v3(2.2, 1.6, 9.0), v3(0, 1, 0), 20, 1e-3, 16, 16);
+    image with, without;
+    assert_int_equal(image_alloc(&with, 16, 16, &err), 0);
+    assert_int_equal(image_alloc(&without, 16, 16, &err), 0);
+    trace_counts on = {0}, off = {0};
+    render_image(&s, &c, &with, 2, &on);
+    s.max_depth = 1;
+    render_image(&s, &c, &without, 2, &off);
+    assert_true(on.reflect >= 16 * 16); /* every pixel sees the mirror */
+    assert_int_equal(off.reflect, 0);
+    vec3 a = with.px[8 * 16 + 8], b = without.px[8 * 16 + 8];
+    assert_true(v_len(v_sub(a, b)) > 0.01);
+    image_free(&with);
+    image_free(&without);
+    scene_free(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -134,6 +162,7 @@ int main(void)
         cmocka_unit_test(same_seed_same_scene),
         cmocka_unit_test(all_lights_reachable),
         cmocka_unit_test(only_named_geometry_is_built),
+        cmocka_unit_test(mirror_reflects),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
