@@ -403,8 +403,10 @@ int cfg_path(cfg_file *cf, const char *sec, const char *key, int required, char 
     out[0] = '\0';
     if (!s)
         return 0;
-    int n = s[0] == '/' ? snprintf(out, (size_t)outsz, "%s", s)
-                        : snprintf(out, (size_t)outsz, "%s%s", cf->dir, s);
+    /* A path given with --set is relative to where the user stands. */
+    int from_cli = cfg_peek(cf, sec, key)->line == 0;
+    int n = s[0] == '/' || from_cli ? snprintf(out, (size_t)outsz, "%s", s)
+                                    : snprintf(out, (size_t)outsz, "%s%s", cf->dir, s);
     if (n >= outsz)
         return cfg_bad(cf, cfg_peek(cf, sec, key), err, "path too long");
     return 0;

@@ -9,7 +9,9 @@ static const char *usage =
     "usage: rcsim COMMAND [options]\n"
     "commands:\n"
     "  render --scene FILE --width W --height H --out FILE.png [--time T]\n"
-    "         trace the full image of the scene's camera at time T (default 0)\n";
+    "         trace the full image of the scene's camera at time T (default 0)\n"
+    "  run CONFIG [--set KEY=VALUE]... [--native] [--frames-dir DIR]\n"
+    "         one experiment run (today only --native: host threads, wall clock)\n";
 
 int main(int argc, char **argv)
 {
@@ -19,6 +21,8 @@ int main(int argc, char **argv)
     }
     if (strcmp(argv[1], "render") == 0)
         return cmd_render(argc - 2, argv + 2);
+    if (strcmp(argv[1], "run") == 0)
+        return cmd_run(argc - 2, argv + 2);
     if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "help") == 0) {
         fputs(usage, stdout);
         return 0;

@@ -1,0 +1,119 @@
+/* sim.h - the only door between the application and the machine.
+ *
+ * Application code (src/) runs on virtual CPUs (vCPUs) and tells the
+ * machine what it does through these calls: how much compute of which kind
+ * (sim_compute), which memory it touches (sim_access), and every interaction
+ * with another vCPU (mailboxes, boards, locks). The same application code
+ * runs under two backends:
+ *
+ *   native     real host threads, wall-clock time; the calls only count.
+ *   simulated  (not built yet) virtual clocks charged by a cost model.
+ *
+ * The interface knows nothing of points or tiles: the application names its
+ * regions (components) and operation kinds when it starts a run. */
+#ifndef RC_SIM_H
+#define RC_SIM_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define SIM_MAX_VCPUS 1024
+#define SIM_MAX_REGIONS 16
+#define SIM_MAX_OPS 32
+
+/* ---- running vCPUs ---- */
+
+typedef struct sim_machine sim_machine;
+typedef void (*sim_vcpu_fn)(int vcpu, void *arg);
+
+typedef struct {
+    int vcpus;           /* vCPUs in the run, including any display vCPU */
+    int host_threads;    /* host threads that may run at once (native: ignored) */
+    double duration;     /* seconds of the run's clock; sim_now() runs to it */
+    const char *const *region_names; /* NULL-terminated, at most SIM_MAX_REGIONS */
+    const char *const *op_names;     /* NULL-terminated, at most SIM_MAX_OPS */
+} sim_config;
+
+/* Per-vCPU and per-region totals of a finished run. */
+typedef struct {
+    uint64_t events[SIM_MAX_REGIONS];
+    double seconds[SIM_MAX_REGIONS]; /* time spent inside the region */
+    uint64_t invocations[SIM_MAX_REGIONS];
+    uint64_t ops[SIM_MAX_OPS];
+    uint64_t bytes_read, bytes_written;
+    uint64_t messages_sent, lock_acquires;
+    double busy_seconds; /* time not spent waiting */
+} sim_vcpu_stats;
+
+typedef struct {
+    int vcpus;
+    double elapsed;     /* seconds of the run's clock */
+    double host_seconds;
+    int measured;       /* 1: seconds are host wall-clock (native) */
+    sim_vcpu_stats *per_vcpu;
+} sim_result;
+
+sim_machine *sim_native_new(const sim_config *cfg);
+/* Runs fn(vcpu, arg) for every vCPU to completion. Returns 0, or -1 if a
+ * host thread could not be started. */
+int sim_run(sim_machine *m, sim_vcpu_fn fn, void *arg);
+const sim_result *sim_result_of(const sim_machine *m);
+void sim_free(sim_machine *m);
+
+/* ---- calls made from inside a vCPU ---- */
+
+int sim_vcpu(void);        /* id of the calling vCPU */
+double sim_now(void);      /* seconds on the calling vCPU's clock */
+int sim_running(void);     /* 1 while sim_now() < duration */
+void sim_sleep_until(double t); /* wait (idle) until the clock reads t */
+
+void sim_compute(int op, uint64_t n);
+void sim_access(const void *addr, size_t bytes, int write);
+
+/* A region is a named span of work (a component); events are what the
+ * metric counts (pixels, points, samples). Regions do not nest. */
+void sim_region_begin(int region);
+void sim_region_end(int region, uint64_t events);
+
+/* Memory the machine may place (the memory model needs to know who
+ * allocates what); owner is the vCPU expected to use it most, or -1. */
+void *sim_alloc(size_t bytes, int owner);
+void sim_release(void *p);
+
+/* ---- interactions ---- */
+
+/* A mailbox: many senders, one receiver; messages are delivered whole and
+ * in order. Data is copied in, so the sender may reuse its buffer. */
+typedef struct sim_mailbox sim_mailbox;
+typedef struct sim_msg {
+    struct sim_msg *next;
+    int from;
+    size_t bytes;
+    unsigned char data[];
+} sim_msg;
+
+sim_mailbox *sim_mailbox_new(void);
+void sim_mailbox_free(sim_mailbox *mb);
+void sim_post(sim_mailbox *mb, const void *data, size_t bytes);
+/* Takes every delivered message (a list, oldest first), or NULL. The
+ * caller frees each with sim_msg_free. */
+sim_msg *sim_take_all(sim_mailbox *mb);
+void sim_msg_free(sim_msg *msg);
+/* Messages posted and not yet taken (for accounting after a run). */
+size_t sim_mailbox_pending_bytes(sim_mailbox *mb);
+
+/* A board holds one latest value (the camera): readers see the newest. */
+typedef struct sim_board sim_board;
+sim_board *sim_board_new(size_t bytes);
+void sim_board_free(sim_board *b);
+void sim_board_write(sim_board *b, const void *data);
+/* Copies the value out; returns its version (0 before the first write). */
+uint64_t sim_board_read(sim_board *b, void *data);
+
+typedef struct sim_lock sim_lock;
+sim_lock *sim_lock_new(void);
+void sim_lock_free(sim_lock *l);
+void sim_lock_acquire(sim_lock *l);
+void sim_lock_release(sim_lock *l);
+
+#endif

@@ -1,0 +1,360 @@
+/* methods.c - the vCPU programs of the four methods and of the display.
+ *
+ * vCPUs 0..R-1 are renderers, vCPU R is the display. Every method ends
+ * when its vCPU's clock reaches the run's duration. */
+#include "methods.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "rng.h"
+#include "sched.h"
+
+const char *const method_names[M_COUNT + 1] = {"serial_rc", "parallel_rc", "rtrt", "frameless",
+                                               NULL};
+const char *const scheduling_names[3] = {"static", "dynamic", NULL};
+
+/* How long an idle renderer waits before it looks for work again. */
+#define IDLE_WAIT 1e-4
+
+/* ---- the display ---- */
+
+static void record_frame(method_run *mr, double t)
+{
+    size_t n = (size_t)mr->sh.width * mr->sh.height * 3;
+    if (mr->nframes == mr->cap_frames) {
+        int cap = mr->cap_frames ? mr->cap_frames * 2 : 16;
+        recorded_frame *f = realloc(mr->frames, (size_t)cap * sizeof *f);
+        if (!f)
+            abort();
+        mr->frames = f;
+        mr->cap_frames = cap;
+    }
+    recorded_frame *f = &mr->frames[mr->nframes++];
+    f->time = t;
+    f->rgb = malloc(n * sizeof(float));
+    if (!f->rgb)
+        abort();
+    memcpy(f->rgb, mr->frame, n * sizeof(float));
+}
+
+/* Applies every pixel batch the renderers have sent. */
+static void apply_pixels(method_run *mr)
+{
+    sim_msg *m = sim_take_all(mr->sh.display_inbox);
+    while (m) {
+        sim_msg *next = m->next;
+        const rc_pixel *px = (const rc_pixel *)m->data;
+        size_t n = m->bytes / sizeof *px;
+        for (size_t i = 0; i < n; i++) {
+            float *dst = &mr->frame[(size_t)px[i].index * 3];
+            dst[0] = px[i].rgb[0], dst[1] = px[i].rgb[1], dst[2] = px[i].rgb[2];
+        }
+        sim_access(m->data, m->bytes, 0);
+        sim_msg_free(m);
+        m = next;
+    }
+}
+
+static void publish_camera(method_run *mr, double t)
+{
+    camera_state st;
+    st.cam = camera_at(mr->path, t, mr->sh.width, mr->sh.height);
+    st.time = t;
+    sim_board_write(mr->sh.camera_board, &st);
+}
+
+/* Shows the global pixel array at its own fixed rate and follows the
+ * scripted camera path, as the seed's display thread followed the keyboard. */
+static void display_main(method_run *mr)
+{
+    double period = 1.0 / mr->display_fps, next_tick = 0, next_record = 0;
+    uint64_t npix = (uint64_t)mr->sh.width * mr->sh.height;
+    for (;;) {
+        sim_sleep_until(next_tick);
+        double t = sim_now();
+        if (t >= mr->duration)
+            break;
+        publish_camera(mr, t);
+        apply_pixels(mr);
+        sim_compute(OP_DISPLAY_PIXEL, npix);
+        sim_access(mr->frame, npix * 3 * sizeof(float), 0);
+        mr->frames_shown++;
+        if (t >= next_record) {
+            record_frame(mr, t);
+            while (next_record <= t)
+                next_record += mr->frame_interval;
+        }
+        while (next_tick <= t)
+            next_tick += period;
+    }
+}
+
+/* ---- parallel render cache and rtrt: tiles as tasks ---- */
+
+/* Brute force: every pixel of the tile traced at its centre, every visit. */
+static void rtrt_tile(method_run *mr, rc_tile *t, display_buffer *db)
+{
+    camera c;
+    rc_current_camera(&mr->sh, &c);
+    int n = t->w * t->h;
+    vec3 *rgb = malloc((size_t)n * sizeof *rgb);
+    if (!rgb)
+        abort();
+    sim_region_begin(C_TRACE_RAYS);
+    trace_counts tc = {0};
+    for (int p = 0; p < n; p++) {
+        trace_sample smp;
+        trace_pixel(mr->sh.s, &c, t->x0 + p % t->w + 0.5, t->y0 + p / t->w + 0.5, &smp, &tc);
+        rgb[p] = smp.color;
+    }
+    rc_charge_trace(&tc);
+    t->visits++;
+    sim_region_end(C_TRACE_RAYS, (uint64_t)n);
+    sim_region_begin(C_DISPLAY_TILE);
+    for (int p = 0; p < n; p++)
+        display_buffer_push(db, (uint32_t)((t->y0 + p / t->w) * mr->sh.width + t->x0 + p % t->w),
+                            rgb[p]);
+    sim_compute(OP_PIXEL_SEND, (uint64_t)n);
+    sim_region_end(C_DISPLAY_TILE, (uint64_t)n);
+    free(rgb);
+}
+
+static void work_tile(method_run *mr, int tile, display_buffer *db)
+{
+    rc_tile *t = &mr->sh.tiles[tile];
+    if (mr->method == M_RTRT)
+        rtrt_tile(mr, t, db);
+    else
+        rc_visit_tile(&mr->sh, t, db);
+}
+
+static void tiled_renderer(method_run *mr, int r)
+{
+    display_buffer db;
+    display_buffer_init(&db, mr->sh.display_inbox, mr->sh.p.display_batch);
+    uint64_t k = 0;
+    while (sim_running()) {
+        if (mr->scheduling == S_STATIC) {
+            if (sched_static_count(mr, r) == 0) {
+                sim_sleep_until(mr->duration); /* more renderers than tiles */
+                break;
+            }
+            work_tile(mr, sched_static_tile(mr, r, k++), &db);
+        } else {
+            int tile = sched_dynamic_take(mr);
+            if (tile < 0) {
+                sim_sleep_until(sim_now() + IDLE_WAIT);
+                continue;
+            }
+            work_tile(mr, tile, &db);
+            sched_dynamic_return(mr, tile);
+        }
+    }
+    display_buffer_flush(&db);
+    display_buffer_free(&db);
+}
+
+/* ---- frameless ---- */
+
+/* Renderer r owns pixels pixel_order[r], [r+R], ... in that random order;
+ * each is traced and sent to the display at once. The camera is read
+ * again after every frameless_update share of its pixels. */
+static void frameless_renderer(method_run *mr, int r)
+{
+    uint64_t npix = (uint64_t)mr->sh.width * mr->sh.height, R = (uint64_t)mr->renderers;
+    uint64_t mine = (uint64_t)r < npix ? (npix - (uint64_t)r + R - 1) / R : 0;
+    if (mine == 0) {
+        sim_sleep_until(mr->duration);
+        return;
+    }
+    uint64_t every = (uint64_t)ceil(mr->frameless_update * (double)mine);
+    if (every < 1)
+        every = 1;
+    display_buffer db;
+    display_buffer_init(&db, mr->sh.display_inbox, 1);
+    camera c;
+    rc_current_camera(&mr->sh, &c);
+    for (uint64_t k = 0; sim_running(); k++) {
+        if (k % every == 0)
+            rc_current_camera(&mr->sh, &c);
+        uint32_t idx = mr->pixel_order[(uint64_t)r + (k % mine) * R];
+        sim_region_begin(C_TRACE_RAYS);
+        trace_counts tc = {0};
+        trace_sample smp;
+        trace_pixel(mr->sh.s, &c, idx % (uint32_t)mr->sh.width + 0.5,
+                    idx / (uint32_t)mr->sh.width + 0.5, &smp, &tc);
+        rc_charge_trace(&tc);
+        sim_region_end(C_TRACE_RAYS, 1);
+        sim_region_begin(C_DISPLAY_TILE);
+        display_buffer_push(&db, idx, smp.color);
+        sim_compute(OP_PIXEL_SEND, 1);
+        sim_region_end(C_DISPLAY_TILE, 1);
+    }
+    display_buffer_free(&db);
+}
+
+/* ---- serial render cache (Walter et al. 1999) ---- */
+
+typedef struct {
+    camera cam;
+    int n;
+    int pad;
+} request_head; /* followed by n (x, y) float pairs in image pixels */
+
+/* vCPU 0: projects the whole cloud, fills holes, builds the priority
+ * image and requests samples; the results come back as points. */
+static void serial_front_end(method_run *mr)
+{
+    rc_shared *sh = &mr->sh;
+    rc_tile *t = mr->front;
+    int tracers = mr->renderers - 1;
+    int *chosen = malloc((size_t)mr->serial_batch * sizeof *chosen);
+    size_t req_bytes = sizeof(request_head) + (size_t)mr->serial_batch * 2 * sizeof(float);
+    unsigned char *req = malloc(req_bytes);
+    if (!chosen || !req)
+        abort();
+    display_buffer db;
+    display_buffer_init(&db, sh->display_inbox, sh->p.display_batch);
+    while (sim_running()) {
+        camera c;
+        rc_current_camera(sh, &c);
+        t->visits++;
+        rc_clear_tile(t);
+        rc_add_points(sh, t);
+        rc_project_points(sh, t, &c);
+        rc_depth_test(sh, t);
+        rc_display_tile(sh, t, &db);
+        display_buffer_flush(&db);
+        /* A tracer with an empty request queue gets a new request: one
+         * queued and one being traced keep it busy. Chosen pixels lose
+         * their priority, so the next tracer is asked for others. */
+        rng jr = {sh->p.seed ^ (t->visits << 16)};
+        for (int k = 0; k < tracers; k++) {
+            if (sim_mailbox_pending_bytes(mr->requests[k]) > 0)
+                continue;
+            int n = rc_choose_pixels(t, mr->serial_batch, chosen);
+            request_head *h = (request_head *)req;
+            float *xy = (float *)(req + sizeof *h);
+            for (int i = 0; i < n; i++) {
+                int p = chosen[i];
+                t->priority[p] = 0;
+                xy[2 * i] = (float)(p % t->w + 0.25 + 0.5 * rng_uniform(&jr));
+                xy[2 * i + 1] = (float)(p / t->w + 0.25 + 0.5 * rng_uniform(&jr));
+            }
+            h->cam = c;
+            h->n = n;
+            h->pad = 0;
+            sim_post(mr->requests[k], req, sizeof *h + (size_t)n * 2 * sizeof(float));
+        }
+    }
+    display_buffer_flush(&db);
+    display_buffer_free(&db);
+    free(chosen);
+    free(req);
+}
+
+/* vCPUs 1..R-1: trace what the front end asked for, send back points. */
+static void serial_tracer(method_run *mr, int r)
+{
+    rc_shared *sh = &mr->sh;
+    sim_mailbox *in = mr->requests[r - 1];
+    rc_point *out = malloc((size_t)mr->serial_batch * sizeof *out);
+    if (!out)
+        abort();
+    while (sim_running()) {
+        sim_msg *m = sim_take_all(in);
+        if (!m) {
+            sim_sleep_until(sim_now() + IDLE_WAIT);
+            continue;
+        }
+        while (m) {
+            sim_msg *next = m->next;
+            const request_head *h = (const request_head *)m->data;
+            const float *xy = (const float *)(m->data + sizeof *h);
+            sim_region_begin(C_TRACE_RAYS);
+            trace_counts tc = {0};
+            for (int i = 0; i < h->n; i++) {
+                trace_sample smp;
+                trace_pixel(sh->s, &h->cam, xy[2 * i], xy[2 * i + 1], &smp, &tc);
+                rc_make_point(sh, &h->cam, &smp, camera_dir(&h->cam, xy[2 * i], xy[2 * i + 1]),
+                              &out[i]);
+            }
+            rc_charge_trace(&tc);
+            mr->serial_traced[r] += (uint64_t)h->n;
+            sim_region_end(C_TRACE_RAYS, (uint64_t)h->n);
+            sim_post(mr->front->inbox, out, (size_t)h->n * sizeof *out);
+            sim_msg_free(m);
+            m = next;
+        }
+    }
+    free(out);
+}
+
+void method_vcpu(int vcpu, void *arg)
+{
+    method_run *mr = arg;
+    if (vcpu == mr->renderers)
+        display_main(mr);
+    else if (mr->method == M_FRAMELESS)
+        frameless_renderer(mr, vcpu);
+    else if (mr->method == M_SERIAL_RC)
+        vcpu == 0 ? serial_front_end(mr) : serial_tracer(mr, vcpu);
+    else
+        tiled_renderer(mr, vcpu);
+}
+
+int method_init(method_run *mr)
+{
+    size_t npix = (size_t)mr->sh.width * mr->sh.height;
+    mr->frame = calloc(npix * 3, sizeof(float));
+    if (!mr->frame || sched_init(mr))
+        return -1;
+    if (mr->method == M_FRAMELESS) {
+        mr->pixel_order = malloc(npix * sizeof *mr->pixel_order);
+        if (!mr->pixel_order)
+            return -1;
+        rng r = {mr->sh.p.seed * 0x9E3779B97F4A7C15ULL + 7};
+        for (size_t i = 0; i < npix; i++)
+            mr->pixel_order[i] = (uint32_t)i;
+        for (size_t i = npix - 1; i > 0; i--) {
+            size_t j = (size_t)(rng_next(&r) % (i + 1));
+            uint32_t tmp = mr->pixel_order[i];
+            mr->pixel_order[i] = mr->pixel_order[j];
+            mr->pixel_order[j] = tmp;
+        }
+    }
+    if (mr->method == M_SERIAL_RC) {
+        /* The front end's cache is one tile the size of the image. */
+        mr->front = malloc(sizeof *mr->front);
+        if (!mr->front || rc_tile_init(mr->front, 0, 0, 0, mr->sh.width, mr->sh.height,
+                                       mr->sh.p.capacity_factor))
+            return -1;
+        mr->requests = calloc((size_t)mr->renderers, sizeof *mr->requests);
+        mr->serial_traced = calloc((size_t)mr->renderers + 1, sizeof *mr->serial_traced);
+        if (!mr->requests || !mr->serial_traced)
+            return -1;
+        for (int i = 0; i < mr->renderers - 1; i++)
+            if (!(mr->requests[i] = sim_mailbox_new()))
+                return -1;
+    }
+    return 0;
+}
+
+void method_free(method_run *mr)
+{
+    free(mr->frame);
+    sched_free(mr);
+    free(mr->pixel_order);
+    for (int i = 0; i < mr->nframes; i++)
+        free(mr->frames[i].rgb);
+    free(mr->frames);
+    if (mr->front) {
+        rc_tile_free(mr->front);
+        free(mr->front);
+    }
+    for (int i = 0; mr->requests && i < mr->renderers - 1; i++)
+        sim_mailbox_free(mr->requests[i]);
+    free(mr->requests);
+    free(mr->serial_traced);
+}

@@ -1,0 +1,192 @@
+/* rcache.h - the render cache's data: points, tiles and what the four
+ * methods share. The components themselves are in rc_tile.c.
+ *
+ * Everything a renderer does to another vCPU goes through sim.h: point
+ * buffers to neighbour tiles and pixels to the display are mailbox posts,
+ * the camera is a board the display writes, the dynamic tile list is a
+ * lock. Compute and memory are charged through sim_compute/sim_access. */
+#ifndef RC_RCACHE_H
+#define RC_RCACHE_H
+
+#include <stdint.h>
+
+#include "camera.h"
+#include "scene.h"
+#include "sim.h"
+#include "trace.h"
+
+/* The six components (the seed, section 3), in the order a visit runs them. */
+enum {
+    C_CLEAR_TILE,
+    C_ADD_POINTS,
+    C_PROJECT_POINTS,
+    C_DEPTH_TEST,
+    C_TRACE_RAYS,
+    C_DISPLAY_TILE,
+    C_COUNT
+};
+extern const char *const component_names[C_COUNT + 1];
+
+/* Operation kinds charged by count; the machine config's cost table gives
+ * each its cycles (issue 4). */
+enum {
+    OP_PIXEL_CLEAR,
+    OP_POINT_COPY,
+    OP_POINT_TRANSFORM,
+    OP_ZTEST,
+    OP_DEPTH_TEST_PIXEL,
+    OP_PRIMARY_RAY,
+    OP_SHADOW_RAY,
+    OP_REFLECT_RAY,
+    OP_NEWTON_ITER,
+    OP_SHADE_LIGHT,
+    OP_PIXEL_FILTER,
+    OP_PIXEL_SEND,
+    OP_DISPLAY_PIXEL,
+    OP_COUNT
+};
+extern const char *const op_names[OP_COUNT + 1];
+
+/* Why a point left the cache. */
+enum {
+    EV_AGE,       /* reached age 255 (Walter et al. 2002) */
+    EV_BEHIND,    /* behind the camera or on its eye plane */
+    EV_OFFSCREEN, /* projects outside the image */
+    EV_OCCLUDED,  /* failed the depth test */
+    EV_REPLACED,  /* a new sample took its pixel */
+    EV_CAPACITY,  /* the cloud was full; the oldest went */
+    EV_COUNT
+};
+extern const char *const evict_names[EV_COUNT + 1];
+
+#define POINT_MAX_AGE 255
+
+typedef struct {
+    float pos[3];
+    float rgb[3];
+    uint8_t age;
+    uint8_t dead; /* marked for removal at the next compaction */
+    uint8_t pad[2];
+} rc_point;
+
+/* One pixel sent to the display. */
+typedef struct {
+    uint32_t index; /* y * width + x */
+    float rgb[3];
+} rc_pixel;
+
+/* What the display publishes on the camera board. */
+typedef struct {
+    camera cam;
+    double time;
+} camera_state;
+
+typedef struct {
+    double trace_fraction;  /* share of a tile's pixels traced per still visit */
+    double depth_threshold; /* relative depth step that marks a discontinuity */
+    double capacity_factor; /* point capacity / pixel count */
+    int trace_during_motion;
+    int hole_keep;          /* 1: a hole with no neighbours keeps its old colour */
+    vec3 hole_color;        /* used when hole_keep is 0 */
+    int display_batch;      /* pixels buffered before a flush to the display */
+    uint64_t seed;
+} rc_params;
+
+/* A tile's outgoing buffer for one destination tile. */
+typedef struct {
+    int dest;
+    int count, cap;
+    rc_point *points;
+} out_buffer;
+
+typedef struct {
+    int id, x0, y0, w, h;
+    rc_point *points;
+    int npoints, cap;
+    /* tile image */
+    float *depth;
+    int32_t *pix_point; /* index into points, -1 for none */
+    uint8_t *priority;
+    /* neighbours' points arrive here */
+    sim_mailbox *inbox;
+    out_buffer *out;
+    int nout, capout;
+    camera last_cam; /* the camera of the last visit */
+    int visited;
+    uint64_t visits;
+    /* accounting, touched only by the vCPU working on the tile */
+    uint64_t traced;
+    uint64_t evicted[EV_COUNT];
+    uint64_t added, sent;
+} rc_tile;
+
+/* Per-vCPU buffer of pixels on their way to the display. */
+typedef struct {
+    rc_pixel *px;
+    int count, cap;
+    sim_mailbox *to;
+} display_buffer;
+
+typedef struct {
+    const scene *s;
+    int width, height, tile_size;
+    int ntx, nty, ntiles;
+    rc_tile *tiles;
+    rc_params p;
+    sim_board *camera_board;
+    sim_mailbox *display_inbox;
+    double far_dist; /* where a ray that misses leaves its point */
+} rc_shared;
+
+/* Lays out the tiles and allocates their clouds and images. */
+int rc_shared_init(rc_shared *sh, const scene *s, int width, int height, int tile_size,
+                   const rc_params *p);
+void rc_shared_free(rc_shared *sh);
+
+/* One tile's cloud and image; the serial render cache uses a single tile
+ * the size of the image. */
+int rc_tile_init(rc_tile *t, int id, int x0, int y0, int w, int h, double capacity_factor);
+void rc_tile_free(rc_tile *t);
+
+/* The budget highest-priority pixels of the tile's priority image. */
+int rc_choose_pixels(rc_tile *t, int budget, int *chosen);
+
+/* Tile lookup for a pixel. */
+static inline int rc_tile_of(const rc_shared *sh, int x, int y)
+{
+    return (y / sh->tile_size) * sh->ntx + x / sh->tile_size;
+}
+
+/* ---- the six components on one tile (rc_tile.c) ---- */
+void rc_clear_tile(rc_tile *t);
+void rc_add_points(rc_shared *sh, rc_tile *t);
+void rc_project_points(rc_shared *sh, rc_tile *t, const camera *c);
+void rc_depth_test(rc_shared *sh, rc_tile *t);
+void rc_trace_rays(rc_shared *sh, rc_tile *t, const camera *c);
+void rc_display_tile(rc_shared *sh, rc_tile *t, display_buffer *db);
+
+/* One visit: the components the camera's motion allows. */
+void rc_visit_tile(rc_shared *sh, rc_tile *t, display_buffer *db);
+
+/* Points a sample adds to the cloud, in the same units projection uses. */
+void rc_make_point(const rc_shared *sh, const camera *c, const trace_sample *smp, vec3 dir,
+                   rc_point *pt);
+
+/* Where a point projects: returns 1 and sets (*px, *py, *z) if in front
+ * of the camera and on screen; 0 (with *why an EV_ reason) otherwise. */
+int rc_project(const camera *c, const float pos[3], double *px, double *py, double *z,
+               int *why);
+
+/* Charges one trace's counts through the interface. */
+void rc_charge_trace(const trace_counts *tc);
+
+/* Display buffers. */
+void display_buffer_init(display_buffer *db, sim_mailbox *to, int cap);
+void display_buffer_push(display_buffer *db, uint32_t index, vec3 rgb);
+void display_buffer_flush(display_buffer *db);
+void display_buffer_free(display_buffer *db);
+
+/* The latest camera the display published. */
+void rc_current_camera(rc_shared *sh, camera *c);
+
+#endif

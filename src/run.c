@@ -1,0 +1,377 @@
+/* run.c - experiment configs, one run on the native backend, and the
+ * summary it prints. */
+#include "run.h"
+
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "config.h"
+#include "render.h"
+
+const char *const placement_names[4] = {"first_touch", "round_robin", "pinned", NULL};
+const char *const sync_names[3] = {"exact", "quantum", NULL};
+static const char *const off_on[3] = {"off", "on", NULL};
+static const char *const hole_modes[3] = {"color", "keep", NULL};
+
+/* Where each key lives, so that --set can name just the key. */
+static const struct {
+    const char *key, *section;
+} key_homes[] = {
+    {"scene", "run"}, {"method", "run"}, {"vcpus", "run"}, {"width", "run"},
+    {"height", "run"}, {"tile_size", "run"}, {"scheduling", "run"}, {"placement", "run"},
+    {"migration", "run"}, {"sync", "run"}, {"quantum", "run"}, {"seed", "run"},
+    {"machine", "run"}, {"duration", "run"}, {"host_threads", "run"},
+    {"trace_fraction", "render_cache"}, {"depth_threshold", "render_cache"},
+    {"capacity_factor", "render_cache"}, {"trace_during_motion", "render_cache"},
+    {"hole_fill", "render_cache"}, {"hole_color", "render_cache"},
+    {"display_batch", "render_cache"}, {"fps", "display"}, {"frame_interval", "display"},
+    {"camera_update", "frameless"}, {"batch", "serial_rc"},
+};
+
+static int apply_set(cfg_file *cf, const char *set, rc_err *err)
+{
+    const char *eq = strchr(set, '=');
+    if (!eq)
+        return rc_fail(err, "--set '%s': expected KEY=VALUE", set);
+    char key[128];
+    size_t klen = (size_t)(eq - set);
+    if (klen == 0 || klen >= sizeof key)
+        return rc_fail(err, "--set '%s': expected KEY=VALUE", set);
+    memcpy(key, set, klen);
+    key[klen] = '\0';
+    const char *dot = strchr(key, '.');
+    if (dot) {
+        char sec[64];
+        snprintf(sec, sizeof sec, "%.*s", (int)(dot - key), key);
+        return cfg_set(cf, sec, dot + 1, eq + 1, err);
+    }
+    for (size_t i = 0; i < sizeof key_homes / sizeof key_homes[0]; i++)
+        if (strcmp(key_homes[i].key, key) == 0)
+            return cfg_set(cf, key_homes[i].section, key, eq + 1, err);
+    return rc_fail(err, "--set %s: unknown key (see the README for the run keys)", key);
+}
+
+/* A sweep lists values with commas; a run takes the first. */
+static void first_values(cfg_file *cf)
+{
+    for (int i = 0; i < cf->count; i++) {
+        char *comma = strchr(cf->entries[i].value, ',');
+        if (comma) {
+            *comma = '\0';
+            for (char *e = comma - 1; e >= cf->entries[i].value && (*e == ' ' || *e == '\t'); e--)
+                *e = '\0';
+        }
+    }
+}
+
+static int load_machine(run_config *rc, rc_err *err)
+{
+    cfg_file mf;
+    if (cfg_load(rc->machine_path, &mf, err))
+        return -1;
+    const char *name;
+    long cpus, nodes;
+    double mhz;
+    int bad = cfg_string(&mf, "machine", "name", 1, NULL, &name, err) ||
+              cfg_long(&mf, "machine", "cpus", 1, 0, 2, SIM_MAX_VCPUS, &cpus, err) ||
+              cfg_long(&mf, "machine", "nodes", 1, 0, 1, SIM_MAX_VCPUS, &nodes, err) ||
+              cfg_double_open(&mf, "machine", "clock_mhz", 1, 0, 0, 1e6, &mhz, err) ||
+              cfg_check_unused(&mf, err);
+    if (!bad) {
+        snprintf(rc->machine_name, sizeof rc->machine_name, "%s", name);
+        rc->machine_cpus = (int)cpus;
+    }
+    cfg_free(&mf);
+    return bad ? -1 : 0;
+}
+
+static int load_keys(cfg_file *cf, run_config *rc, rc_err *err)
+{
+    long v[8];
+    int tdm;
+    if (cfg_path(cf, "run", "scene", 1, rc->scene_path, sizeof rc->scene_path, err) ||
+        cfg_choice(cf, "run", "method", 1, 0, method_names, &rc->method, err) ||
+        cfg_long(cf, "run", "vcpus", 1, 0, 1, SIM_MAX_VCPUS, &v[0], err) ||
+        cfg_long(cf, "run", "width", 1, 0, 1, 16384, &v[1], err) ||
+        cfg_long(cf, "run", "height", 1, 0, 1, 16384, &v[2], err) ||
+        cfg_long(cf, "run", "tile_size", 0, 32, 1, 16384, &v[3], err) ||
+        cfg_choice(cf, "run", "scheduling", 0, S_STATIC, scheduling_names, &rc->scheduling,
+                   err) ||
+        cfg_choice(cf, "run", "placement", 0, 0, placement_names, &rc->placement, err) ||
+        cfg_choice(cf, "run", "migration", 0, 0, off_on, &rc->migration, err) ||
+        cfg_choice(cf, "run", "sync", 0, 0, sync_names, &rc->sync, err) ||
+        cfg_long(cf, "run", "quantum", 0, 10000, 1, 1000000000000L, &rc->quantum, err) ||
+        cfg_long(cf, "run", "seed", 0, 1, 0, 2147483647L, &rc->seed, err) ||
+        cfg_path(cf, "run", "machine", 1, rc->machine_path, sizeof rc->machine_path, err) ||
+        cfg_double_open(cf, "run", "duration", 1, 0, 0, 1e6, &rc->duration, err) ||
+        cfg_long(cf, "run", "host_threads", 0, 0, 0, SIM_MAX_VCPUS, &v[4], err))
+        return -1;
+    if (cfg_double_open(cf, "render_cache", "trace_fraction", 0, 0.25, 0, 1.0000001,
+                        &rc->rc.trace_fraction, err) ||
+        cfg_double_open(cf, "render_cache", "depth_threshold", 0, 0.1, 0, 100,
+                        &rc->rc.depth_threshold, err) ||
+        cfg_double(cf, "render_cache", "capacity_factor", 0, 1.25, 1, 16,
+                   &rc->rc.capacity_factor, err) ||
+        cfg_choice(cf, "render_cache", "trace_during_motion", 0, 0, off_on, &tdm, err) ||
+        cfg_choice(cf, "render_cache", "hole_fill", 0, 1, hole_modes, &rc->rc.hole_keep, err) ||
+        cfg_vec3(cf, "render_cache", "hole_color", 0, v3(0, 0, 0), 0, 1, &rc->rc.hole_color,
+                 err) ||
+        cfg_long(cf, "render_cache", "display_batch", 0, 1024, 1, 1 << 24, &v[5], err) ||
+        cfg_double_open(cf, "display", "fps", 0, 30, 0, 10000, &rc->display_fps, err) ||
+        cfg_double_open(cf, "display", "frame_interval", 0, 0.25, 0, 1e6, &rc->frame_interval,
+                        err) ||
+        cfg_double_open(cf, "frameless", "camera_update", 0, 0.1, 0, 1.0000001,
+                        &rc->frameless_update, err) ||
+        cfg_long(cf, "serial_rc", "batch", 0, 256, 1, 1 << 20, &v[6], err))
+        return -1;
+    rc->vcpus = (int)v[0], rc->width = (int)v[1], rc->height = (int)v[2];
+    rc->tile_size = (int)v[3], rc->host_threads = (int)v[4];
+    rc->rc.trace_during_motion = tdm;
+    rc->rc.display_batch = (int)v[5];
+    rc->serial_batch = (int)v[6];
+    rc->rc.seed = (uint64_t)rc->seed;
+    return 0;
+}
+
+/* Checks that need more than one key. */
+static int cross_checks(cfg_file *cf, run_config *rc, rc_err *err)
+{
+    int side = rc->width > rc->height ? rc->width : rc->height;
+    if (rc->tile_size > side)
+        return cfg_bad(cf, cfg_peek(cf, "run", "tile_size"), err,
+                       "larger than the image (%dx%d)", rc->width, rc->height);
+    if (rc->vcpus + 1 > rc->machine_cpus)
+        return cfg_bad(cf, cfg_peek(cf, "run", "vcpus"), err,
+                       "the display needs one more CPU: at most %d renderers on %s (%d CPUs)",
+                       rc->machine_cpus - 1, rc->machine_name, rc->machine_cpus);
+    if (rc->method == M_SERIAL_RC && rc->vcpus < 2)
+        return cfg_bad(cf, cfg_peek(cf, "run", "vcpus"), err,
+                       "serial_rc needs at least 2 (a front end and a tracer)");
+    return 0;
+}
+
+int run_config_load(const char *path, char *const *sets, int nsets, run_config *rc,
+                    rc_err *err)
+{
+    memset(rc, 0, sizeof *rc);
+    snprintf(rc->config_path, sizeof rc->config_path, "%s", path);
+    cfg_file cf;
+    if (cfg_load(path, &cf, err))
+        return -1;
+    first_values(&cf);
+    int bad = 0;
+    for (int i = 0; i < nsets && !bad; i++)
+        bad = apply_set(&cf, sets[i], err);
+    if (!bad)
+        bad = load_keys(&cf, rc, err) || cfg_check_unused(&cf, err) || load_machine(rc, err) ||
+              cross_checks(&cf, rc, err);
+    cfg_free(&cf);
+    return bad ? -1 : 0;
+}
+
+/* ---- image error ---- */
+
+static double clamp01(double c) { return c > 0 ? (c < 1 ? c : 1) : 0; }
+
+double image_rmse(const float *a, const vec3 *ref, size_t npix)
+{
+    double sum = 0;
+    for (size_t i = 0; i < npix; i++) {
+        double d0 = clamp01(a[3 * i]) - clamp01(ref[i].x);
+        double d1 = clamp01(a[3 * i + 1]) - clamp01(ref[i].y);
+        double d2 = clamp01(a[3 * i + 2]) - clamp01(ref[i].z);
+        sum += d0 * d0 + d1 * d1 + d2 * d2;
+    }
+    return npix ? sqrt(sum / (3.0 * (double)npix)) : 0;
+}
+
+double rmse_to_psnr(double rmse)
+{
+    if (!(rmse > 1e-5))
+        return 100.0;
+    return 20.0 * log10(1.0 / rmse);
+}
+
+static int same_cam(const camera *a, const camera *b) { return memcmp(a, b, sizeof *a) == 0; }
+
+/* Error of every recorded frame against the full ray-traced image of the
+ * camera at that moment (the same code as `rcsim render`). References
+ * are reused while the camera holds still. */
+static int frame_errors(const run_config *rc, const scene *s, const method_run *mr,
+                        const char *frames_dir, run_result *out, rc_err *err)
+{
+    out->frames = calloc((size_t)(mr->nframes ? mr->nframes : 1), sizeof *out->frames);
+    image ref;
+    if (!out->frames || image_alloc(&ref, rc->width, rc->height, err))
+        return -1;
+    camera last;
+    int have = 0;
+    size_t npix = (size_t)rc->width * rc->height;
+    for (int i = 0; i < mr->nframes; i++) {
+        const recorded_frame *f = &mr->frames[i];
+        camera c = camera_at(&s->path, f->time, rc->width, rc->height);
+        if (!have || !same_cam(&c, &last)) {
+            render_image(s, &c, &ref, render_host_cores(), NULL);
+            last = c;
+            have = 1;
+        }
+        frame_error *fe = &out->frames[out->nframes++];
+        fe->time = f->time;
+        fe->rmse = image_rmse(f->rgb, ref.px, npix);
+        fe->psnr = rmse_to_psnr(fe->rmse);
+        if (frames_dir) {
+            image shown;
+            if (image_alloc(&shown, rc->width, rc->height, err))
+                break;
+            for (size_t p = 0; p < npix; p++)
+                shown.px[p] = v3(f->rgb[3 * p], f->rgb[3 * p + 1], f->rgb[3 * p + 2]);
+            char path[1024];
+            snprintf(path, sizeof path, "%s/frame_%04d_t%07.3f.png", frames_dir, i, f->time);
+            int bad = image_write_png(&shown, path, err);
+            image_free(&shown);
+            if (bad) {
+                image_free(&ref);
+                return -1;
+            }
+        }
+    }
+    image_free(&ref);
+    return 0;
+}
+
+/* ---- running ---- */
+
+static void account_points(const method_run *mr, run_result *out)
+{
+    const rc_shared *sh = &mr->sh;
+    int n = sh->ntiles;
+    for (int i = -1; i < n; i++) {
+        const rc_tile *t = i < 0 ? mr->front : &sh->tiles[i];
+        if (!t)
+            continue;
+        out->traced += t->traced;
+        out->held += (uint64_t)t->npoints;
+        out->in_flight += sim_mailbox_pending_bytes(t->inbox) / sizeof(rc_point);
+        for (int j = 0; j < t->nout; j++)
+            out->in_flight += (uint64_t)t->out[j].count;
+        for (int e = 0; e < EV_COUNT; e++)
+            out->evicted[e] += t->evicted[e];
+    }
+    for (int r = 0; mr->serial_traced && r <= mr->renderers; r++)
+        out->traced += mr->serial_traced[r];
+}
+
+static void summarise(const sim_result *sr, const method_run *mr, run_result *out)
+{
+    out->elapsed = sr->elapsed;
+    out->host_seconds = sr->host_seconds;
+    out->measured = sr->measured;
+    double busy_max = 0, busy_sum = 0;
+    for (int v = 0; v < mr->renderers; v++) {
+        const sim_vcpu_stats *st = &sr->per_vcpu[v];
+        for (int c = 0; c < C_COUNT; c++) {
+            out->events[c] += st->events[c];
+            out->seconds[c] += st->seconds[c];
+        }
+        busy_max = fmax(busy_max, st->busy_seconds);
+        busy_sum += st->busy_seconds;
+    }
+    for (int c = 0; c < C_COUNT; c++)
+        out->rate[c] = out->seconds[c] > 0 ? (double)out->events[c] / out->seconds[c] : 0;
+    double el = out->elapsed > 0 ? out->elapsed : 1;
+    out->samples_per_s = (double)out->events[C_TRACE_RAYS] / el;
+    out->points_per_s = (double)out->events[C_PROJECT_POINTS] / el;
+    out->frames_shown = mr->frames_shown;
+    out->display_fps = (double)mr->frames_shown / el;
+    out->load_imbalance = busy_sum > 0 ? busy_max / (busy_sum / mr->renderers) : 1;
+}
+
+int run_native(const run_config *rc, const scene *s, const char *frames_dir, run_result *out,
+               rc_err *err)
+{
+    memset(out, 0, sizeof *out);
+    if (frames_dir && mkdir(frames_dir, 0755) != 0) {
+        struct stat st;
+        if (stat(frames_dir, &st) != 0 || !S_ISDIR(st.st_mode))
+            return rc_fail(err, "--frames-dir %s: cannot create the folder", frames_dir);
+    }
+    method_run mr;
+    memset(&mr, 0, sizeof mr);
+    mr.path = &s->path;
+    mr.method = rc->method;
+    mr.scheduling = rc->scheduling;
+    mr.renderers = rc->vcpus;
+    mr.duration = rc->duration;
+    mr.display_fps = rc->display_fps;
+    mr.frame_interval = rc->frame_interval;
+    mr.frameless_update = rc->frameless_update;
+    mr.serial_batch = rc->serial_batch;
+    if (rc_shared_init(&mr.sh, s, rc->width, rc->height, rc->tile_size, &rc->rc) ||
+        method_init(&mr)) {
+        method_free(&mr);
+        rc_shared_free(&mr.sh);
+        return rc_fail(err, "out of memory setting up the run");
+    }
+    /* The camera the renderers see before the display's first frame. */
+    camera_state st = {camera_at(&s->path, 0, rc->width, rc->height), 0};
+    sim_board_write(mr.sh.camera_board, &st);
+    sim_config sc = {rc->vcpus + 1, rc->host_threads, rc->duration, component_names, op_names};
+    sim_machine *m = sim_native_new(&sc);
+    int rc_run = m ? sim_run(m, method_vcpu, &mr) : -1;
+    int bad = 0;
+    if (rc_run) {
+        bad = rc_fail(err, "could not start %d host threads", rc->vcpus + 1);
+    } else {
+        summarise(sim_result_of(m), &mr, out);
+        account_points(&mr, out);
+        size_t n = (size_t)rc->width * rc->height * 3;
+        out->last_frame = malloc(n * sizeof(float));
+        if (!out->last_frame)
+            bad = rc_fail(err, "out of memory");
+        else
+            memcpy(out->last_frame, mr.frame, n * sizeof(float));
+        if (!bad)
+            bad = frame_errors(rc, s, &mr, frames_dir, out, err);
+    }
+    sim_free(m);
+    method_free(&mr);
+    rc_shared_free(&mr.sh);
+    return bad ? -1 : 0;
+}
+
+void run_result_free(run_result *r)
+{
+    free(r->frames);
+    free(r->last_frame);
+    memset(r, 0, sizeof *r);
+}
+
+void run_print(const run_config *rc, const run_result *r, FILE *f)
+{
+    fprintf(f, "run: %s, scene %s, %dx%d, tile %d, %d renderers + display, %s scheduling\n",
+            method_names[rc->method], rc->scene_path, rc->width, rc->height, rc->tile_size,
+            rc->vcpus, scheduling_names[rc->scheduling]);
+    if (r->measured)
+        fprintf(f, "timing: native, measured host wall-clock (not deterministic)\n");
+    fprintf(f, "%-16s %14s %12s %18s\n", "component", "events", "seconds", "events/s/proc");
+    for (int c = 0; c < C_COUNT; c++)
+        fprintf(f, "%-16s %14llu %12.4f %18.1f\n", component_names[c],
+                (unsigned long long)r->events[c], r->seconds[c], r->rate[c]);
+    fprintf(f, "elapsed %.3f s, samples/s %.1f, points reprojected/s %.1f, display %.2f "
+               "frames/s, load imbalance %.3f\n",
+            r->elapsed, r->samples_per_s, r->points_per_s, r->display_fps, r->load_imbalance);
+    uint64_t ev = 0;
+    for (int e = 0; e < EV_COUNT; e++)
+        ev += r->evicted[e];
+    fprintf(f, "points: traced %llu = held %llu + in flight %llu + evicted %llu (",
+            (unsigned long long)r->traced, (unsigned long long)r->held,
+            (unsigned long long)r->in_flight, (unsigned long long)ev);
+    for (int e = 0; e < EV_COUNT; e++)
+        fprintf(f, "%s%s %llu", e ? ", " : "", evict_names[e], (unsigned long long)r->evicted[e]);
+    fprintf(f, ")%s\n", r->traced == r->held + r->in_flight + ev ? "" : "  MISMATCH");
+    fprintf(f, "%10s %10s %10s\n", "time_s", "rmse", "psnr_db");
+    for (int i = 0; i < r->nframes; i++)
+        fprintf(f, "%10.3f %10.5f %10.2f\n", r->frames[i].time, r->frames[i].rmse,
+                r->frames[i].psnr);
+}

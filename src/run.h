@@ -1,0 +1,66 @@
+/* run.h - one experiment run: its configuration (an experiment INI file
+ * plus --set overrides), its execution on a sim backend, and its results. */
+#ifndef RC_RUN_H
+#define RC_RUN_H
+
+#include <stdio.h>
+
+#include "methods.h"
+#include "scene.h"
+
+typedef struct {
+    char config_path[512];
+    char scene_path[512];
+    char machine_path[512];
+    char machine_name[64];
+    int machine_cpus;
+    int method, vcpus, width, height, tile_size, scheduling, placement, migration, sync;
+    long quantum;
+    long seed;
+    double duration;
+    int host_threads;
+    rc_params rc;
+    double display_fps, frame_interval, frameless_update;
+    int serial_batch;
+} run_config;
+
+extern const char *const placement_names[4];
+extern const char *const sync_names[3];
+
+/* Reads CONFIG and applies "KEY=VALUE" settings. A key may list several
+ * values (a sweep); a run takes the first. Every key is checked. */
+int run_config_load(const char *path, char *const *sets, int nsets, run_config *rc,
+                    rc_err *err);
+
+typedef struct {
+    double time, rmse, psnr;
+} frame_error;
+
+typedef struct {
+    /* per component, summed over vCPUs */
+    uint64_t events[C_COUNT];
+    double seconds[C_COUNT];
+    double rate[C_COUNT]; /* events per second per processor; 0 if it never ran */
+    double elapsed, host_seconds;
+    int measured; /* 1: seconds are host wall-clock (native) */
+    double samples_per_s, points_per_s, display_fps, load_imbalance;
+    uint64_t frames_shown;
+    frame_error *frames;
+    int nframes;
+    /* point accounting: traced = held + in_flight + sum(evicted) */
+    uint64_t traced, held, in_flight, evicted[EV_COUNT];
+    float *last_frame; /* the displayed image at the end, width*height*3 */
+} run_result;
+
+/* Runs natively (host threads, wall clock). frames_dir may be NULL. */
+int run_native(const run_config *rc, const scene *s, const char *frames_dir, run_result *out,
+               rc_err *err);
+void run_result_free(run_result *r);
+void run_print(const run_config *rc, const run_result *r, FILE *f);
+
+/* Root-mean-square error of two linear RGB images, channels clamped to
+ * [0,1], and the PSNR for it (capped at 100 dB for identical images). */
+double image_rmse(const float *a, const vec3 *ref, size_t npix);
+double rmse_to_psnr(double rmse);
+
+#endif
