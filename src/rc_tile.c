@@ -319,6 +319,7 @@ void rc_depth_test(rc_shared *sh, rc_tile *t)
                 t->priority[p] = t->points[idx].age;
             }
         }
+    compact(t); /* occluded points go now, whatever runs next */
     sim_compute(OP_DEPTH_TEST_PIXEL, (uint64_t)w * h);
     sim_access(t->depth, (size_t)w * h * sizeof(float), 0);
     sim_access(t->priority, (size_t)w * h, 1);

@@ -19,15 +19,19 @@ static const char *rcsim(void)
     return p ? p : "build/rcsim";
 }
 
-/* Runs rcsim with args (NULL-terminated); stderr goes into errbuf. */
+static char last_stdout[16384];
+
+/* Runs rcsim with args (NULL-terminated); stderr goes into errbuf, stdout
+ * into last_stdout. */
 static int run(char *errbuf, size_t errsz, const char *const *args)
 {
-    char errpath[256];
+    char errpath[256], outpath[256];
     snprintf(errpath, sizeof errpath, "%s/stderr.txt", test_dir());
+    snprintf(outpath, sizeof outpath, "%s/stdout.txt", test_dir());
     pid_t pid = fork();
     if (pid == 0) {
         int fd = open(errpath, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        int out = open("/dev/null", O_WRONLY);
+        int out = open(outpath, O_WRONLY | O_CREAT | O_TRUNC, 0644);
         dup2(fd, 2);
         dup2(out, 1);
         const char *argv[32];
@@ -41,9 +45,11 @@ static int run(char *errbuf, size_t errsz, const char *const *args)
     }
     int st;
     waitpid(pid, &st, 0);
-    char *e = read_all(errpath);
+    char *e = read_all(errpath), *o = read_all(outpath);
     snprintf(errbuf, errsz, "%s", e ? e : "");
+    snprintf(last_stdout, sizeof last_stdout, "%s", o ? o : "");
     free(e);
+    free(o);
     return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
 }
 
@@ -179,6 +185,47 @@ static void bad_flags(void **state)
     assert_non_null(strstr(err, "--time"));
 }
 
+/* `rcsim run --native` prints the paper's metric for every component. */
+static void run_native_prints_components(void **state)
+{
+    (void)state;
+    char err[2048];
+    const char *args[] = {"run", "configs/experiments/quickstart.ini", "--native", "--set",
+                          "width=48", "--set", "height=40", "--set", "duration=0.5", "--set",
+                          "vcpus=2", NULL};
+    int rc = run(err, sizeof err, args);
+    if (rc != 0)
+        fail_msg("exit %d: %s", rc, err);
+    const char *names[] = {"clear_tile", "add_points", "project_points", "depth_test",
+                           "trace_rays", "display_tile", "events/s/proc", "samples/s",
+                           "points reprojected/s", "frames/s", "psnr_db", "not deterministic"};
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+        if (!strstr(last_stdout, names[i]))
+            fail_msg("output lacks '%s':\n%s", names[i], last_stdout);
+    assert_null(strstr(last_stdout, "MISMATCH"));
+}
+
+static void run_bad_input(void **state)
+{
+    (void)state;
+    char err[2048];
+    const char *a1[] = {"run", "configs/experiments/quickstart.ini", "--native", "--set",
+                        "vcpus", NULL};
+    assert_int_equal(run(err, sizeof err, a1), 2);
+    assert_non_null(strstr(err, "KEY=VALUE"));
+    const char *a2[] = {"run", "configs/experiments/quickstart.ini", "--native", "--set",
+                        "vcpus=40", NULL};
+    assert_int_equal(run(err, sizeof err, a2), 2);
+    assert_non_null(strstr(err, "vcpus=40"));
+    assert_non_null(strstr(err, "at most 31"));
+    const char *a3[] = {"run", "/nonexistent.ini", "--native", NULL};
+    assert_int_equal(run(err, sizeof err, a3), 2);
+    assert_non_null(strstr(err, "/nonexistent.ini"));
+    const char *a4[] = {"run", "configs/experiments/quickstart.ini", NULL};
+    assert_int_equal(run(err, sizeof err, a4), 2);
+    assert_non_null(strstr(err, "--native"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -186,6 +233,8 @@ int main(void)
         cmocka_unit_test(bad_sizes),
         cmocka_unit_test(bad_scene_files),
         cmocka_unit_test(bad_flags),
+        cmocka_unit_test(run_native_prints_components),
+        cmocka_unit_test(run_bad_input),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

@@ -1,0 +1,258 @@
+/* test_methods.c - whole native runs of the four methods on host threads:
+ * convergence of the parallel render cache, rtrt equal to the reference,
+ * every point accounted for, and the tile layouts at the edges (1x1
+ * tiles, one tile, tiles that do not divide the image, more renderers
+ * than tiles). Native runs are timed by the wall clock, so these tests
+ * assert what holds at any host speed. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <limits.h>
+#include <stdlib.h>
+
+#include "helpers.h"
+#include "render.h"
+#include "run.h"
+
+static scene still;      /* the teapot with a camera that never moves */
+static char still_path[300], machine_path[300];
+
+static int setup(void **state)
+{
+    (void)state;
+    char *t = read_all("configs/scenes/teapot.ini");
+    char real[PATH_MAX];
+    if (!t || !realpath("configs/machines/origin3800-32.ini", real) || strlen(real) >= 300)
+        return -1;
+    memcpy(machine_path, real, strlen(real) + 1);
+    /* keep key0 only: a still camera for the whole run */
+    char *k1 = strstr(t, "key1 =");
+    if (!k1)
+        return -1;
+    *k1 = '\0';
+    snprintf(still_path, sizeof still_path, "%s", write_text("still.ini", t));
+    free(t);
+    rc_err err;
+    return scene_load(still_path, &still, &err);
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    scene_free(&still);
+    return 0;
+}
+
+/* Loads an experiment config naming the still scene, with overrides. */
+static void config(run_config *rc, const char *extra, char **sets, int nsets)
+{
+    char text[4096];
+    snprintf(text, sizeof text,
+             "[run]\nscene = %s\nmethod = parallel_rc\nvcpus = 2\nwidth = 64\nheight = 64\n"
+             "machine = %s\nduration = 1.0\n%s",
+             still_path, machine_path, extra);
+    rc_err err;
+    if (run_config_load(write_text("exp.ini", text), sets, nsets, rc, &err))
+        fail_msg("%s", err.msg);
+}
+
+static void check_accounting(const run_result *r)
+{
+    uint64_t ev = 0;
+    for (int e = 0; e < EV_COUNT; e++)
+        ev += r->evicted[e];
+    assert_int_equal(r->traced, r->held + r->in_flight + ev);
+}
+
+static int all_finite(const run_result *r, size_t n)
+{
+    for (size_t i = 0; i < n * 3; i++)
+        if (!isfinite(r->last_frame[i]))
+            return 0;
+    for (int i = 0; i < r->nframes; i++)
+        if (!isfinite(r->frames[i].rmse) || !isfinite(r->frames[i].psnr))
+            return 0;
+    return 1;
+}
+
+/* The seed's claim for a still camera: the picture converges. At 256x256
+ * PSNR against the reference rises and passes 30 dB within the span. */
+static void parallel_rc_converges(void **state)
+{
+    (void)state;
+    run_config rc;
+    char *sets[] = {"width=256", "height=256", "vcpus=3", "duration=3.0"};
+    config(&rc, "[display]\nframe_interval = 0.1\n", sets, 4);
+    run_result r;
+    rc_err err;
+    assert_int_equal(run_native(&rc, &still, NULL, &r, &err), 0);
+    assert_true(r.nframes >= 10);
+    double first = r.frames[0].psnr, best = first;
+    for (int i = 0; i < r.nframes; i++)
+        best = fmax(best, r.frames[i].psnr);
+    printf("  PSNR %.2f dB at %.2f s, best %.2f dB, last %.2f dB at %.2f s\n", first,
+           r.frames[0].time, best, r.frames[r.nframes - 1].psnr, r.frames[r.nframes - 1].time);
+    assert_true(best > 30.0);
+    assert_true(r.frames[r.nframes - 1].psnr > first);
+    assert_true(r.events[C_TRACE_RAYS] > 0 && r.events[C_DEPTH_TEST] > 0);
+    check_accounting(&r);
+    assert_true(all_finite(&r, 256 * 256));
+    run_result_free(&r);
+}
+
+/* Brute force on a still camera: the displayed image is the reference,
+ * exactly (same rays through the same code). */
+static void rtrt_equals_reference(void **state)
+{
+    (void)state;
+    run_config rc;
+    char *sets[] = {"method=rtrt", "duration=0.8"};
+    config(&rc, "", sets, 2);
+    run_result r;
+    rc_err err;
+    assert_int_equal(run_native(&rc, &still, NULL, &r, &err), 0);
+    image ref;
+    assert_int_equal(image_alloc(&ref, 64, 64, &err), 0);
+    camera c = camera_at(&still.path, 0, 64, 64);
+    render_image(&still, &c, &ref, 1, NULL);
+    for (int i = 0; i < 64 * 64; i++) {
+        assert_true(r.last_frame[3 * i] == (float)ref.px[i].x);
+        assert_true(r.last_frame[3 * i + 1] == (float)ref.px[i].y);
+        assert_true(r.last_frame[3 * i + 2] == (float)ref.px[i].z);
+    }
+    assert_true(r.nframes > 0);
+    assert_true(r.frames[r.nframes - 1].psnr == 100.0); /* identical: the cap */
+    assert_int_equal(r.events[C_PROJECT_POINTS], 0);
+    image_free(&ref);
+    run_result_free(&r);
+}
+
+static void serial_and_frameless_run(void **state)
+{
+    (void)state;
+    const char *methods[] = {"method=serial_rc", "method=frameless"};
+    for (int m = 0; m < 2; m++) {
+        run_config rc;
+        char *sets[] = {(char *)methods[m], "vcpus=3"};
+        config(&rc, "", sets, 2);
+        run_result r;
+        rc_err err;
+        assert_int_equal(run_native(&rc, &still, NULL, &r, &err), 0);
+        assert_true(r.events[C_TRACE_RAYS] > 0);
+        assert_true(r.events[C_DISPLAY_TILE] > 0);
+        assert_true(r.nframes > 0 && r.frames[r.nframes - 1].psnr > 15);
+        if (m == 0) {
+            assert_true(r.events[C_PROJECT_POINTS] > 0);
+            check_accounting(&r);
+        }
+        assert_true(all_finite(&r, 64 * 64));
+        run_result_free(&r);
+    }
+}
+
+/* Tile layouts at the edges, both schedulers. */
+static void tile_layouts(void **state)
+{
+    (void)state;
+    struct {
+        const char *w, *h, *tile, *vcpus;
+    } cases[] = {
+        {"width=16", "height=16", "tile_size=1", "vcpus=3"},  /* 1x1 tiles */
+        {"width=64", "height=48", "tile_size=64", "vcpus=2"}, /* one tile */
+        {"width=50", "height=37", "tile_size=16", "vcpus=2"}, /* partial tiles */
+        {"width=64", "height=64", "tile_size=32", "vcpus=8"}, /* 8 renderers, 4 tiles */
+    };
+    const char *scheds[] = {"scheduling=static", "scheduling=dynamic"};
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++)
+        for (int s = 0; s < 2; s++) {
+            run_config rc;
+            char *sets[] = {(char *)cases[i].w, (char *)cases[i].h, (char *)cases[i].tile,
+                            (char *)cases[i].vcpus, (char *)scheds[s], "duration=0.6"};
+            config(&rc, "", sets, 6);
+            run_result r;
+            rc_err err;
+            assert_int_equal(run_native(&rc, &still, NULL, &r, &err), 0);
+            assert_true(r.events[C_TRACE_RAYS] > 0);
+            check_accounting(&r);
+            assert_true(all_finite(&r, (size_t)rc.width * rc.height));
+            run_result_free(&r);
+        }
+}
+
+static void bad_run_configs(void **state)
+{
+    (void)state;
+    struct {
+        const char *set, *want;
+    } cases[] = {
+        {"vcpus=0", "vcpus"},
+        {"vcpus=32", "at most 31 renderers"},
+        {"tile_size=0", "tile_size"},
+        {"tile_size=65", "larger than the image"},
+        {"width=0", "width"},
+        {"height=16385", "height"},
+        {"duration=0", "duration"},
+        {"duration=nan", "duration"},
+        {"quantum=0", "quantum"},
+        {"method=raytrace", "serial_rc, parallel_rc, rtrt, frameless"},
+        {"novalue", "KEY=VALUE"},
+        {"colour=blue", "unknown key"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        char text[4096];
+        snprintf(text, sizeof text,
+                 "[run]\nscene = %s\nmethod = parallel_rc\nvcpus = 2\nwidth = 64\nheight = 64\n"
+                 "machine = %s\nduration = 1.0\n",
+                 still_path, machine_path);
+        run_config rc;
+        rc_err err = {""};
+        char *sets[] = {(char *)cases[i].set};
+        assert_int_equal(run_config_load(write_text("bad.ini", text), sets, 1, &rc, &err), -1);
+        if (!strstr(err.msg, cases[i].want))
+            fail_msg("--set %s: message '%s' lacks '%s'", cases[i].set, err.msg, cases[i].want);
+    }
+    /* serial_rc with one vCPU: no tracer */
+    run_config rc;
+    rc_err err = {""};
+    char *sets[] = {"method=serial_rc", "vcpus=1"};
+    char text[4096];
+    snprintf(text, sizeof text,
+             "[run]\nscene = %s\nmethod = parallel_rc\nvcpus = 2\nwidth = 64\nheight = 64\n"
+             "machine = %s\nduration = 1.0\n",
+             still_path, machine_path);
+    assert_int_equal(run_config_load(write_text("bad.ini", text), sets, 2, &rc, &err), -1);
+    assert_non_null(strstr(err.msg, "serial_rc needs at least 2"));
+}
+
+/* A sweep lists values; a run takes the first of each. */
+static void run_takes_first_sweep_value(void **state)
+{
+    (void)state;
+    run_config rc;
+    config(&rc, "[render_cache]\ntrace_fraction = 0.5, 0.25\n", NULL, 0);
+    assert_true(rc.rc.trace_fraction == 0.5);
+    char text[4096];
+    snprintf(text, sizeof text,
+             "[run]\nscene = %s\nmethod = rtrt, parallel_rc\nvcpus = 4, 8, 16\nwidth = 64\n"
+             "height = 64\nmachine = %s\nduration = 1.0\n",
+             still_path, machine_path);
+    rc_err err;
+    assert_int_equal(run_config_load(write_text("sweep.ini", text), NULL, 0, &rc, &err), 0);
+    assert_int_equal(rc.vcpus, 4);
+    assert_int_equal(rc.method, M_RTRT);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(bad_run_configs),
+        cmocka_unit_test(run_takes_first_sweep_value),
+        cmocka_unit_test(rtrt_equals_reference),
+        cmocka_unit_test(parallel_rc_converges),
+        cmocka_unit_test(serial_and_frameless_run),
+        cmocka_unit_test(tile_layouts),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}

@@ -1,0 +1,299 @@
+/* test_rcache.c - the render cache components, driven one visit at a time
+ * on the calling thread (no vCPUs, so the interface calls only count):
+ * exact reprojection for a still camera, points crossing tile borders
+ * without loss, the accounting of every point, and projection of points
+ * that must never become a pixel index. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <stdio.h>
+#include <string.h>
+
+#include "rcache.h"
+
+static scene sc;
+
+static int setup(void **state)
+{
+    (void)state;
+    rc_err err;
+    if (scene_load("configs/scenes/teapot.ini", &sc, &err)) {
+        fprintf(stderr, "%s\n", err.msg);
+        return -1;
+    }
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    scene_free(&sc);
+    return 0;
+}
+
+static rc_params params(void)
+{
+    rc_params p = {0};
+    p.trace_fraction = 0.5;
+    p.depth_threshold = 0.1;
+    p.capacity_factor = 1.25;
+    p.hole_keep = 1;
+    p.display_batch = 256;
+    p.seed = 3;
+    return p;
+}
+
+static void set_camera(rc_shared *sh, const camera *c)
+{
+    camera_state st = {*c, 0};
+    sim_board_write(sh->camera_board, &st);
+}
+
+/* Visits every tile once, in order. */
+static void visit_all(rc_shared *sh, display_buffer *db)
+{
+    for (int i = 0; i < sh->ntiles; i++)
+        rc_visit_tile(sh, &sh->tiles[i], db);
+}
+
+typedef struct {
+    uint64_t traced, held, in_flight, evicted, sent, added;
+} totals;
+
+static totals count(rc_shared *sh)
+{
+    totals t = {0};
+    for (int i = 0; i < sh->ntiles; i++) {
+        rc_tile *tl = &sh->tiles[i];
+        t.traced += tl->traced;
+        t.held += (uint64_t)tl->npoints;
+        t.in_flight += sim_mailbox_pending_bytes(tl->inbox) / sizeof(rc_point);
+        for (int e = 0; e < EV_COUNT; e++)
+            t.evicted += tl->evicted[e];
+        t.sent += tl->sent;
+        t.added += tl->added;
+    }
+    return t;
+}
+
+static void drain_display(rc_shared *sh)
+{
+    sim_msg *m = sim_take_all(sh->display_inbox);
+    while (m) {
+        sim_msg *n = m->next;
+        sim_msg_free(m);
+        m = n;
+    }
+}
+
+/* With a camera that does not move, every held point projects into the
+ * pixel it was traced for: inside its own tile, inside the middle half of
+ * its pixel where the jitter put it. */
+static void still_camera_reprojects_exactly(void **state)
+{
+    (void)state;
+    rc_shared sh;
+    rc_params p = params();
+    assert_int_equal(rc_shared_init(&sh, &sc, 96, 64, 16, &p), 0);
+    camera c = camera_at(&sc.path, 0, 96, 64);
+    set_camera(&sh, &c);
+    display_buffer db;
+    display_buffer_init(&db, sh.display_inbox, p.display_batch);
+    for (int round = 0; round < 6; round++) {
+        visit_all(&sh, &db);
+        drain_display(&sh);
+    }
+    long checked = 0;
+    for (int i = 0; i < sh.ntiles; i++) {
+        rc_tile *t = &sh.tiles[i];
+        assert_int_equal(t->sent, 0); /* nothing ever left its tile */
+        for (int k = 0; k < t->npoints; k++) {
+            double px, py, z;
+            int why;
+            assert_true(rc_project(&c, t->points[k].pos, &px, &py, &z, &why));
+            assert_true(px >= t->x0 && px < t->x0 + t->w && py >= t->y0 && py < t->y0 + t->h);
+            double fx = px - floor(px), fy = py - floor(py);
+            assert_true(fx > 0.25 - 1e-3 && fx < 0.75 + 1e-3);
+            assert_true(fy > 0.25 - 1e-3 && fy < 0.75 + 1e-3);
+            checked++;
+        }
+    }
+    assert_true(checked >= 96 * 64); /* every pixel has its point */
+    totals tt = count(&sh);
+    assert_int_equal(tt.traced, tt.held + tt.in_flight + tt.evicted);
+    display_buffer_free(&db);
+    rc_shared_free(&sh);
+}
+
+/* A camera step moves points across tile borders. Nothing is lost: after
+ * every visit traced = held + in flight + evicted, and once the receiving
+ * tiles have been visited no point is left in flight. */
+static void points_cross_borders_without_loss(void **state)
+{
+    (void)state;
+    rc_shared sh;
+    rc_params p = params();
+    assert_int_equal(rc_shared_init(&sh, &sc, 80, 80, 8, &p), 0);
+    camera c = camera_at(&sc.path, 0, 80, 80);
+    set_camera(&sh, &c);
+    display_buffer db;
+    display_buffer_init(&db, sh.display_inbox, p.display_batch);
+    for (int round = 0; round < 4; round++)
+        visit_all(&sh, &db);
+    totals before = count(&sh);
+    assert_int_equal(before.sent, 0);
+    /* turn the camera a little: the image shifts by a few pixels */
+    camera moved = camera_look(c.pos, v_add(v_add(c.pos, c.fwd), v_mul(c.right, 0.04)),
+                               sc.path.up, 35, c.near, 80, 80);
+    for (int step = 0; step < 3; step++) {
+        set_camera(&sh, &moved);
+        for (int i = 0; i < sh.ntiles; i++) {
+            rc_visit_tile(&sh, &sh.tiles[i], &db);
+            totals t = count(&sh);
+            assert_int_equal(t.traced, t.held + t.in_flight + t.evicted);
+        }
+        moved = camera_look(moved.pos, v_add(v_add(moved.pos, moved.fwd), v_mul(moved.right, 0.04)),
+                            sc.path.up, 35, c.near, 80, 80);
+    }
+    totals after = count(&sh);
+    assert_true(after.sent > 1000);
+    assert_int_equal(after.traced, before.traced); /* no tracing while moving */
+    /* one more round with the camera still: everything in flight lands */
+    for (int round = 0; round < 2; round++)
+        visit_all(&sh, &db);
+    totals end = count(&sh);
+    assert_int_equal(end.in_flight, 0);
+    assert_int_equal(end.sent, end.added);
+    assert_int_equal(end.traced, end.held + end.evicted);
+    drain_display(&sh);
+    display_buffer_free(&db);
+    rc_shared_free(&sh);
+}
+
+/* Points behind the camera, on its eye plane, at 1e30 or with NaN never
+ * become a pixel index; they are dropped with a reason. */
+static void hostile_points_never_index(void **state)
+{
+    (void)state;
+    camera c = camera_look(v3(0, 0, 5), v3(0, 0, 0), v3(0, 1, 0), 60, 1e-4, 64, 64);
+    struct {
+        float pos[3];
+        int ok, why;
+    } cases[] = {
+        {{0, 0, 10}, 0, EV_BEHIND},           /* behind */
+        {{0.5f, 0.3f, 5}, 0, EV_BEHIND},      /* on the eye plane */
+        {{1e30f, 0, 0}, 0, EV_OFFSCREEN},     /* far off to the side */
+        {{0, 0, -1e30f}, 1, -1},              /* far ahead: the image centre */
+        {{1e30f, 1e30f, -1e-30f}, 0, EV_OFFSCREEN},
+        {{NAN, 0, 0}, 0, EV_BEHIND},
+        {{0, INFINITY, 0}, 0, EV_BEHIND},
+        {{0, 0, 0}, 1, -1},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        double px = -1, py = -1, z = -1;
+        int why = -1;
+        int ok = rc_project(&c, cases[i].pos, &px, &py, &z, &why);
+        assert_int_equal(ok, cases[i].ok);
+        if (ok) {
+            assert_true(px >= 0 && px < 64 && py >= 0 && py < 64);
+        } else {
+            assert_int_equal(why, cases[i].why);
+        }
+    }
+    /* the same points inside a tile's cloud, through project_points */
+    rc_shared sh;
+    rc_params p = params();
+    assert_int_equal(rc_shared_init(&sh, &sc, 64, 64, 64, &p), 0);
+    set_camera(&sh, &c);
+    rc_tile *t = &sh.tiles[0];
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        rc_point *pt = &t->points[t->npoints++];
+        memset(pt, 0, sizeof *pt);
+        memcpy(pt->pos, cases[i].pos, sizeof pt->pos);
+    }
+    t->traced = (uint64_t)t->npoints;
+    rc_clear_tile(t);
+    rc_project_points(&sh, t, &c);
+    assert_int_equal(t->npoints, 2);
+    assert_int_equal(t->evicted[EV_BEHIND] + t->evicted[EV_OFFSCREEN], 6);
+    rc_shared_free(&sh);
+}
+
+/* Ageing: a point reaches age 255 after 255 visits and is evicted then. */
+static void points_age_out(void **state)
+{
+    (void)state;
+    rc_shared sh;
+    rc_params p = params();
+    assert_int_equal(rc_shared_init(&sh, &sc, 4, 4, 4, &p), 0);
+    camera c = camera_at(&sc.path, 0, 4, 4);
+    rc_tile *t = &sh.tiles[0];
+    rc_point *pt = &t->points[t->npoints++];
+    memset(pt, 0, sizeof *pt);
+    pt->pos[0] = (float)c.pos.x + (float)c.fwd.x;
+    pt->pos[1] = (float)c.pos.y + (float)c.fwd.y;
+    pt->pos[2] = (float)c.pos.z + (float)c.fwd.z;
+    for (int v = 1; v < POINT_MAX_AGE; v++) {
+        rc_clear_tile(t);
+        rc_project_points(&sh, t, &c);
+        assert_int_equal(t->npoints, 1);
+        assert_int_equal(t->points[0].age, v);
+    }
+    rc_clear_tile(t);
+    rc_project_points(&sh, t, &c);
+    assert_int_equal(t->npoints, 0);
+    assert_int_equal(t->evicted[EV_AGE], 1);
+    rc_shared_free(&sh);
+}
+
+/* A hole with point-holding neighbours gets their 2/1-weighted average;
+ * an isolated hole keeps its old colour (nothing is sent for it). */
+static void hole_filling(void **state)
+{
+    (void)state;
+    rc_shared sh;
+    rc_params p = params();
+    assert_int_equal(rc_shared_init(&sh, &sc, 3, 3, 3, &p), 0);
+    rc_tile *t = &sh.tiles[0];
+    rc_clear_tile(t);
+    /* points at the left-middle (edge of the centre) and top-left corner */
+    float colours[2][3] = {{1, 0, 0}, {0, 0, 1}};
+    int pix[2] = {3, 0};
+    for (int i = 0; i < 2; i++) {
+        rc_point *pt = &t->points[t->npoints];
+        memset(pt, 0, sizeof *pt);
+        memcpy(pt->rgb, colours[i], sizeof pt->rgb);
+        t->pix_point[pix[i]] = t->npoints++;
+    }
+    display_buffer db;
+    display_buffer_init(&db, sh.display_inbox, 1000);
+    rc_display_tile(&sh, t, &db);
+    /* the centre pixel (index 4): red weight 2, blue weight 1 */
+    int found = 0, sent = db.count;
+    for (int i = 0; i < db.count; i++)
+        if (db.px[i].index == 4) {
+            found = 1;
+            assert_true(fabsf(db.px[i].rgb[0] - 2.0f / 3) < 1e-6f);
+            assert_true(fabsf(db.px[i].rgb[2] - 1.0f / 3) < 1e-6f);
+        }
+    assert_true(found);
+    /* the right column (2, 5, 8) touches only column 1, which holds no
+     * point: those three keep their colour; the other six are sent */
+    assert_int_equal(sent, 9 - 3);
+    display_buffer_free(&db);
+    rc_shared_free(&sh);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(still_camera_reprojects_exactly),
+        cmocka_unit_test(points_cross_borders_without_loss),
+        cmocka_unit_test(hostile_points_never_index),
+        cmocka_unit_test(points_age_out),
+        cmocka_unit_test(hole_filling),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
