@@ -13,7 +13,9 @@ BUILD   ?= build
 SAN     ?=
 CFLAGS  ?= -O2 -g
 WARN    := -Wall -Wextra -Wshadow -Wstrict-prototypes -Werror
-CPPFLAGS := -std=c11 -D_DEFAULT_SOURCE -Isrc -Isim -Imodel -MMD -MP
+# -ffp-contract=off: no fused multiply-add, so results are the same bit for
+# bit on hosts whose compilers would otherwise fuse (aarch64, -march=native).
+CPPFLAGS := -std=c11 -ffp-contract=off -D_DEFAULT_SOURCE -Isrc -Isim -Imodel -MMD -MP
 LDLIBS  := -lembree3 -linih -lpng -lpthread -lm
 
 ifeq ($(SAN),asan)
@@ -85,14 +87,19 @@ bench: $(BUILD)/rcsim $(BENCHES)
 	@mkdir -p results
 	@for b in $(BENCHES); do $$b; done | tee results/bench.txt
 
-# The main job: reference images of both scenes at the first camera.
+# The main job: reference images of both scenes, then the quickstart
+# experiment on host threads, with its displayed frames as PNG.
 run: $(BUILD)/rcsim
 	@mkdir -p results
 	$(BUILD)/rcsim render --scene configs/scenes/teapot.ini --width 512 --height 512 \
 	  --out results/teapot.png
 	$(BUILD)/rcsim render --scene configs/scenes/room.ini --width 512 --height 512 \
 	  --out results/room.png
-	@echo "images: results/teapot.png results/room.png"
+	rm -rf results/frames
+	$(BUILD)/rcsim run configs/experiments/quickstart.ini --native --frames-dir results/frames \
+	  | tee results/quickstart.txt
+	@echo "images: results/teapot.png results/room.png; frames: results/frames/;" \
+	  "table: results/quickstart.txt"
 
 clean:
 	rm -rf build results/bench.txt

@@ -21,25 +21,30 @@ const char *const op_names[OP_COUNT + 1] = {
 const char *const evict_names[EV_COUNT + 1] = {"age", "behind", "offscreen", "occluded",
                                                "replaced", "capacity", NULL};
 
+rc_projector rc_projector_of(const camera *c)
+{
+    rc_projector pj;
+    double aspect = (double)c->width / (double)c->height;
+    double sa = 0.5 * c->width / (c->tan_half * aspect), sb = -0.5 * c->height / c->tan_half;
+    vec3 a = v_mul(c->right, sa), b = v_mul(c->up, sb);
+    pj.f[0] = c->fwd.x, pj.f[1] = c->fwd.y, pj.f[2] = c->fwd.z;
+    pj.a[0] = a.x, pj.a[1] = a.y, pj.a[2] = a.z;
+    pj.b[0] = b.x, pj.b[1] = b.y, pj.b[2] = b.z;
+    pj.f0 = -v_dot(c->fwd, c->pos);
+    pj.a0 = -v_dot(a, c->pos);
+    pj.b0 = -v_dot(b, c->pos);
+    pj.cx = 0.5 * c->width;
+    pj.cy = 0.5 * c->height;
+    pj.near = c->near;
+    pj.wmax = c->width;
+    pj.hmax = c->height;
+    return pj;
+}
+
 int rc_project(const camera *c, const float pos[3], double *px, double *py, double *z, int *why)
 {
-    vec3 v = v3(pos[0] - c->pos.x, pos[1] - c->pos.y, pos[2] - c->pos.z);
-    double zc = v_dot(v, c->fwd);
-    /* !(a > b) also catches NaN: such a point is dropped, never indexed */
-    if (!(zc > c->near) || !isfinite(zc)) {
-        *why = EV_BEHIND;
-        return 0;
-    }
-    double aspect = (double)c->width / (double)c->height;
-    double sx = v_dot(v, c->right) / (zc * c->tan_half * aspect);
-    double sy = v_dot(v, c->up) / (zc * c->tan_half);
-    double fx = (sx + 1.0) * 0.5 * c->width, fy = (1.0 - sy) * 0.5 * c->height;
-    if (!(fx >= 0.0 && fx < c->width && fy >= 0.0 && fy < c->height)) {
-        *why = EV_OFFSCREEN;
-        return 0;
-    }
-    *px = fx, *py = fy, *z = zc;
-    return 1;
+    rc_projector pj = rc_projector_of(c);
+    return rc_project_with(&pj, pos, px, py, z, why);
 }
 
 void rc_charge_trace(const trace_counts *tc)
@@ -199,9 +204,15 @@ void rc_add_points(rc_shared *sh, rc_tile *t)
 
 static out_buffer *out_for(rc_tile *t, int dest)
 {
+    /* Points leaving together mostly go the same way: try the last first. */
+    if (t->last_out < t->nout && t->out[t->last_out].dest == dest)
+        return &t->out[t->last_out];
     for (int i = 0; i < t->nout; i++)
-        if (t->out[i].dest == dest)
+        if (t->out[i].dest == dest) {
+            t->last_out = i;
             return &t->out[i];
+        }
+    t->last_out = t->nout;
     if (t->nout == t->capout) {
         int cap = t->capout ? t->capout * 2 : 8;
         out_buffer *o = realloc(t->out, (size_t)cap * sizeof *o);
@@ -248,39 +259,47 @@ void rc_project_points(rc_shared *sh, rc_tile *t, const camera *c)
 {
     sim_region_begin(C_PROJECT_POINTS);
     int n = t->npoints, processed = n;
-    uint64_t ztests = 0;
+    uint64_t ztests = 0, evicted[EV_COUNT] = {0};
+    /* Locals, not t->...: the age byte written below may alias anything,
+     * and reloading every field after it costs a third of the loop. */
+    const rc_projector pj = rc_projector_of(c);
+    rc_point *pts = t->points;
+    float *depth = t->depth;
+    int32_t *pix = t->pix_point;
+    const int x0 = t->x0, y0 = t->y0;
+    const unsigned w = (unsigned)t->w, h = (unsigned)t->h;
     int i = 0;
     while (i < n) {
-        rc_point *pt = &t->points[i];
+        rc_point *pt = &pts[i];
         double px, py, z;
-        int why = -1, keep = 0;
-        if (++pt->age >= POINT_MAX_AGE)
+        int why = -1;
+        if (++pt->age >= POINT_MAX_AGE) {
             why = EV_AGE;
-        else if (rc_project(c, pt->pos, &px, &py, &z, &why)) {
+        } else if (rc_project_with(&pj, pt->pos, &px, &py, &z, &why)) {
             int x = (int)px, y = (int)py;
-            int inside = x >= t->x0 && x < t->x0 + t->w && y >= t->y0 && y < t->y0 + t->h;
-            if (!inside) {
-                out_push(out_for(t, rc_tile_of(sh, x, y)), pt);
-            } else {
-                int p = (y - t->y0) * t->w + (x - t->x0);
+            unsigned lx = (unsigned)(x - x0), ly = (unsigned)(y - y0);
+            if (lx < w && ly < h) {
+                /* Branch-free z-buffer: which point wins is unpredictable
+                 * while the camera moves, and gcc turns a ?: into a jump. */
+                int p = (int)(ly * w + lx);
+                float zf = (float)z, old = depth[p];
+                int32_t cur = pix[p], nearer = -(int32_t)(zf < old);
+                depth[p] = zf < old ? zf : old; /* minss, not a call to fminf */
+                pix[p] = cur ^ ((cur ^ i) & nearer);
                 ztests++;
-                if (z < t->depth[p]) {
-                    t->depth[p] = (float)z;
-                    t->pix_point[p] = i;
-                }
-                keep = 1;
+                i++;
+                continue;
             }
-        }
-        if (keep) {
-            i++;
-            continue;
+            out_push(out_for(t, rc_tile_of(sh, x, y)), pt);
         }
         if (why >= 0)
-            t->evicted[why]++;
+            evicted[why]++;
         /* Remove by moving the last, not yet processed, point here. */
-        t->points[i] = t->points[--n];
+        pts[i] = pts[--n];
     }
     t->npoints = n;
+    for (int e = 0; e < EV_COUNT; e++)
+        t->evicted[e] += evicted[e];
     flush_out(sh, t);
     sim_compute(OP_POINT_TRANSFORM, (uint64_t)processed);
     sim_compute(OP_ZTEST, ztests);

@@ -110,7 +110,7 @@ typedef struct {
     /* neighbours' points arrive here */
     sim_mailbox *inbox;
     out_buffer *out;
-    int nout, capout;
+    int nout, capout, last_out;
     camera last_cam; /* the camera of the last visit */
     int visited;
     uint64_t visits;
@@ -172,8 +172,42 @@ void rc_visit_tile(rc_shared *sh, rc_tile *t, display_buffer *db);
 void rc_make_point(const rc_shared *sh, const camera *c, const trace_sample *smp, vec3 dir,
                    rc_point *pt);
 
+/* A camera as the affine maps projection needs: depth w = f.p + f0 and
+ * image position (u / w + cx, v / w + cy) with u = a.p + a0, v = b.p + b0.
+ * One division per point; the same maps as camera_dir, inverted. */
+typedef struct {
+    double f[3], f0, a[3], a0, b[3], b0;
+    double cx, cy, near;
+    double wmax, hmax; /* the image size, as doubles for the range test */
+} rc_projector;
+
+rc_projector rc_projector_of(const camera *c);
+
 /* Where a point projects: returns 1 and sets (*px, *py, *z) if in front
- * of the camera and on screen; 0 (with *why an EV_ reason) otherwise. */
+ * of the camera and on screen; 0 (with *why an EV_ reason) otherwise.
+ * The checks are written so that NaN or huge values fail them: no
+ * float-to-int conversion can see a value out of range. */
+static inline int rc_project_with(const rc_projector *pj, const float pos[3], double *px,
+                                  double *py, double *z, int *why)
+{
+    double x = pos[0], y = pos[1], zz = pos[2];
+    double w = pj->f[0] * x + pj->f[1] * y + pj->f[2] * zz + pj->f0;
+    /* NaN fails here; an infinite w makes fx NaN, which fails below */
+    if (!(w > pj->near)) {
+        *why = EV_BEHIND;
+        return 0;
+    }
+    double inv = 1.0 / w;
+    double fx = (pj->a[0] * x + pj->a[1] * y + pj->a[2] * zz + pj->a0) * inv + pj->cx;
+    double fy = (pj->b[0] * x + pj->b[1] * y + pj->b[2] * zz + pj->b0) * inv + pj->cy;
+    if (!(fx >= 0.0 && fx < pj->wmax && fy >= 0.0 && fy < pj->hmax)) {
+        *why = EV_OFFSCREEN;
+        return 0;
+    }
+    *px = fx, *py = fy, *z = w;
+    return 1;
+}
+
 int rc_project(const camera *c, const float pos[3], double *px, double *py, double *z,
                int *why);
 

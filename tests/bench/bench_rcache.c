@@ -1,0 +1,146 @@
+/* bench_rcache.c - render cache throughput, native.
+ *
+ * reprojection: project_points alone on one host thread, the teapot at
+ *   1024x1024 with every pixel holding a point, the camera turning a
+ *   little between passes (so points cross tile borders as in motion);
+ *   the median of 12 passes.
+ *   Target: at least 100 M points/s per host core.
+ * frame time: for each method, the host seconds to deliver one full
+ *   1024x1024 image to the display (pixels sent / pixels per second),
+ *   native, 2 renderers on the 2 host cores, first 2 s of the camera path
+ *   (the camera is still for its first second, then starts moving). */
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "rcache.h"
+#include "run.h"
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+static void set_camera(rc_shared *sh, const camera *c)
+{
+    camera_state st = {*c, 0};
+    sim_board_write(sh->camera_board, &st);
+}
+
+static void drain(sim_mailbox *mb)
+{
+    sim_msg *m = sim_take_all(mb);
+    while (m) {
+        sim_msg *n = m->next;
+        sim_msg_free(m);
+        m = n;
+    }
+}
+
+static void bench_reprojection(const scene *s)
+{
+    const int side = 1024;
+    rc_params p = {0};
+    p.trace_fraction = 1.0;
+    p.depth_threshold = 0.1;
+    p.capacity_factor = 1.25;
+    p.hole_keep = 1;
+    p.display_batch = 4096;
+    p.seed = 1;
+    rc_shared sh;
+    if (rc_shared_init(&sh, s, side, side, 32, &p))
+        return;
+    camera c = camera_at(&s->path, 0, side, side);
+    set_camera(&sh, &c);
+    display_buffer db;
+    display_buffer_init(&db, sh.display_inbox, p.display_batch);
+    for (int i = 0; i < sh.ntiles; i++) /* one still visit traces every pixel */
+        rc_visit_tile(&sh, &sh.tiles[i], &db);
+    drain(sh.display_inbox);
+    /* The median of the passes: a VM's noise hits single passes. */
+    double rate[12];
+    uint64_t points = 0;
+    double total_time = 0;
+    for (int pass = 0; pass < 12; pass++) {
+        uint64_t pass_points = 0;
+        double spent = 0;
+        camera m = camera_look(c.pos, v_add(v_add(c.pos, c.fwd), v_mul(c.right, 0.002 * pass)),
+                               s->path.up, 35, c.near, side, side);
+        for (int i = 0; i < sh.ntiles; i++) {
+            rc_tile *t = &sh.tiles[i];
+            rc_clear_tile(t);
+            rc_add_points(&sh, t);
+            pass_points += (uint64_t)t->npoints;
+            double t0 = now();
+            rc_project_points(&sh, t, &m);
+            spent += now() - t0;
+        }
+        rate[pass] = pass_points / spent;
+        total_time += spent;
+        points += pass_points;
+    }
+    for (int i = 1; i < 12; i++) /* insertion sort */
+        for (int j = i; j > 0 && rate[j] < rate[j - 1]; j--) {
+            double tmp = rate[j];
+            rate[j] = rate[j - 1];
+            rate[j - 1] = tmp;
+        }
+    printf("bench: reprojection_points_per_s %.1f Mpoints/s\n", 0.5 * (rate[5] + rate[6]) * 1e-6);
+    printf("bench: reprojection_points_per_s_mean %.1f Mpoints/s\n", points / total_time * 1e-6);
+    printf("bench: reprojection_points_per_pass %.0f points\n", (double)points / 12);
+    display_buffer_free(&db);
+    rc_shared_free(&sh);
+}
+
+static void bench_frame_times(const scene *s, const char *scene_path)
+{
+    char machine[PATH_MAX], text[3 * PATH_MAX];
+    if (!realpath("configs/machines/origin3800-32.ini", machine))
+        return;
+    snprintf(text, sizeof text,
+             "[run]\nscene = %s\nmethod = parallel_rc\nvcpus = 2\nwidth = 1024\n"
+             "height = 1024\nmachine = %s\nduration = 2.0\n[display]\nframe_interval = 1000\n",
+             scene_path, machine);
+    const char *cfg = "/tmp/rcsim-bench-frame.ini";
+    FILE *f = fopen(cfg, "w");
+    if (!f)
+        return;
+    fputs(text, f);
+    fclose(f);
+    for (int m = 0; m < M_COUNT; m++) {
+        char set[64];
+        snprintf(set, sizeof set, "method=%s", method_names[m]);
+        char *sets[] = {set};
+        run_config rc;
+        run_result r;
+        rc_err err;
+        if (run_config_load(cfg, sets, 1, &rc, &err) || run_native(&rc, s, NULL, &r, &err)) {
+            fprintf(stderr, "bench: %s\n", err.msg);
+            continue;
+        }
+        double px_per_s = (double)r.events[C_DISPLAY_TILE] / r.elapsed;
+        printf("bench: frame_time_1024_%s %.4f s\n", method_names[m],
+               px_per_s > 0 ? 1024.0 * 1024.0 / px_per_s : 0.0);
+        run_result_free(&r);
+    }
+    remove(cfg);
+}
+
+int main(void)
+{
+    char path[PATH_MAX];
+    scene s;
+    rc_err err;
+    if (!realpath("configs/scenes/teapot.ini", path) || scene_load(path, &s, &err)) {
+        fprintf(stderr, "bench: cannot load the teapot\n");
+        return 1;
+    }
+    bench_reprojection(&s);
+    bench_frame_times(&s, path);
+    scene_free(&s);
+    return 0;
+}
