@@ -209,11 +209,18 @@ static void serial_front_end(method_run *mr)
     rc_shared *sh = &mr->sh;
     rc_tile *t = mr->front;
     int tracers = mr->renderers - 1;
-    int *chosen = malloc((size_t)mr->serial_batch * sizeof *chosen);
-    size_t req_bytes = sizeof(request_head) + (size_t)mr->serial_batch * 2 * sizeof(float);
+    /* Each tracer's request size adapts: doubled when it ran dry since the
+     * last look, halved when work was still queued, so that the tracers
+     * stay busy whatever a front-end iteration costs. */
+    int max_batch = t->w * t->h / 4 > mr->serial_batch ? t->w * t->h / 4 : mr->serial_batch;
+    int *batch = malloc((size_t)tracers * sizeof *batch);
+    int *chosen = malloc((size_t)max_batch * sizeof *chosen);
+    size_t req_bytes = sizeof(request_head) + (size_t)max_batch * 2 * sizeof(float);
     unsigned char *req = malloc(req_bytes);
-    if (!chosen || !req)
+    if (!batch || !chosen || !req)
         abort();
+    for (int k = 0; k < tracers; k++)
+        batch[k] = mr->serial_batch;
     display_buffer db;
     display_buffer_init(&db, sh->display_inbox, sh->p.display_batch);
     while (sim_running()) {
@@ -226,14 +233,16 @@ static void serial_front_end(method_run *mr)
         rc_depth_test(sh, t);
         rc_display_tile(sh, t, &db);
         display_buffer_flush(&db);
-        /* A tracer with an empty request queue gets a new request: one
-         * queued and one being traced keep it busy. Chosen pixels lose
-         * their priority, so the next tracer is asked for others. */
+        /* Chosen pixels lose their priority, so the next tracer is asked
+         * for others. */
         rng jr = {sh->p.seed ^ (t->visits << 16)};
         for (int k = 0; k < tracers; k++) {
-            if (sim_mailbox_pending_bytes(mr->requests[k]) > 0)
+            if (sim_mailbox_pending_bytes(mr->requests[k]) > 0) {
+                batch[k] = batch[k] / 2 > mr->serial_batch ? batch[k] / 2 : mr->serial_batch;
                 continue;
-            int n = rc_choose_pixels(t, mr->serial_batch, chosen);
+            }
+            batch[k] = batch[k] * 2 < max_batch ? batch[k] * 2 : max_batch;
+            int n = rc_choose_pixels(t, batch[k], chosen);
             request_head *h = (request_head *)req;
             float *xy = (float *)(req + sizeof *h);
             for (int i = 0; i < n; i++) {
@@ -250,6 +259,7 @@ static void serial_front_end(method_run *mr)
     }
     display_buffer_flush(&db);
     display_buffer_free(&db);
+    free(batch);
     free(chosen);
     free(req);
 }
@@ -259,7 +269,10 @@ static void serial_tracer(method_run *mr, int r)
 {
     rc_shared *sh = &mr->sh;
     sim_mailbox *in = mr->requests[r - 1];
-    rc_point *out = malloc((size_t)mr->serial_batch * sizeof *out);
+    int max_batch = mr->front->w * mr->front->h / 4 > mr->serial_batch
+                        ? mr->front->w * mr->front->h / 4
+                        : mr->serial_batch;
+    rc_point *out = malloc((size_t)max_batch * sizeof *out);
     if (!out)
         abort();
     while (sim_running()) {
