@@ -26,12 +26,23 @@
 typedef struct sim_machine sim_machine;
 typedef void (*sim_vcpu_fn)(int vcpu, void *arg);
 
+enum { SIM_EXACT, SIM_QUANTUM };
+
 typedef struct {
     int vcpus;           /* vCPUs in the run, including any display vCPU */
-    int host_threads;    /* host threads that may run at once (native: ignored) */
-    double duration;     /* seconds of the run's clock; sim_now() runs to it */
+    int host_threads;    /* host threads that may run vCPUs at once (0: host cores) */
+    double duration;     /* seconds of the run's clock; sim_running() until then */
     const char *const *region_names; /* NULL-terminated, at most SIM_MAX_REGIONS */
     const char *const *op_names;     /* NULL-terminated, at most SIM_MAX_OPS */
+    /* simulated runs only: */
+    double clock_hz;                 /* target CPU cycles per second */
+    uint64_t op_cycles[SIM_MAX_OPS]; /* cost of each op, by op_names index */
+    uint64_t line_bytes;             /* flat memory placeholder: cycles per line touched */
+    uint64_t line_cycles;
+    uint64_t message_cycles;         /* posting one message */
+    uint64_t lock_cycles;            /* acquiring a lock */
+    int sync;                        /* SIM_EXACT or SIM_QUANTUM */
+    uint64_t quantum;                /* window in cycles (SIM_QUANTUM) */
 } sim_config;
 
 /* Per-vCPU and per-region totals of a finished run. */
@@ -47,15 +58,22 @@ typedef struct {
 
 typedef struct {
     int vcpus;
-    double elapsed;     /* seconds of the run's clock */
+    double elapsed;     /* seconds of the run's clock: the last vCPU's end */
     double host_seconds;
     int measured;       /* 1: seconds are host wall-clock (native) */
+    uint64_t end_cycles; /* simulated: the last vCPU's clock */
     sim_vcpu_stats *per_vcpu;
+    char error[256];    /* why sim_run failed */
 } sim_result;
 
+/* native: host threads and the wall clock; the calls only count. */
 sim_machine *sim_native_new(const sim_config *cfg);
-/* Runs fn(vcpu, arg) for every vCPU to completion. Returns 0, or -1 if a
- * host thread could not be started. */
+/* simulated: every vCPU has a virtual clock in cycles, charged by the cost
+ * table; interactions happen in virtual-time order (see sim/order.c). */
+sim_machine *sim_simulated_new(const sim_config *cfg);
+/* Runs fn(vcpu, arg) for every vCPU to completion. Returns 0, or -1 (the
+ * reason in the result's error): a host thread could not be started, or
+ * vCPUs were blocked forever on locks. */
 int sim_run(sim_machine *m, sim_vcpu_fn fn, void *arg);
 const sim_result *sim_result_of(const sim_machine *m);
 void sim_free(sim_machine *m);
@@ -83,11 +101,15 @@ void sim_release(void *p);
 /* ---- interactions ---- */
 
 /* A mailbox: many senders, one receiver; messages are delivered whole and
- * in order. Data is copied in, so the sender may reuse its buffer. */
+ * in (time, sender, sequence) order. Data is copied in, so the sender may
+ * reuse its buffer. Posting never waits; taking waits (simulated) until no
+ * vCPU can still post a message the taker should see. */
 typedef struct sim_mailbox sim_mailbox;
 typedef struct sim_msg {
     struct sim_msg *next;
     int from;
+    uint64_t stamp; /* the sender's clock when it posted (simulated) */
+    uint64_t seq;   /* the sender's interaction count */
     size_t bytes;
     unsigned char data[];
 } sim_msg;
@@ -110,6 +132,10 @@ void sim_board_write(sim_board *b, const void *data);
 /* Copies the value out; returns its version (0 before the first write). */
 uint64_t sim_board_read(sim_board *b, void *data);
 
+/* Locks are granted in virtual-time order of the requests, in both sync
+ * modes. A vCPU holding a lock may compute and post, but must not make a
+ * blocking interaction (take, board read, another lock) before releasing
+ * it: that is reported as an error. */
 typedef struct sim_lock sim_lock;
 sim_lock *sim_lock_new(void);
 void sim_lock_free(sim_lock *l);

@@ -47,18 +47,13 @@ int cmd_run(int argc, char **argv)
         fprintf(stderr, "rcsim run: %s\n", err.msg);
         goto out;
     }
-    if (!native) {
-        fprintf(stderr, "rcsim run: simulated runs are not built yet (the discrete-event "
-                        "engine); add --native to run on host threads\n");
-        goto out;
-    }
     scene s;
     if (scene_load(rc.scene_path, &s, &err)) {
         fprintf(stderr, "rcsim run: %s\n", err.msg);
         goto out;
     }
     run_result r;
-    if (run_native(&rc, &s, frames_dir, &r, &err)) {
+    if (run_execute(&rc, &s, native, frames_dir, &r, &err)) {
         fprintf(stderr, "rcsim run: %s\n", err.msg);
         status = 1;
     } else {

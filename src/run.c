@@ -65,6 +65,30 @@ static void first_values(cfg_file *cf)
     }
 }
 
+/* The cost table: cycles for every operation the render cache reports. */
+static int load_costs(cfg_file *mf, run_config *rc, rc_err *err)
+{
+    for (int i = 0; i < OP_COUNT; i++) {
+        long c;
+        if (cfg_long(mf, "costs", op_names[i], 1, 0, 0, 1000000000L, &c, err))
+            return -1;
+        rc->machine.op_cycles[i] = (uint64_t)c;
+    }
+    long lb, lc, mc, kc;
+    if (cfg_long(mf, "memory", "line_bytes", 1, 0, 1, 1 << 20, &lb, err) ||
+        cfg_long(mf, "memory", "line_cycles", 1, 0, 0, 1000000, &lc, err) ||
+        cfg_long(mf, "memory", "message_cycles", 1, 0, 0, 100000000L, &mc, err) ||
+        cfg_long(mf, "memory", "lock_cycles", 1, 0, 0, 100000000L, &kc, err))
+        return -1;
+    if (lb & (lb - 1))
+        return cfg_bad(mf, cfg_peek(mf, "memory", "line_bytes"), err, "not a power of two");
+    rc->machine.line_bytes = (uint64_t)lb;
+    rc->machine.line_cycles = (uint64_t)lc;
+    rc->machine.message_cycles = (uint64_t)mc;
+    rc->machine.lock_cycles = (uint64_t)kc;
+    return 0;
+}
+
 static int load_machine(run_config *rc, rc_err *err)
 {
     cfg_file mf;
@@ -77,10 +101,11 @@ static int load_machine(run_config *rc, rc_err *err)
               cfg_long(&mf, "machine", "cpus", 1, 0, 2, SIM_MAX_VCPUS, &cpus, err) ||
               cfg_long(&mf, "machine", "nodes", 1, 0, 1, SIM_MAX_VCPUS, &nodes, err) ||
               cfg_double_open(&mf, "machine", "clock_mhz", 1, 0, 0, 1e6, &mhz, err) ||
-              cfg_check_unused(&mf, err);
+              load_costs(&mf, rc, err) || cfg_check_unused(&mf, err);
     if (!bad) {
         snprintf(rc->machine_name, sizeof rc->machine_name, "%s", name);
         rc->machine_cpus = (int)cpus;
+        rc->machine.clock_hz = mhz * 1e6;
     }
     cfg_free(&mf);
     return bad ? -1 : 0;
@@ -287,8 +312,8 @@ static void summarise(const sim_result *sr, const method_run *mr, run_result *ou
     out->load_imbalance = busy_sum > 0 ? busy_max / (busy_sum / mr->renderers) : 1;
 }
 
-int run_native(const run_config *rc, const scene *s, const char *frames_dir, run_result *out,
-               rc_err *err)
+int run_execute(const run_config *rc, const scene *s, int native, const char *frames_dir,
+                run_result *out, rc_err *err)
 {
     memset(out, 0, sizeof *out);
     if (frames_dir && mkdir(frames_dir, 0755) != 0) {
@@ -316,13 +341,21 @@ int run_native(const run_config *rc, const scene *s, const char *frames_dir, run
     /* The camera the renderers see before the display's first frame. */
     camera_state st = {camera_at(&s->path, 0, rc->width, rc->height), 0};
     sim_board_write(mr.sh.camera_board, &st);
-    sim_config sc = {rc->vcpus + 1, rc->host_threads, rc->duration, component_names, op_names};
-    sim_machine *m = sim_native_new(&sc);
-    int rc_run = m ? sim_run(m, method_vcpu, &mr) : -1;
+    sim_config sc = rc->machine;
+    sc.vcpus = rc->vcpus + 1;
+    sc.host_threads = rc->host_threads;
+    sc.duration = rc->duration;
+    sc.region_names = component_names;
+    sc.op_names = op_names;
+    sc.sync = rc->sync == 0 ? SIM_EXACT : SIM_QUANTUM;
+    sc.quantum = (uint64_t)rc->quantum;
+    sim_machine *m = native ? sim_native_new(&sc) : sim_simulated_new(&sc);
     int bad = 0;
-    if (rc_run) {
-        bad = rc_fail(err, "could not start %d host threads", rc->vcpus + 1);
-    } else {
+    if (!m)
+        bad = rc_fail(err, "cannot set up the machine");
+    else if (sim_run(m, method_vcpu, &mr))
+        bad = rc_fail(err, "run failed: %s", sim_result_of(m)->error);
+    else {
         summarise(sim_result_of(m), &mr, out);
         account_points(&mr, out);
         size_t n = (size_t)rc->width * rc->height * 3;
@@ -354,6 +387,10 @@ void run_print(const run_config *rc, const run_result *r, FILE *f)
             rc->vcpus, scheduling_names[rc->scheduling]);
     if (r->measured)
         fprintf(f, "timing: native, measured host wall-clock (not deterministic)\n");
+    else
+        fprintf(f, "timing: simulated on %s, %s sync, virtual seconds (deterministic); host "
+                   "%.3f s\n",
+                rc->machine_name, sync_names[rc->sync], r->host_seconds);
     fprintf(f, "%-16s %14s %12s %18s\n", "component", "events", "seconds", "events/s/proc");
     for (int c = 0; c < C_COUNT; c++)
         fprintf(f, "%-16s %14llu %12.4f %18.1f\n", component_names[c],

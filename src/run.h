@@ -7,6 +7,7 @@
 
 #include "methods.h"
 #include "scene.h"
+#include "sim.h"
 
 typedef struct {
     char config_path[512];
@@ -14,6 +15,7 @@ typedef struct {
     char machine_path[512];
     char machine_name[64];
     int machine_cpus;
+    sim_config machine; /* the machine's clock and cost table */
     int method, vcpus, width, height, tile_size, scheduling, placement, migration, sync;
     long quantum;
     long seed;
@@ -52,9 +54,10 @@ typedef struct {
     float *last_frame; /* the displayed image at the end, width*height*3 */
 } run_result;
 
-/* Runs natively (host threads, wall clock). frames_dir may be NULL. */
-int run_native(const run_config *rc, const scene *s, const char *frames_dir, run_result *out,
-               rc_err *err);
+/* Runs natively (host threads, wall clock) or simulated (virtual clocks
+ * and the machine's cost table). frames_dir may be NULL. */
+int run_execute(const run_config *rc, const scene *s, int native, const char *frames_dir,
+                run_result *out, rc_err *err);
 void run_result_free(run_result *r);
 void run_print(const run_config *rc, const run_result *r, FILE *f);
 

@@ -87,7 +87,7 @@ static void parallel_rc_converges(void **state)
     config(&rc, "[display]\nframe_interval = 0.1\n", sets, 4);
     run_result r;
     rc_err err;
-    assert_int_equal(run_native(&rc, &still, NULL, &r, &err), 0);
+    assert_int_equal(run_execute(&rc, &still, 1, NULL, &r, &err), 0);
     assert_true(r.nframes >= 10);
     double first = r.frames[0].psnr, best = first;
     for (int i = 0; i < r.nframes; i++)
@@ -112,7 +112,7 @@ static void rtrt_equals_reference(void **state)
     config(&rc, "", sets, 2);
     run_result r;
     rc_err err;
-    assert_int_equal(run_native(&rc, &still, NULL, &r, &err), 0);
+    assert_int_equal(run_execute(&rc, &still, 1, NULL, &r, &err), 0);
     image ref;
     assert_int_equal(image_alloc(&ref, 64, 64, &err), 0);
     camera c = camera_at(&still.path, 0, 64, 64);
@@ -139,7 +139,7 @@ static void serial_and_frameless_run(void **state)
         config(&rc, "", sets, 2);
         run_result r;
         rc_err err;
-        assert_int_equal(run_native(&rc, &still, NULL, &r, &err), 0);
+        assert_int_equal(run_execute(&rc, &still, 1, NULL, &r, &err), 0);
         assert_true(r.events[C_TRACE_RAYS] > 0);
         assert_true(r.events[C_DISPLAY_TILE] > 0);
         assert_true(r.nframes > 0 && r.frames[r.nframes - 1].psnr > 15);
@@ -173,7 +173,7 @@ static void tile_layouts(void **state)
             config(&rc, "", sets, 6);
             run_result r;
             rc_err err;
-            assert_int_equal(run_native(&rc, &still, NULL, &r, &err), 0);
+            assert_int_equal(run_execute(&rc, &still, 1, NULL, &r, &err), 0);
             assert_true(r.events[C_TRACE_RAYS] > 0);
             check_accounting(&r);
             assert_true(all_finite(&r, (size_t)rc.width * rc.height));

@@ -118,7 +118,7 @@ static void bench_frame_times(const scene *s, const char *scene_path)
         run_config rc;
         run_result r;
         rc_err err;
-        if (run_config_load(cfg, sets, 1, &rc, &err) || run_native(&rc, s, NULL, &r, &err)) {
+        if (run_config_load(cfg, sets, 1, &rc, &err) || run_execute(&rc, s, 1, NULL, &r, &err)) {
             fprintf(stderr, "bench: %s\n", err.msg);
             continue;
         }

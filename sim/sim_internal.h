@@ -1,0 +1,91 @@
+/* sim_internal.h - what the engine's files share: the machine, its vCPUs,
+ * and the ordering primitives that interactions use. Not for src/. */
+#ifndef RC_SIM_INTERNAL_H
+#define RC_SIM_INTERNAL_H
+
+#include <pthread.h>
+#include <setjmp.h>
+#include <stdatomic.h>
+#include <time.h>
+
+#include "sim.h"
+
+enum {
+    V_READY,      /* may run as soon as it has a host thread token */
+    V_RUNNING,    /* holds a token */
+    V_WAIT_ORDER, /* at a blocking interaction, waiting for the others */
+    V_WAIT_LOCK,  /* waiting for a lock's holder to release it */
+    V_DONE
+};
+
+typedef struct vcpu {
+    struct sim_machine *m;
+    int id;
+    _Atomic uint64_t clock; /* cycles; UINT64_MAX once done */
+    int state;              /* under m->lock */
+    uint64_t wait_t;        /* the time of the pending blocking interaction */
+    int wait_exact;         /* that wait is in exact order (a lock request) */
+    pthread_cond_t cv;
+    uint64_t seq;           /* interactions made so far */
+    int locks_held;
+    int waiting_for;        /* V_WAIT_LOCK: the holder's id */
+    sim_vcpu_stats *st;
+    int region;
+    uint64_t region_c0;     /* simulated: clock at region begin */
+    double region_s0;       /* native: wall time at region begin */
+    uint64_t idle_cycles;
+    double idle_seconds;
+    jmp_buf abort_to;       /* where a vCPU goes when the run is aborted */
+} vcpu;
+
+struct sim_machine {
+    sim_config cfg;
+    int simulated;
+    uint64_t duration_cycles;
+    vcpu *v;
+    int n;
+    pthread_mutex_t lock; /* scheduling state of all vCPUs */
+    int tokens_free;
+    _Atomic uint64_t wake_threshold; /* a running clock at or past this pokes the scheduler */
+    int failed;
+    struct timespec t0;
+    sim_vcpu_fn fn;
+    void *arg;
+    sim_result result;
+};
+
+/* The calling vCPU, or NULL on a thread that is not one (set-up code). */
+vcpu *sim_self(void);
+
+/* Wall seconds since the run started. */
+double sim_wall(const sim_machine *m);
+
+/* Simulated: blocks the calling vCPU until no other vCPU can still make an
+ * interaction that this one, at its current clock, must see (exact: all
+ * others are later in (time, id) order; quantum: all others have reached
+ * the start of this one's window). A no-op natively. */
+void order_wait(vcpu *v);
+/* As order_wait, but in exact (time, id) order whatever the sync mode:
+ * locks need it to stay mutually exclusive and deterministic. */
+void order_wait_exact(vcpu *v);
+
+/* Whether an interaction stamped (t, from) is visible to a reader at
+ * (rt, reader) under the machine's sync mode. */
+int order_visible(const sim_machine *m, uint64_t t, int from, uint64_t rt, int reader);
+
+/* The smallest clock of any vCPU not done (UINT64_MAX if none). */
+uint64_t order_min_clock(const sim_machine *m);
+
+/* Scheduling, under m->lock: hands free tokens to the vCPUs that may run. */
+void order_schedule(sim_machine *m);
+/* The calling vCPU gives up its token and sleeps until it is RUNNING
+ * again; m->lock is held on entry and on return. */
+void order_park(vcpu *v);
+/* Fails the run (deadlock, misuse): every vCPU leaves its program. */
+void order_fail(sim_machine *m, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* Adds cycles to the calling vCPU's clock (and pokes the scheduler when a
+ * waiting vCPU may now be able to go on). */
+void clock_advance(vcpu *v, uint64_t cycles);
+
+#endif
