@@ -325,8 +325,10 @@ void rc_depth_test(rc_shared *sh, rc_tile *t)
             for (int dy = -1; dy <= 1; dy++)
                 for (int dx = -1; dx <= 1; dx++) {
                     int xx = x + dx, yy = y + dy;
-                    if (xx >= 0 && xx < w && yy >= 0 && yy < h)
-                        nearest = fminf(nearest, t->depth[yy * w + xx]);
+                    if (xx >= 0 && xx < w && yy >= 0 && yy < h) {
+                        float dn = t->depth[yy * w + xx];
+                        nearest = dn < nearest ? dn : nearest; /* not fminf: a libm call */
+                    }
                 }
             if (d > nearest * thr) {
                 /* Seen through a gap in a nearer surface: drop it. */

@@ -221,9 +221,12 @@ static void run_bad_input(void **state)
     const char *a3[] = {"run", "/nonexistent.ini", "--native", NULL};
     assert_int_equal(run(err, sizeof err, a3), 2);
     assert_non_null(strstr(err, "/nonexistent.ini"));
-    const char *a4[] = {"run", "configs/experiments/quickstart.ini", NULL};
+    const char *a4[] = {"run", "configs/experiments/quickstart.ini", "--frames-dir", NULL};
     assert_int_equal(run(err, sizeof err, a4), 2);
-    assert_non_null(strstr(err, "--native"));
+    assert_non_null(strstr(err, "--frames-dir"));
+    const char *a5[] = {"run", "configs/experiments/quickstart.ini", "--set", "sync=lax", NULL};
+    assert_int_equal(run(err, sizeof err, a5), 2);
+    assert_non_null(strstr(err, "exact, quantum"));
 }
 
 int main(void)

@@ -1,0 +1,364 @@
+/* test_engine.c - the discrete-event engine on small synthetic programs:
+ * a hand-computed case, determinism whatever host_threads is, ties, long
+ * runs, idle vCPUs, 1 and 64 vCPUs, and a vCPU blocked forever. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "rng.h"
+#include "sim.h"
+
+static const char *const regions[] = {"work", NULL};
+static const char *const ops[] = {"unit", NULL};
+
+/* One cycle a second, so sim_now() reads cycles. */
+static sim_config config(int vcpus, int host_threads, double duration)
+{
+    sim_config c;
+    memset(&c, 0, sizeof c);
+    c.vcpus = vcpus;
+    c.host_threads = host_threads;
+    c.duration = duration;
+    c.region_names = regions;
+    c.op_names = ops;
+    c.clock_hz = 1.0;
+    c.op_cycles[0] = 1;
+    c.line_bytes = 128;
+    c.message_cycles = 10;
+    c.sync = SIM_EXACT;
+    return c;
+}
+
+/* ---- a case computed by hand ---- */
+
+static sim_mailbox *box[64];
+static double end_clock[64];
+static int seen[64][4];
+static uint64_t seen_stamp[64][4];
+
+static int take_count(int id, int slot)
+{
+    int n = 0;
+    sim_msg *m = sim_take_all(box[id]);
+    while (m) {
+        sim_msg *next = m->next;
+        seen_stamp[id][slot] = m->stamp;
+        n++;
+        sim_msg_free(m);
+        m = next;
+    }
+    seen[id][slot] = n;
+    return n;
+}
+
+static void three(int id, void *arg)
+{
+    (void)arg;
+    uint64_t x = 42;
+    if (id == 0) {
+        sim_compute(0, 100);       /* 100 */
+        sim_post(box[1], &x, 8);   /* stamped 100, then 110 */
+        sim_compute(0, 50);        /* 160 */
+    } else if (id == 1) {
+        sim_compute(0, 30);        /* 30 */
+        take_count(1, 0);          /* at 30: the post of 100 is not visible */
+        sim_sleep_until(200);      /* 200 */
+        take_count(1, 1);          /* at 200: it is */
+        sim_region_begin(0);
+        sim_compute(0, 5);         /* 205 */
+        sim_region_end(0, 5);
+        sim_post(box[2], &x, 8);   /* stamped 205, then 215 */
+    } else {
+        sim_sleep_until(300);      /* 300 */
+        take_count(2, 0);          /* the post of 205 */
+        sim_compute(0, 7);         /* 307 */
+    }
+    end_clock[id] = sim_now();
+}
+
+static void hand_computed_clocks(void **state)
+{
+    (void)state;
+    for (int ht = 1; ht <= 3; ht++) {
+        for (int i = 0; i < 3; i++)
+            box[i] = sim_mailbox_new();
+        memset(seen, 0, sizeof seen);
+        sim_config c = config(3, ht, 1e9);
+        sim_machine *m = sim_simulated_new(&c);
+        assert_int_equal(sim_run(m, three, NULL), 0);
+        const sim_result *r = sim_result_of(m);
+        assert_true(end_clock[0] == 160 && end_clock[1] == 215 && end_clock[2] == 307);
+        assert_int_equal(seen[1][0], 0);
+        assert_int_equal(seen[1][1], 1);
+        assert_int_equal(seen_stamp[1][1], 100);
+        assert_int_equal(seen[2][0], 1);
+        assert_int_equal(seen_stamp[2][0], 205);
+        assert_int_equal(r->end_cycles, 307);
+        assert_true(r->elapsed == 307);
+        assert_true(r->per_vcpu[1].busy_seconds == 215 - 170); /* slept 30 -> 200 */
+        assert_true(r->per_vcpu[2].busy_seconds == 7);
+        assert_true(r->per_vcpu[1].seconds[0] == 5 && r->per_vcpu[1].events[0] == 5);
+        assert_int_equal(r->per_vcpu[0].messages_sent, 1);
+        sim_free(m);
+        for (int i = 0; i < 3; i++)
+            sim_mailbox_free(box[i]);
+    }
+}
+
+/* ---- determinism under load ---- */
+
+static uint64_t digest[64];
+static int nv;
+
+static void chatter(int id, void *arg)
+{
+    (void)arg;
+    rng r = {(uint64_t)id * 7919 + 1};
+    while (sim_running()) {
+        sim_compute(0, 100 + rng_next(&r) % 1000);
+        int dest = (int)(rng_next(&r) % (uint64_t)nv);
+        uint64_t val = rng_next(&r);
+        sim_post(box[dest], &val, sizeof val);
+        if (rng_next(&r) % 5 == 0)
+            sim_sleep_until(sim_now() + (double)(rng_next(&r) % 3000));
+        sim_msg *m = sim_take_all(box[id]);
+        while (m) {
+            sim_msg *next = m->next;
+            uint64_t x;
+            memcpy(&x, m->data, 8);
+            digest[id] = digest[id] * 31 + x + (uint64_t)m->from + m->stamp;
+            sim_msg_free(m);
+            m = next;
+        }
+    }
+    digest[id] = digest[id] * 31 + (uint64_t)sim_now();
+}
+
+static uint64_t run_chatter(int n, int ht, int sync, uint64_t quantum)
+{
+    nv = n;
+    memset(digest, 0, sizeof digest);
+    for (int i = 0; i < n; i++)
+        box[i] = sim_mailbox_new();
+    sim_config c = config(n, ht, 200000);
+    c.sync = sync;
+    c.quantum = quantum;
+    sim_machine *m = sim_simulated_new(&c);
+    assert_int_equal(sim_run(m, chatter, NULL), 0);
+    uint64_t h = sim_result_of(m)->end_cycles;
+    for (int i = 0; i < n; i++)
+        h = h * 1000003 + digest[i];
+    sim_free(m);
+    for (int i = 0; i < n; i++)
+        sim_mailbox_free(box[i]);
+    return h;
+}
+
+/* A regression test too: posts once moved the clock before the message
+ * was in the box, and a reader could slip past it with 2 host threads. */
+static void same_results_for_any_host_threads(void **state)
+{
+    (void)state;
+    const int sizes[] = {1, 8, 64};
+    for (int k = 0; k < 3; k++)
+        for (int sync = SIM_EXACT; sync <= SIM_QUANTUM; sync++) {
+            uint64_t ref = run_chatter(sizes[k], 1, sync, 5000);
+            for (int rep = 0; rep < 4; rep++)
+                assert_true(run_chatter(sizes[k], 2, sync, 5000) == ref);
+            assert_true(run_chatter(sizes[k], 3, sync, 5000) == ref);
+        }
+}
+
+/* ---- a million events at one virtual time ---- */
+
+#define SENDERS 4
+#define PER_SENDER 250000
+
+static int order_ok;
+static long received;
+
+static void flood(int id, void *arg)
+{
+    (void)arg;
+    if (id > 0) {
+        for (uint64_t i = 0; i < PER_SENDER; i++)
+            sim_post(box[0], &i, sizeof i); /* message_cycles 0: all at t = 0 */
+        return;
+    }
+    sim_sleep_until(1);
+    sim_msg *m = sim_take_all(box[0]);
+    int last_from = -1;
+    uint64_t last_seq = 0;
+    order_ok = 1;
+    received = 0;
+    while (m) {
+        sim_msg *next = m->next;
+        uint64_t i;
+        memcpy(&i, m->data, 8);
+        if (m->stamp != 0 || m->from < last_from ||
+            (m->from == last_from && m->seq <= last_seq))
+            order_ok = 0;
+        if (m->from != last_from && i != 0)
+            order_ok = 0; /* each sender's first message comes first */
+        last_from = m->from;
+        last_seq = m->seq;
+        received++;
+        sim_msg_free(m);
+        m = next;
+    }
+}
+
+static void million_ties_break_by_id_and_sequence(void **state)
+{
+    (void)state;
+    for (int ht = 1; ht <= 2; ht++) {
+        box[0] = sim_mailbox_new();
+        sim_config c = config(SENDERS + 1, ht, 10);
+        c.message_cycles = 0;
+        sim_machine *m = sim_simulated_new(&c);
+        assert_int_equal(sim_run(m, flood, NULL), 0);
+        assert_int_equal(received, (long)SENDERS * PER_SENDER);
+        assert_true(order_ok);
+        sim_free(m);
+        sim_mailbox_free(box[0]);
+    }
+}
+
+/* ---- long runs and idle vCPUs ---- */
+
+static void long_and_idle(int id, void *arg)
+{
+    (void)arg;
+    if (id == 0) {
+        sim_region_begin(0);
+        sim_compute(0, 1000000000000ULL); /* 10^12 cycles in one go */
+        sim_region_end(0, 1);
+    } else {
+        sim_sleep_until(999999999990.0); /* idle nearly all the run */
+        sim_compute(0, 3);
+    }
+    end_clock[id] = sim_now();
+}
+
+static void trillion_cycles_and_idle_vcpus(void **state)
+{
+    (void)state;
+    sim_config c = config(2, 2, 2e12);
+    c.clock_hz = 4e8; /* 400 MHz: 2500 virtual seconds */
+    sim_machine *m = sim_simulated_new(&c);
+    assert_int_equal(sim_run(m, long_and_idle, NULL), 0);
+    const sim_result *r = sim_result_of(m);
+    assert_int_equal(r->end_cycles, 1000000000000ULL);
+    assert_true(fabs(r->elapsed - 2500.0) < 1e-9);
+    assert_true(fabs(r->per_vcpu[0].seconds[0] - 2500.0) < 1e-9);
+    /* the idle vCPU: 2500 s of clock, 3 cycles of work */
+    assert_true(fabs(r->per_vcpu[1].busy_seconds - 3 / 4e8) < 1e-12);
+    sim_free(m);
+}
+
+/* ---- blocked forever ---- */
+
+static sim_lock *lk;
+
+static void hog(int id, void *arg)
+{
+    (void)arg;
+    if (id == 0) {
+        sim_lock_acquire(lk);
+        sim_compute(0, 10);
+        return; /* never releases */
+    }
+    sim_compute(0, 100);
+    sim_lock_acquire(lk); /* would wait forever */
+    sim_lock_release(lk);
+}
+
+static void hold_and_block(int id, void *arg)
+{
+    (void)arg;
+    sim_lock_acquire(lk);
+    sim_compute(0, 10 + (uint64_t)id);
+    sim_msg *m = sim_take_all(box[0]); /* a blocking call while holding: misuse */
+    (void)m;
+    sim_lock_release(lk);
+}
+
+static void blocked_forever_is_an_error(void **state)
+{
+    (void)state;
+    lk = sim_lock_new();
+    sim_config c = config(2, 2, 1e6);
+    sim_machine *m = sim_simulated_new(&c);
+    assert_int_equal(sim_run(m, hog, NULL), -1);
+    const char *e = sim_result_of(m)->error;
+    if (!strstr(e, "vCPU 0 finished while holding a lock") && !strstr(e, "blocked forever"))
+        fail_msg("unexpected error '%s'", e);
+    sim_free(m);
+    sim_lock_free(lk);
+
+    lk = sim_lock_new();
+    box[0] = sim_mailbox_new();
+    m = sim_simulated_new(&c);
+    assert_int_equal(sim_run(m, hold_and_block, NULL), -1);
+    assert_non_null(strstr(sim_result_of(m)->error, "while holding a lock"));
+    sim_free(m);
+    sim_mailbox_free(box[0]);
+    sim_lock_free(lk);
+}
+
+/* ---- locks are granted in virtual-time order ---- */
+
+static int grant_order[8], ngrants;
+
+static void contend(int id, void *arg)
+{
+    (void)arg;
+    /* later ids ask earlier: vCPU 3 at t=10, 2 at 20, 1 at 30, 0 at 40 */
+    sim_compute(0, (uint64_t)(40 - 10 * id));
+    sim_lock_acquire(lk);
+    grant_order[ngrants++] = id;
+    sim_compute(0, 100);
+    sim_lock_release(lk);
+    end_clock[id] = sim_now();
+}
+
+static void locks_in_time_order(void **state)
+{
+    (void)state;
+    for (int ht = 1; ht <= 3; ht++) {
+        lk = sim_lock_new();
+        ngrants = 0;
+        sim_config c = config(4, ht, 1e6);
+        c.lock_cycles = 0;
+        sim_machine *m = sim_simulated_new(&c);
+        assert_int_equal(sim_run(m, contend, NULL), 0);
+        assert_int_equal(grant_order[0], 3);
+        assert_int_equal(grant_order[1], 2);
+        assert_int_equal(grant_order[2], 1);
+        assert_int_equal(grant_order[3], 0);
+        /* each waits for the one before: 10+100, then +100 ... */
+        assert_true(end_clock[3] == 110 && end_clock[2] == 210 && end_clock[1] == 310 &&
+                    end_clock[0] == 410);
+        sim_free(m);
+        sim_lock_free(lk);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(hand_computed_clocks),
+        cmocka_unit_test(same_results_for_any_host_threads),
+        cmocka_unit_test(million_ties_break_by_id_and_sequence),
+        cmocka_unit_test(trillion_cycles_and_idle_vcpus),
+        cmocka_unit_test(blocked_forever_is_an_error),
+        cmocka_unit_test(locks_in_time_order),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
