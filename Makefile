@@ -88,7 +88,7 @@ bench: $(BUILD)/rcsim $(BENCHES)
 	@for b in $(BENCHES); do $$b; done | tee results/bench.txt
 
 # The main job: reference images of both scenes, then the quickstart
-# experiment on host threads, with its displayed frames as PNG.
+# experiment on the simulated Origin 3800, with its displayed frames as PNG.
 run: $(BUILD)/rcsim
 	@mkdir -p results
 	$(BUILD)/rcsim render --scene configs/scenes/teapot.ini --width 512 --height 512 \
@@ -96,7 +96,7 @@ run: $(BUILD)/rcsim
 	$(BUILD)/rcsim render --scene configs/scenes/room.ini --width 512 --height 512 \
 	  --out results/room.png
 	rm -rf results/frames
-	$(BUILD)/rcsim run configs/experiments/quickstart.ini --native --frames-dir results/frames \
+	$(BUILD)/rcsim run configs/experiments/quickstart.ini --frames-dir results/frames \
 	  | tee results/quickstart.txt
 	@echo "images: results/teapot.png results/room.png; frames: results/frames/;" \
 	  "table: results/quickstart.txt"

@@ -1,0 +1,118 @@
+/* bench_engine.c - what simulation costs on the host, and what lax sync
+ * buys and loses.
+ *
+ * overhead_1vcpu: host seconds per tile visit, simulated / native, the
+ *   parallel render cache with 1 renderer on the teapot (128x128, still
+ *   camera). Target <= 2.
+ * scaling_64_over_1: host seconds per tile visit, simulated, 63 renderers
+ *   (64 vCPUs on origin3800-64) / 1 renderer. Target <= 1.5.
+ * quantum_*: every metric's relative error in quantum sync against exact,
+ *   at several quanta, beside the host seconds each took (8 renderers,
+ *   128x128, 2 s of the path: still, then turning). */
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "run.h"
+
+static char cfg_path[] = "/tmp/rcsim-bench-engine.ini";
+
+static int write_config(void)
+{
+    char scene_path[PATH_MAX], m32[PATH_MAX], text[4 * PATH_MAX];
+    if (!realpath("configs/scenes/teapot.ini", scene_path) ||
+        !realpath("configs/machines/origin3800-32.ini", m32))
+        return -1;
+    snprintf(text, sizeof text,
+             "[run]\nscene = %s\nmethod = parallel_rc\nvcpus = 1\nwidth = 128\nheight = 128\n"
+             "tile_size = 32\nmachine = %s\nduration = 0.9\n[display]\nframe_interval = 1000\n",
+             scene_path, m32);
+    FILE *f = fopen(cfg_path, "w");
+    if (!f)
+        return -1;
+    fputs(text, f);
+    return fclose(f);
+}
+
+static int run(const scene *s, int native, char **sets, int nsets, run_result *r)
+{
+    run_config rc;
+    rc_err err;
+    if (run_config_load(cfg_path, sets, nsets, &rc, &err) ||
+        run_execute(&rc, s, native, NULL, r, &err)) {
+        fprintf(stderr, "bench: %s\n", err.msg);
+        return -1;
+    }
+    return 0;
+}
+
+static double per_visit(const run_result *r)
+{
+    return r->host_seconds / (double)(r->events[C_CLEAR_TILE] ? r->events[C_CLEAR_TILE] : 1);
+}
+
+static double rel(double a, double b) { return b != 0 ? fabs(a - b) / fabs(b) : fabs(a); }
+
+int main(void)
+{
+    char path[PATH_MAX];
+    scene s;
+    rc_err err;
+    if (write_config() || !realpath("configs/scenes/teapot.ini", path) ||
+        scene_load(path, &s, &err)) {
+        fprintf(stderr, "bench: set-up failed\n");
+        return 1;
+    }
+    run_result nat, sim1, sim64;
+    char *one[] = {"vcpus=1"};
+    char m64[PATH_MAX], m64set[PATH_MAX + 16];
+    if (!realpath("configs/machines/origin3800-64.ini", m64))
+        return 1;
+    snprintf(m64set, sizeof m64set, "machine=%s", m64);
+    char *many[] = {"vcpus=63", m64set};
+    if (run(&s, 1, one, 1, &nat) || run(&s, 0, one, 1, &sim1) || run(&s, 0, many, 2, &sim64))
+        return 1;
+    printf("bench: overhead_1vcpu %.3f x\n", per_visit(&sim1) / per_visit(&nat));
+    printf("bench: scaling_64_over_1 %.3f x\n", per_visit(&sim64) / per_visit(&sim1));
+    printf("bench: sim_host_seconds_1vcpu %.3f s\n", sim1.host_seconds);
+    printf("bench: sim_host_seconds_64vcpu %.3f s\n", sim64.host_seconds);
+    run_result_free(&nat);
+    run_result_free(&sim1);
+    run_result_free(&sim64);
+
+    /* exact against quantum */
+    char *base[] = {"vcpus=8", "duration=2.0", "sync=exact", "quantum=1"};
+    run_result ex;
+    if (run(&s, 0, base, 4, &ex))
+        return 1;
+    printf("bench: quantum_exact_host_seconds %.3f s\n", ex.host_seconds);
+    const char *quanta[] = {"1000", "10000", "100000", "1000000"};
+    for (int q = 0; q < 4; q++) {
+        char qs[32];
+        snprintf(qs, sizeof qs, "quantum=%s", quanta[q]);
+        char *set[] = {"vcpus=8", "duration=2.0", "sync=quantum", qs};
+        run_result r;
+        if (run(&s, 0, set, 4, &r))
+            return 1;
+        double worst = 0;
+        for (int c = 0; c < C_COUNT; c++)
+            if (ex.rate[c] > 0)
+                worst = fmax(worst, rel(r.rate[c], ex.rate[c]));
+        printf("bench: quantum_%s_host_seconds %.3f s\n", quanta[q], r.host_seconds);
+        printf("bench: quantum_%s_err_samples_per_s %.5f rel\n", quanta[q],
+               rel(r.samples_per_s, ex.samples_per_s));
+        printf("bench: quantum_%s_err_points_per_s %.5f rel\n", quanta[q],
+               rel(r.points_per_s, ex.points_per_s));
+        printf("bench: quantum_%s_err_display_fps %.5f rel\n", quanta[q],
+               rel(r.display_fps, ex.display_fps));
+        printf("bench: quantum_%s_err_add_points_rate %.5f rel\n", quanta[q],
+               rel(r.rate[C_ADD_POINTS], ex.rate[C_ADD_POINTS]));
+        printf("bench: quantum_%s_err_worst_component_rate %.5f rel\n", quanta[q], worst);
+        run_result_free(&r);
+    }
+    run_result_free(&ex);
+    scene_free(&s);
+    remove(cfg_path);
+    return 0;
+}
