@@ -37,7 +37,9 @@ static sim_machine *machine_new(const sim_config *cfg, int simulated)
     m->cfg = *cfg;
     m->simulated = simulated;
     m->n = cfg->vcpus;
-    m->duration_cycles = simulated ? (uint64_t)(cfg->duration * cfg->clock_hz) : 0;
+    /* a cast of a double past 2^64 is undefined: clamp first */
+    double dc = simulated ? cfg->duration * cfg->clock_hz : 0;
+    m->duration_cycles = dc < 1.8e19 ? (uint64_t)dc : UINT64_MAX - 1;
     m->v = calloc((size_t)m->n, sizeof *m->v);
     m->result.per_vcpu = calloc((size_t)m->n, sizeof *m->result.per_vcpu);
     if (!m->v || !m->result.per_vcpu) {
