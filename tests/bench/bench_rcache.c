@@ -2,8 +2,8 @@
  *
  * reprojection: project_points alone on one host thread, the teapot at
  *   1024x1024 with every pixel holding a point, the camera turning a
- *   little between passes (so points cross tile borders as in motion);
- *   the median of 12 passes.
+ *   a little more every pass (points cross tile borders as in motion);
+ *   after 2 warm-up passes, the median and the mean of 12 passes.
  *   Target: at least 100 M points/s per host core.
  * frame time: for each method, the host seconds to deliver one full
  *   1024x1024 image to the display (pixels sent / pixels per second),
@@ -65,10 +65,13 @@ static void bench_reprojection(const scene *s)
     double rate[12];
     uint64_t points = 0;
     double total_time = 0;
-    for (int pass = 0; pass < 12; pass++) {
+    /* Two passes of warm-up first: the first moving passes grow the
+     * outgoing buffers and fault in fresh pages, a cost paid once a run. */
+    for (int pass = -2; pass < 12; pass++) {
         uint64_t pass_points = 0;
         double spent = 0;
-        camera m = camera_look(c.pos, v_add(v_add(c.pos, c.fwd), v_mul(c.right, 0.002 * pass)),
+        camera m = camera_look(c.pos,
+                               v_add(v_add(c.pos, c.fwd), v_mul(c.right, 0.002 * (pass + 3))),
                                s->path.up, 35, c.near, side, side);
         for (int i = 0; i < sh.ntiles; i++) {
             rc_tile *t = &sh.tiles[i];
@@ -79,6 +82,8 @@ static void bench_reprojection(const scene *s)
             rc_project_points(&sh, t, &m);
             spent += now() - t0;
         }
+        if (pass < 0)
+            continue;
         rate[pass] = pass_points / spent;
         total_time += spent;
         points += pass_points;
