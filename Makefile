@@ -15,8 +15,10 @@ CFLAGS  ?= -O2 -g
 WARN    := -Wall -Wextra -Wshadow -Wstrict-prototypes -Werror
 # -ffp-contract=off: no fused multiply-add, so results are the same bit for
 # bit on hosts whose compilers would otherwise fuse (aarch64, -march=native).
-CPPFLAGS := -std=c11 -ffp-contract=off -D_DEFAULT_SOURCE -Isrc -Isim -Imodel -MMD -MP
-LDLIBS  := -lembree3 -linih -lpng -lpthread -lm
+CPPFLAGS := -std=c11 -ffp-contract=off -D_DEFAULT_SOURCE -Isrc -Isim -Imodel -MMD -MP \
+            -DRCSIM_VERSION='"$(VERSION)"'
+LDLIBS  := -lembree3 -linih -lpng -lsqlite3 -lpthread -lm
+VERSION := $(shell git describe --always --dirty 2>/dev/null || echo unknown)
 
 ifeq ($(SAN),asan)
   CFLAGS  := -O1 -g -fno-omit-frame-pointer

@@ -11,5 +11,7 @@ int cli_double(const char *flag, const char *value, double lo, double hi, double
 /* Commands; each returns the process exit code (0, 1 or 2). */
 int cmd_render(int argc, char **argv);
 int cmd_run(int argc, char **argv);
+int cmd_sweep(int argc, char **argv);
+int cmd_report(int argc, char **argv);
 
 #endif

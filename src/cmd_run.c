@@ -1,18 +1,19 @@
-/* cmd_run.c - `rcsim run CONFIG [--set KEY=VALUE]... [--native]
- * [--frames-dir DIR]`: one experiment run, summary on stdout. */
+/* cmd_run.c - `rcsim run CONFIG [--set KEY=VALUE]... [--db FILE]
+ * [--native] [--frames-dir DIR]`: one experiment run, its table on stdout
+ * and its rows in the results database. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "cli.h"
-#include "run.h"
+#include "sweep.h"
 
-static const char *usage =
-    "usage: rcsim run CONFIG [--set KEY=VALUE]... [--native] [--frames-dir DIR]\n";
+static const char *usage = "usage: rcsim run CONFIG [--set KEY=VALUE]... [--db FILE] [--native] "
+                           "[--frames-dir DIR]\n";
 
 int cmd_run(int argc, char **argv)
 {
-    const char *config = NULL, *frames_dir = NULL;
+    const char *config = NULL, *frames_dir = NULL, *db_path = DB_DEFAULT_PATH;
     int native = 0, nsets = 0;
     char **sets = calloc((size_t)argc + 1, sizeof *sets);
     if (!sets)
@@ -20,19 +21,17 @@ int cmd_run(int argc, char **argv)
     int status = 2;
     for (int i = 0; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (strcmp(a, "--set") == 0 && v) {
+        if (strcmp(a, "--set") == 0 && v)
             sets[nsets++] = argv[++i];
-        } else if (strcmp(a, "--native") == 0) {
+        else if (strcmp(a, "--native") == 0)
             native = 1;
-        } else if (strcmp(a, "--frames-dir") == 0 && v) {
+        else if (strcmp(a, "--frames-dir") == 0 && v)
             frames_dir = argv[++i];
-        } else if (strcmp(a, "--db") == 0) {
-            fprintf(stderr, "rcsim run: --db: the results database is not built yet; results "
-                            "are printed on stdout\n");
-            goto out;
-        } else if (a[0] != '-' && !config) {
+        else if (strcmp(a, "--db") == 0 && v)
+            db_path = argv[++i];
+        else if (a[0] != '-' && !config)
             config = a;
-        } else {
+        else {
             fprintf(stderr, "rcsim run: unknown or incomplete option '%s'\n%s", a, usage);
             goto out;
         }
@@ -43,25 +42,40 @@ int cmd_run(int argc, char **argv)
     }
     rc_err err = {""};
     run_config rc;
+    for (int i = 0; i < nsets; i++)
+        if (!strchr(sets[i], '=')) {
+            fprintf(stderr, "rcsim run: --set '%s': expected KEY=VALUE\n", sets[i]);
+            goto out;
+        }
     if (run_config_load(config, sets, nsets, &rc, &err)) {
         fprintf(stderr, "rcsim run: %s\n", err.msg);
         goto out;
     }
+    /* The scene is checked before the database is touched: bad input
+     * writes nothing. */
     scene s;
     if (scene_load(rc.scene_path, &s, &err)) {
         fprintf(stderr, "rcsim run: %s\n", err.msg);
         goto out;
     }
-    run_result r;
-    if (run_execute(&rc, &s, native, frames_dir, &r, &err)) {
+    scene_free(&s);
+    sqlite3 *db;
+    if (db_open(db_path, &db, &err)) {
         fprintf(stderr, "rcsim run: %s\n", err.msg);
         status = 1;
+        goto out;
+    }
+    int skipped;
+    int rc_run = sweep_run_one(&rc, native, db, frames_dir, stdout, &skipped, &err);
+    db_close(db);
+    if (rc_run) {
+        fprintf(stderr, "rcsim run: %s\n", err.msg);
+        status = rc_run == -2 ? 2 : 1;
     } else {
-        run_print(&rc, &r, stdout);
+        if (skipped)
+            printf("run: already in %s (same config hash); nothing to do\n", db_path);
         status = 0;
     }
-    run_result_free(&r);
-    scene_free(&s);
 out:
     free(sets);
     return status;

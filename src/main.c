@@ -10,8 +10,12 @@ static const char *usage =
     "commands:\n"
     "  render --scene FILE --width W --height H --out FILE.png [--time T]\n"
     "         trace the full image of the scene's camera at time T (default 0)\n"
-    "  run CONFIG [--set KEY=VALUE]... [--native] [--frames-dir DIR]\n"
-    "         one experiment run (today only --native: host threads, wall clock)\n";
+    "  run CONFIG [--set KEY=VALUE]... [--db FILE] [--native] [--frames-dir DIR]\n"
+    "         one experiment run, simulated (or --native: host threads, wall clock)\n"
+    "  sweep CONFIG [--set KEY=VALUE]... [--db FILE] [--jobs N] [--native]\n"
+    "         every run an experiment config lists; runs already done are skipped\n"
+    "  report [--db FILE] [--where SQL]\n"
+    "         the runs in a results database (default results/results.db)\n";
 
 int main(int argc, char **argv)
 {
@@ -23,6 +27,10 @@ int main(int argc, char **argv)
         return cmd_render(argc - 2, argv + 2);
     if (strcmp(argv[1], "run") == 0)
         return cmd_run(argc - 2, argv + 2);
+    if (strcmp(argv[1], "sweep") == 0)
+        return cmd_sweep(argc - 2, argv + 2);
+    if (strcmp(argv[1], "report") == 0)
+        return cmd_report(argc - 2, argv + 2);
     if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "help") == 0) {
         fputs(usage, stdout);
         return 0;

@@ -1,6 +1,8 @@
 /* mesh.c - triangle mesh building blocks for generated scenes. */
 #include "mesh.h"
 
+#include "hash.h"
+
 #include <stdlib.h>
 #include <string.h>
 
@@ -79,21 +81,11 @@ void mesh_box(mesh *m, vec3 lo, vec3 hi, int mat)
         mesh_quad(m, c[faces[f][0]], c[faces[f][1]], c[faces[f][2]], c[faces[f][3]], mat);
 }
 
-static uint64_t fnv(uint64_t h, const void *data, size_t n)
-{
-    const unsigned char *p = data;
-    for (size_t i = 0; i < n; i++) {
-        h ^= p[i];
-        h *= 1099511628211ULL;
-    }
-    return h;
-}
-
 uint64_t mesh_hash(const mesh *m)
 {
-    uint64_t h = 14695981039346656037ULL;
-    h = fnv(h, m->verts, m->nverts * 3 * sizeof(float));
-    h = fnv(h, m->tris, m->ntris * 3 * sizeof(unsigned));
-    h = fnv(h, m->tri_mat, m->ntris);
+    uint64_t h = HASH_SEED;
+    h = hash_bytes(h, m->verts, m->nverts * 3 * sizeof(float));
+    h = hash_bytes(h, m->tris, m->ntris * 3 * sizeof(unsigned));
+    h = hash_bytes(h, m->tri_mat, m->ntris);
     return h;
 }

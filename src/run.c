@@ -2,11 +2,13 @@
  * summary it prints. */
 #include "run.h"
 
+#include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
 #include "config.h"
+#include "hash.h"
 #include "render.h"
 
 const char *const placement_names[4] = {"first_touch", "round_robin", "pinned", NULL};
@@ -356,8 +358,13 @@ int run_execute(const run_config *rc, const scene *s, int native, const char *fr
     else if (sim_run(m, method_vcpu, &mr))
         bad = rc_fail(err, "run failed: %s", sim_result_of(m)->error);
     else {
-        summarise(sim_result_of(m), &mr, out);
+        const sim_result *sr = sim_result_of(m);
+        summarise(sr, &mr, out);
         account_points(&mr, out);
+        out->nvcpus = sr->vcpus;
+        out->vcpu = malloc((size_t)sr->vcpus * sizeof *out->vcpu);
+        if (out->vcpu)
+            memcpy(out->vcpu, sr->per_vcpu, (size_t)sr->vcpus * sizeof *out->vcpu);
         size_t n = (size_t)rc->width * rc->height * 3;
         out->last_frame = malloc(n * sizeof(float));
         if (!out->last_frame)
@@ -377,6 +384,7 @@ void run_result_free(run_result *r)
 {
     free(r->frames);
     free(r->last_frame);
+    free(r->vcpu);
     memset(r, 0, sizeof *r);
 }
 
@@ -412,3 +420,78 @@ void run_print(const run_config *rc, const run_result *r, FILE *f)
         fprintf(f, "%10.3f %10.5f %10.2f\n", r->frames[i].time, r->frames[i].rmse,
                 r->frames[i].psnr);
 }
+
+/* ---- identity ---- */
+
+static void append(char **buf, size_t *len, size_t *cap, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+
+static void append(char **buf, size_t *len, size_t *cap, const char *fmt, ...)
+{
+    for (;;) {
+        va_list ap;
+        va_start(ap, fmt);
+        int n = vsnprintf(*buf + *len, *cap - *len, fmt, ap);
+        va_end(ap);
+        if (n < 0)
+            return;
+        if ((size_t)n < *cap - *len) {
+            *len += (size_t)n;
+            return;
+        }
+        size_t ncap = (*cap + (size_t)n + 1) * 2;
+        char *nb = realloc(*buf, ncap);
+        if (!nb)
+            abort();
+        *buf = nb;
+        *cap = ncap;
+    }
+}
+
+static void append_file(char **buf, size_t *len, size_t *cap, const char *what, const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    append(buf, len, cap, "\n# %s: %s\n", what, path);
+    if (!f)
+        return;
+    char chunk[4096];
+    size_t n;
+    while ((n = fread(chunk, 1, sizeof chunk - 1, f)) > 0) {
+        chunk[n] = '\0';
+        append(buf, len, cap, "%s", chunk);
+    }
+    fclose(f);
+}
+
+char *run_config_text(const run_config *rc, int native)
+{
+    size_t len = 0, cap = 4096;
+    char *b = malloc(cap);
+    if (!b)
+        abort();
+    b[0] = '\0';
+    append(&b, &len, &cap,
+           "[run]\nmode = %s\nmethod = %s\nvcpus = %d\nwidth = %d\nheight = %d\n"
+           "tile_size = %d\nscheduling = %s\nplacement = %s\nmigration = %s\nsync = %s\n"
+           "quantum = %ld\nseed = %ld\nduration = %.17g\n",
+           native ? "native" : "simulated", method_names[rc->method], rc->vcpus, rc->width,
+           rc->height, rc->tile_size, scheduling_names[rc->scheduling],
+           placement_names[rc->placement], off_on[rc->migration], sync_names[rc->sync],
+           rc->quantum, rc->seed, rc->duration);
+    /* host_threads is left out on purpose: results do not depend on it */
+    append(&b, &len, &cap,
+           "[render_cache]\ntrace_fraction = %.17g\ndepth_threshold = %.17g\n"
+           "capacity_factor = %.17g\ntrace_during_motion = %s\nhole_fill = %s\n"
+           "hole_color = %.17g %.17g %.17g\ndisplay_batch = %d\n"
+           "[display]\nfps = %.17g\nframe_interval = %.17g\n[frameless]\ncamera_update = %.17g\n"
+           "[serial_rc]\nbatch = %d\n",
+           rc->rc.trace_fraction, rc->rc.depth_threshold, rc->rc.capacity_factor,
+           off_on[rc->rc.trace_during_motion], hole_modes[rc->rc.hole_keep], rc->rc.hole_color.x,
+           rc->rc.hole_color.y, rc->rc.hole_color.z, rc->rc.display_batch, rc->display_fps,
+           rc->frame_interval, rc->frameless_update, rc->serial_batch);
+    append_file(&b, &len, &cap, "scene", rc->scene_path);
+    append_file(&b, &len, &cap, "machine", rc->machine_path);
+    return b;
+}
+
+uint64_t run_config_hash(const char *text) { return hash_bytes(HASH_SEED, text, strlen(text)); }

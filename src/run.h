@@ -52,7 +52,16 @@ typedef struct {
     /* point accounting: traced = held + in_flight + sum(evicted) */
     uint64_t traced, held, in_flight, evicted[EV_COUNT];
     float *last_frame; /* the displayed image at the end, width*height*3 */
+    sim_vcpu_stats *vcpu; /* per vCPU, renderers first, the display last */
+    int nvcpus;
 } run_result;
+
+/* The run's full effective configuration as text: every key with the value
+ * it took (defaults included), then the scene and machine files as read.
+ * Its hash identifies the run: a sweep skips hashes already done.
+ * Returns a malloc'ed string. */
+char *run_config_text(const run_config *rc, int native);
+uint64_t run_config_hash(const char *text);
 
 /* Runs natively (host threads, wall clock) or simulated (virtual clocks
  * and the machine's cost table). frames_dir may be NULL. */

@@ -1,0 +1,252 @@
+/* results_db.c - the SQLite schema and the writes and reads on it.
+ *
+ * Why one transaction per run: a run killed or failed half way must leave
+ * no rows, so a sweep can resume by config hash; SQLite's atomic commit
+ * gives exactly that. */
+#include "results_db.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/utsname.h>
+#include <time.h>
+#include <unistd.h>
+
+#ifndef RCSIM_VERSION
+#define RCSIM_VERSION "unknown"
+#endif
+
+static const char *schema =
+    "CREATE TABLE IF NOT EXISTS runs ("
+    " id INTEGER PRIMARY KEY,"
+    " scene TEXT NOT NULL, scene_path TEXT, method TEXT NOT NULL, vcpus INTEGER NOT NULL,"
+    " width INTEGER, height INTEGER, tile_size INTEGER, scheduling TEXT, placement TEXT,"
+    " migration TEXT, sync TEXT, quantum INTEGER, seed INTEGER, machine TEXT,"
+    " duration REAL, mode TEXT, config_hash TEXT NOT NULL UNIQUE,"
+    " virtual_seconds REAL, host_seconds REAL, samples_per_s REAL, points_per_s REAL,"
+    " display_fps REAL, load_imbalance REAL, frames_shown INTEGER,"
+    " points_traced INTEGER, points_held INTEGER, points_in_flight INTEGER,"
+    " evicted_age INTEGER, evicted_behind INTEGER, evicted_offscreen INTEGER,"
+    " evicted_occluded INTEGER, evicted_replaced INTEGER, evicted_capacity INTEGER,"
+    " status TEXT NOT NULL, config_text TEXT, rcsim_version TEXT, host TEXT,"
+    " created_at TEXT);"
+    "CREATE TABLE IF NOT EXISTS components ("
+    " run_id INTEGER NOT NULL REFERENCES runs(id), component TEXT NOT NULL,"
+    " events INTEGER, virtual_seconds REAL, events_per_s_per_proc REAL,"
+    " PRIMARY KEY (run_id, component));"
+    "CREATE TABLE IF NOT EXISTS frames ("
+    " run_id INTEGER NOT NULL REFERENCES runs(id), frame INTEGER NOT NULL,"
+    " virtual_time REAL, rmse REAL, psnr REAL, PRIMARY KEY (run_id, frame));"
+    "CREATE TABLE IF NOT EXISTS vcpus ("
+    " run_id INTEGER NOT NULL REFERENCES runs(id), vcpu INTEGER NOT NULL, role TEXT,"
+    " busy_seconds REAL, messages_sent INTEGER, lock_acquires INTEGER,"
+    " bytes_read INTEGER, bytes_written INTEGER, PRIMARY KEY (run_id, vcpu));";
+
+static int fail_db(sqlite3 *db, rc_err *err, const char *what)
+{
+    return rc_fail(err, "results database: %s: %s", what, db ? sqlite3_errmsg(db) : "?");
+}
+
+static int make_parent(const char *path, rc_err *err)
+{
+    char dir[1024];
+    snprintf(dir, sizeof dir, "%s", path);
+    char *slash = strrchr(dir, '/');
+    if (!slash || slash == dir)
+        return 0;
+    *slash = '\0';
+    /* one level is what rcsim itself needs (results/); deeper is the user's */
+    if (mkdir(dir, 0755) != 0 && errno != EEXIST)
+        return rc_fail(err, "%s: cannot create folder %s: %s", path, dir, strerror(errno));
+    return 0;
+}
+
+int db_open(const char *path, sqlite3 **db, rc_err *err)
+{
+    *db = NULL;
+    if (make_parent(path, err))
+        return -1;
+    if (sqlite3_open_v2(path, db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, NULL) != SQLITE_OK) {
+        int rc = rc_fail(err, "%s: cannot open the results database: %s", path,
+                         *db ? sqlite3_errmsg(*db) : "out of memory");
+        sqlite3_close(*db);
+        *db = NULL;
+        return rc;
+    }
+    sqlite3_busy_timeout(*db, 10000);
+    char *msg = NULL;
+    if (sqlite3_exec(*db, "PRAGMA journal_mode=WAL;", NULL, NULL, &msg) != SQLITE_OK ||
+        sqlite3_exec(*db, schema, NULL, NULL, &msg) != SQLITE_OK) {
+        rc_fail(err, "%s: cannot set up the results database: %s", path, msg ? msg : "?");
+        sqlite3_free(msg);
+        sqlite3_close(*db);
+        *db = NULL;
+        return -1;
+    }
+    return 0;
+}
+
+void db_close(sqlite3 *db) { sqlite3_close(db); }
+
+int db_has_run(sqlite3 *db, const char *hash_hex, rc_err *err)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(db, "SELECT 1 FROM runs WHERE config_hash = ? AND status = 'done'",
+                           -1, &st, NULL) != SQLITE_OK)
+        return fail_db(db, err, "query");
+    sqlite3_bind_text(st, 1, hash_hex, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    if (rc != SQLITE_ROW && rc != SQLITE_DONE)
+        return fail_db(db, err, "query");
+    return rc == SQLITE_ROW;
+}
+
+static void host_name(char *out, size_t n)
+{
+    struct utsname u;
+    if (uname(&u) == 0)
+        snprintf(out, n, "%s %s %s, %ld cores", u.nodename, u.sysname, u.machine,
+                 sysconf(_SC_NPROCESSORS_ONLN));
+    else
+        snprintf(out, n, "unknown");
+}
+
+/* Binds one value per '?' from a list of typed values. */
+typedef struct {
+    char type; /* 'i' integer, 'd' double, 't' text */
+    long long i;
+    double d;
+    const char *t;
+} db_value;
+
+static int exec_row(sqlite3 *db, const char *sql, const db_value *v, int n, rc_err *err)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
+        return fail_db(db, err, "prepare");
+    for (int k = 0; k < n; k++) {
+        if (v[k].type == 'i')
+            sqlite3_bind_int64(st, k + 1, v[k].i);
+        else if (v[k].type == 'd')
+            /* NaN and infinity never reach the database: NULL instead */
+            isfinite(v[k].d) ? sqlite3_bind_double(st, k + 1, v[k].d) : sqlite3_bind_null(st, k + 1);
+        else
+            sqlite3_bind_text(st, k + 1, v[k].t, -1, SQLITE_TRANSIENT);
+    }
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : fail_db(db, err, "write");
+}
+
+#define I(x) {'i', (long long)(x), 0, NULL}
+#define D(x) {'d', 0, (double)(x), NULL}
+#define T(x) {'t', 0, 0, (x)}
+
+static int write_rows(sqlite3 *db, const run_config *rc, const scene *s, const run_result *r,
+                      int native, const char *config_text, const char *hash_hex, long *id,
+                      rc_err *err)
+{
+    char host[256], when[32];
+    host_name(host, sizeof host);
+    time_t now = time(NULL);
+    struct tm tm;
+    gmtime_r(&now, &tm);
+    strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", &tm);
+    const db_value run[] = {
+        T(s->name), T(rc->scene_path), T(method_names[rc->method]), I(rc->vcpus), I(rc->width),
+        I(rc->height), I(rc->tile_size), T(scheduling_names[rc->scheduling]),
+        T(placement_names[rc->placement]), T(rc->migration ? "on" : "off"),
+        T(sync_names[rc->sync]), I(rc->quantum), I(rc->seed), T(rc->machine_name),
+        D(rc->duration), T(native ? "native" : "simulated"), T(hash_hex), D(r->elapsed),
+        D(r->host_seconds), D(r->samples_per_s), D(r->points_per_s), D(r->display_fps),
+        D(r->load_imbalance), I(r->frames_shown), I(r->traced), I(r->held), I(r->in_flight),
+        I(r->evicted[EV_AGE]), I(r->evicted[EV_BEHIND]), I(r->evicted[EV_OFFSCREEN]),
+        I(r->evicted[EV_OCCLUDED]), I(r->evicted[EV_REPLACED]), I(r->evicted[EV_CAPACITY]),
+        T("done"), T(config_text), T(RCSIM_VERSION), T(host), T(when)};
+    if (exec_row(db,
+                 "INSERT INTO runs (scene, scene_path, method, vcpus, width, height, tile_size,"
+                 " scheduling, placement, migration, sync, quantum, seed, machine, duration,"
+                 " mode, config_hash, virtual_seconds, host_seconds, samples_per_s,"
+                 " points_per_s, display_fps, load_imbalance, frames_shown, points_traced,"
+                 " points_held, points_in_flight, evicted_age, evicted_behind,"
+                 " evicted_offscreen, evicted_occluded, evicted_replaced, evicted_capacity,"
+                 " status, config_text, rcsim_version, host, created_at) VALUES (?,?,?,?,?,?,"
+                 "?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+                 run, (int)(sizeof run / sizeof run[0]), err))
+        return -1;
+    *id = (long)sqlite3_last_insert_rowid(db);
+    for (int c = 0; c < C_COUNT; c++) {
+        const db_value row[] = {I(*id), T(component_names[c]), I(r->events[c]), D(r->seconds[c]),
+                                D(r->rate[c])};
+        if (exec_row(db, "INSERT INTO components VALUES (?,?,?,?,?)", row, 5, err))
+            return -1;
+    }
+    for (int f = 0; f < r->nframes; f++) {
+        const db_value row[] = {I(*id), I(f), D(r->frames[f].time), D(r->frames[f].rmse),
+                                D(r->frames[f].psnr)};
+        if (exec_row(db, "INSERT INTO frames VALUES (?,?,?,?,?)", row, 5, err))
+            return -1;
+    }
+    for (int v = 0; v < r->nvcpus; v++) {
+        const sim_vcpu_stats *st = &r->vcpu[v];
+        const db_value row[] = {I(*id), I(v), T(v == r->nvcpus - 1 ? "display" : "renderer"),
+                                D(st->busy_seconds), I(st->messages_sent), I(st->lock_acquires),
+                                I(st->bytes_read), I(st->bytes_written)};
+        if (exec_row(db, "INSERT INTO vcpus VALUES (?,?,?,?,?,?,?,?)", row, 8, err))
+            return -1;
+    }
+    return 0;
+}
+
+long db_write_run(sqlite3 *db, const run_config *rc, const scene *s, const run_result *r,
+                  int native, const char *config_text, const char *hash_hex, rc_err *err)
+{
+    if (sqlite3_exec(db, "BEGIN IMMEDIATE", NULL, NULL, NULL) != SQLITE_OK)
+        return fail_db(db, err, "begin");
+    long id = -1;
+    if (write_rows(db, rc, s, r, native, config_text, hash_hex, &id, err) ||
+        sqlite3_exec(db, "COMMIT", NULL, NULL, NULL) != SQLITE_OK) {
+        if (!err->msg[0])
+            fail_db(db, err, "commit");
+        sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
+        return -1;
+    }
+    return id;
+}
+
+int db_report(sqlite3 *db, const char *where_sql, FILE *out, rc_err *err)
+{
+    char sql[4096];
+    snprintf(sql, sizeof sql,
+             "SELECT id, scene, method, vcpus, width || 'x' || height, tile_size, scheduling,"
+             " placement, sync, mode, virtual_seconds, host_seconds, samples_per_s,"
+             " points_per_s, display_fps, load_imbalance FROM runs %s%s ORDER BY id",
+             where_sql ? "WHERE " : "", where_sql ? where_sql : "");
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
+        return rc_fail(err, "report: %s", sqlite3_errmsg(db));
+    fprintf(out, "%5s %-8s %-12s %5s %-9s %4s %-8s %-11s %-7s %-9s %8s %8s %12s %12s %7s %6s\n",
+            "id", "scene", "method", "vcpus", "size", "tile", "sched", "placement", "sync",
+            "mode", "virt_s", "host_s", "samples/s", "points/s", "fps", "imbal");
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW)
+        fprintf(out,
+                "%5lld %-8s %-12s %5d %-9s %4d %-8s %-11s %-7s %-9s %8.3f %8.3f %12.4g %12.4g "
+                "%7.2f %6.3f\n",
+                (long long)sqlite3_column_int64(st, 0), sqlite3_column_text(st, 1),
+                sqlite3_column_text(st, 2), sqlite3_column_int(st, 3),
+                sqlite3_column_text(st, 4), sqlite3_column_int(st, 5),
+                sqlite3_column_text(st, 6), sqlite3_column_text(st, 7),
+                sqlite3_column_text(st, 8), sqlite3_column_text(st, 9),
+                sqlite3_column_double(st, 10), sqlite3_column_double(st, 11),
+                sqlite3_column_double(st, 12), sqlite3_column_double(st, 13),
+                sqlite3_column_double(st, 14), sqlite3_column_double(st, 15));
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE)
+        return rc_fail(err, "report: %s", sqlite3_errmsg(db));
+    return 0;
+}

@@ -1,0 +1,28 @@
+/* results_db.h - the results database (SQLite): runs, components, frames
+ * and per-vCPU rows, each run written in one transaction. */
+#ifndef RC_RESULTS_DB_H
+#define RC_RESULTS_DB_H
+
+#include <sqlite3.h>
+
+#include "run.h"
+
+#define DB_DEFAULT_PATH "results/results.db"
+
+/* Opens (creating folder, file and schema as needed) in WAL mode with a
+ * busy timeout, so several processes can write one database. */
+int db_open(const char *path, sqlite3 **db, rc_err *err);
+void db_close(sqlite3 *db);
+
+/* 1 if a finished run with this config hash is in the database. */
+int db_has_run(sqlite3 *db, const char *hash_hex, rc_err *err);
+
+/* Writes the run and everything under it in one transaction; on any
+ * error nothing of it stays. Returns the new run id, or -1. */
+long db_write_run(sqlite3 *db, const run_config *rc, const scene *s, const run_result *r,
+                  int native, const char *config_text, const char *hash_hex, rc_err *err);
+
+/* Prints runs as a table; where_sql (may be NULL) filters them. */
+int db_report(sqlite3 *db, const char *where_sql, FILE *out, rc_err *err);
+
+#endif

@@ -1,0 +1,31 @@
+/* sweep.h - an experiment config's cross product of key values, and
+ * running it into the results database with resume by config hash. */
+#ifndef RC_SWEEP_H
+#define RC_SWEEP_H
+
+#include "results_db.h"
+#include "run.h"
+
+typedef struct {
+    char **sets;  /* KEY=VALUE strings for run_config_load */
+    int nsets;
+} sweep_point;
+
+typedef struct {
+    sweep_point *points;
+    int npoints;
+} sweep_plan;
+
+/* Every combination of the listed values of path's keys and of --set
+ * values (a --set value may list values too), in a fixed order: keys in
+ * file order, then the --set keys; the last key varies fastest. */
+int sweep_expand(const char *path, char *const *sets, int nsets, sweep_plan *plan, rc_err *err);
+void sweep_plan_free(sweep_plan *plan);
+
+/* Runs one configuration and writes it to db (if db is not NULL) unless
+ * its hash is already done there. *skipped says which happened. Prints
+ * the run's table to out when out is not NULL. */
+int sweep_run_one(const run_config *rc, int native, sqlite3 *db, const char *frames_dir,
+                  FILE *out, int *skipped, rc_err *err);
+
+#endif
