@@ -107,7 +107,8 @@ int cmd_sweep(int argc, char **argv)
     if (!rcs)
         goto out;
     for (int p = 0; p < plan.npoints; p++)
-        if (run_config_load(config, plan.points[p].sets, plan.points[p].nsets, &rcs[p], &err)) {
+        if (run_config_load_sweep(config, plan.points[p].file_values, plan.points[p].nfile,
+                                  plan.points[p].sets, plan.points[p].nsets, &rcs[p], &err)) {
             fprintf(stderr, "rcsim sweep: run %d of %d: %s\n", p + 1, plan.npoints, err.msg);
             goto out;
         }

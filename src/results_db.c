@@ -21,7 +21,7 @@
 
 static const char *schema =
     "CREATE TABLE IF NOT EXISTS runs ("
-    " id INTEGER PRIMARY KEY,"
+    " id INTEGER PRIMARY KEY, experiment TEXT,"
     " scene TEXT NOT NULL, scene_path TEXT, method TEXT NOT NULL, vcpus INTEGER NOT NULL,"
     " width INTEGER, height INTEGER, tile_size INTEGER, scheduling TEXT, placement TEXT,"
     " migration TEXT, sync TEXT, quantum INTEGER, seed INTEGER, machine TEXT,"
@@ -157,7 +157,7 @@ static int write_rows(sqlite3 *db, const run_config *rc, const scene *s, const r
     gmtime_r(&now, &tm);
     strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", &tm);
     const db_value run[] = {
-        T(s->name), T(rc->scene_path), T(method_names[rc->method]), I(rc->vcpus), I(rc->width),
+        T(rc->experiment), T(s->name), T(rc->scene_path), T(method_names[rc->method]), I(rc->vcpus), I(rc->width),
         I(rc->height), I(rc->tile_size), T(scheduling_names[rc->scheduling]),
         T(placement_names[rc->placement]), T(rc->migration ? "on" : "off"),
         T(sync_names[rc->sync]), I(rc->quantum), I(rc->seed), T(rc->machine_name),
@@ -168,13 +168,13 @@ static int write_rows(sqlite3 *db, const run_config *rc, const scene *s, const r
         I(r->evicted[EV_OCCLUDED]), I(r->evicted[EV_REPLACED]), I(r->evicted[EV_CAPACITY]),
         T("done"), T(config_text), T(RCSIM_VERSION), T(host), T(when)};
     if (exec_row(db,
-                 "INSERT INTO runs (scene, scene_path, method, vcpus, width, height, tile_size,"
+                 "INSERT INTO runs (experiment, scene, scene_path, method, vcpus, width, height, tile_size,"
                  " scheduling, placement, migration, sync, quantum, seed, machine, duration,"
                  " mode, config_hash, virtual_seconds, host_seconds, samples_per_s,"
                  " points_per_s, display_fps, load_imbalance, frames_shown, points_traced,"
                  " points_held, points_in_flight, evicted_age, evicted_behind,"
                  " evicted_offscreen, evicted_occluded, evicted_replaced, evicted_capacity,"
-                 " status, config_text, rcsim_version, host, created_at) VALUES (?,?,?,?,?,?,"
+                 " status, config_text, rcsim_version, host, created_at) VALUES (?,?,?,?,?,?,?,"
                  "?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
                  run, (int)(sizeof run / sizeof run[0]), err))
         return -1;
@@ -222,29 +222,29 @@ int db_report(sqlite3 *db, const char *where_sql, FILE *out, rc_err *err)
 {
     char sql[4096];
     snprintf(sql, sizeof sql,
-             "SELECT id, scene, method, vcpus, width || 'x' || height, tile_size, scheduling,"
+             "SELECT id, experiment, scene, method, vcpus, width || 'x' || height, tile_size, scheduling,"
              " placement, sync, mode, virtual_seconds, host_seconds, samples_per_s,"
              " points_per_s, display_fps, load_imbalance FROM runs %s%s ORDER BY id",
              where_sql ? "WHERE " : "", where_sql ? where_sql : "");
     sqlite3_stmt *st;
     if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
         return rc_fail(err, "report: %s", sqlite3_errmsg(db));
-    fprintf(out, "%5s %-8s %-12s %5s %-9s %4s %-8s %-11s %-7s %-9s %8s %8s %12s %12s %7s %6s\n",
-            "id", "scene", "method", "vcpus", "size", "tile", "sched", "placement", "sync",
+    fprintf(out, "%5s %-11s %-7s %-12s %5s %-9s %4s %-8s %-11s %-7s %-9s %8s %8s %11s %11s %6s %6s\n",
+            "id", "experiment", "scene", "method", "vcpus", "size", "tile", "sched", "placement", "sync",
             "mode", "virt_s", "host_s", "samples/s", "points/s", "fps", "imbal");
     int rc;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW)
         fprintf(out,
-                "%5lld %-8s %-12s %5d %-9s %4d %-8s %-11s %-7s %-9s %8.3f %8.3f %12.4g %12.4g "
-                "%7.2f %6.3f\n",
+                "%5lld %-11s %-7s %-12s %5d %-9s %4d %-8s %-11s %-7s %-9s %8.3f %8.3f %11.4g "
+                "%11.4g %6.2f %6.3f\n",
                 (long long)sqlite3_column_int64(st, 0), sqlite3_column_text(st, 1),
-                sqlite3_column_text(st, 2), sqlite3_column_int(st, 3),
-                sqlite3_column_text(st, 4), sqlite3_column_int(st, 5),
-                sqlite3_column_text(st, 6), sqlite3_column_text(st, 7),
-                sqlite3_column_text(st, 8), sqlite3_column_text(st, 9),
-                sqlite3_column_double(st, 10), sqlite3_column_double(st, 11),
-                sqlite3_column_double(st, 12), sqlite3_column_double(st, 13),
-                sqlite3_column_double(st, 14), sqlite3_column_double(st, 15));
+                sqlite3_column_text(st, 2), sqlite3_column_text(st, 3), sqlite3_column_int(st, 4),
+                sqlite3_column_text(st, 5), sqlite3_column_int(st, 6),
+                sqlite3_column_text(st, 7), sqlite3_column_text(st, 8),
+                sqlite3_column_text(st, 9), sqlite3_column_text(st, 10),
+                sqlite3_column_double(st, 11), sqlite3_column_double(st, 12),
+                sqlite3_column_double(st, 13), sqlite3_column_double(st, 14),
+                sqlite3_column_double(st, 15), sqlite3_column_double(st, 16));
     sqlite3_finalize(st);
     if (rc != SQLITE_DONE)
         return rc_fail(err, "report: %s", sqlite3_errmsg(db));

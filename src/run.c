@@ -23,7 +23,8 @@ static const struct {
     {"scene", "run"}, {"method", "run"}, {"vcpus", "run"}, {"width", "run"},
     {"height", "run"}, {"tile_size", "run"}, {"scheduling", "run"}, {"placement", "run"},
     {"migration", "run"}, {"sync", "run"}, {"quantum", "run"}, {"seed", "run"},
-    {"machine", "run"}, {"duration", "run"}, {"host_threads", "run"},
+    {"machine", "run"}, {"duration", "run"}, {"host_threads", "run"}, {"size", "run"},
+    {"scale", "run"},
     {"trace_fraction", "render_cache"}, {"depth_threshold", "render_cache"},
     {"capacity_factor", "render_cache"}, {"trace_during_motion", "render_cache"},
     {"hole_fill", "render_cache"}, {"hole_color", "render_cache"},
@@ -116,12 +117,13 @@ static int load_machine(run_config *rc, rc_err *err)
 static int load_keys(cfg_file *cf, run_config *rc, rc_err *err)
 {
     long v[8];
+    double scale;
     int tdm;
     if (cfg_path(cf, "run", "scene", 1, rc->scene_path, sizeof rc->scene_path, err) ||
         cfg_choice(cf, "run", "method", 1, 0, method_names, &rc->method, err) ||
         cfg_long(cf, "run", "vcpus", 1, 0, 1, SIM_MAX_VCPUS, &v[0], err) ||
-        cfg_long(cf, "run", "width", 1, 0, 1, 16384, &v[1], err) ||
-        cfg_long(cf, "run", "height", 1, 0, 1, 16384, &v[2], err) ||
+        cfg_long(cf, "run", "width", !cfg_peek(cf, "run", "size"), 0, 1, 16384, &v[1], err) ||
+        cfg_long(cf, "run", "height", !cfg_peek(cf, "run", "size"), 0, 1, 16384, &v[2], err) ||
         cfg_long(cf, "run", "tile_size", 0, 32, 1, 16384, &v[3], err) ||
         cfg_choice(cf, "run", "scheduling", 0, S_STATIC, scheduling_names, &rc->scheduling,
                    err) ||
@@ -132,8 +134,16 @@ static int load_keys(cfg_file *cf, run_config *rc, rc_err *err)
         cfg_long(cf, "run", "seed", 0, 1, 0, 2147483647L, &rc->seed, err) ||
         cfg_path(cf, "run", "machine", 1, rc->machine_path, sizeof rc->machine_path, err) ||
         cfg_double_open(cf, "run", "duration", 1, 0, 0, 1e6, &rc->duration, err) ||
-        cfg_long(cf, "run", "host_threads", 0, 0, 0, SIM_MAX_VCPUS, &v[4], err))
+        cfg_long(cf, "run", "host_threads", 0, 0, 0, SIM_MAX_VCPUS, &v[4], err) ||
+        cfg_long(cf, "run", "size", 0, 0, 1, 16384, &v[7], err) ||
+        cfg_double(cf, "run", "scale", 0, 1.0, 1e-3, 1.0, &scale, err))
         return -1;
+    /* size sets both sides; scale shrinks an experiment for a quick look */
+    if (v[7] > 0)
+        v[1] = v[2] = v[7];
+    v[1] = (long)fmax(1.0, floor((double)v[1] * scale + 0.5));
+    v[2] = (long)fmax(1.0, floor((double)v[2] * scale + 0.5));
+    v[3] = (long)fmax(1.0, floor((double)v[3] * scale + 0.5)); /* the same tile grid */
     if (cfg_double_open(cf, "render_cache", "trace_fraction", 0, 0.25, 0, 1.0000001,
                         &rc->rc.trace_fraction, err) ||
         cfg_double_open(cf, "render_cache", "depth_threshold", 0, 0.1, 0, 100,
@@ -178,16 +188,46 @@ static int cross_checks(cfg_file *cf, run_config *rc, rc_err *err)
     return 0;
 }
 
+/* A value the file itself lists (a sweep picks one): it keeps its line,
+ * so errors point there and paths stay relative to the file. */
+static int apply_file_value(cfg_file *cf, const char *set, rc_err *err)
+{
+    const char *eq = strchr(set, '='), *dot = strchr(set, '.');
+    if (!eq || !dot || dot > eq)
+        return rc_fail(err, "internal: bad sweep value '%s'", set);
+    char sec[64], key[64];
+    snprintf(sec, sizeof sec, "%.*s", (int)(dot - set), set);
+    snprintf(key, sizeof key, "%.*s", (int)(eq - dot - 1), dot + 1);
+    cfg_entry *e = (cfg_entry *)cfg_peek(cf, sec, key);
+    if (!e || strlen(eq + 1) >= sizeof e->value)
+        return rc_fail(err, "internal: sweep value '%s' not in the file", set);
+    strcpy(e->value, eq + 1);
+    return 0;
+}
+
 int run_config_load(const char *path, char *const *sets, int nsets, run_config *rc,
                     rc_err *err)
 {
+    return run_config_load_sweep(path, NULL, 0, sets, nsets, rc, err);
+}
+
+int run_config_load_sweep(const char *path, char *const *file_values, int nfile,
+                          char *const *sets, int nsets, run_config *rc, rc_err *err)
+{
     memset(rc, 0, sizeof *rc);
     snprintf(rc->config_path, sizeof rc->config_path, "%s", path);
+    const char *base = strrchr(path, '/');
+    snprintf(rc->experiment, sizeof rc->experiment, "%s", base ? base + 1 : path);
+    char *dot = strrchr(rc->experiment, '.');
+    if (dot && strcmp(dot, ".ini") == 0)
+        *dot = '\0';
     cfg_file cf;
     if (cfg_load(path, &cf, err))
         return -1;
     first_values(&cf);
     int bad = 0;
+    for (int i = 0; i < nfile && !bad; i++)
+        bad = apply_file_value(&cf, file_values[i], err);
     for (int i = 0; i < nsets && !bad; i++)
         bad = apply_set(&cf, sets[i], err);
     if (!bad)
@@ -471,13 +511,16 @@ char *run_config_text(const run_config *rc, int native)
         abort();
     b[0] = '\0';
     append(&b, &len, &cap,
-           "[run]\nmode = %s\nmethod = %s\nvcpus = %d\nwidth = %d\nheight = %d\n"
-           "tile_size = %d\nscheduling = %s\nplacement = %s\nmigration = %s\nsync = %s\n"
-           "quantum = %ld\nseed = %ld\nduration = %.17g\n",
-           native ? "native" : "simulated", method_names[rc->method], rc->vcpus, rc->width,
-           rc->height, rc->tile_size, scheduling_names[rc->scheduling],
+           "[run]\nexperiment = %s\nmode = %s\nmethod = %s\nvcpus = %d\nwidth = %d\n"
+           "height = %d\ntile_size = %d\nscheduling = %s\nplacement = %s\nmigration = %s\n"
+           "sync = %s\nseed = %ld\nduration = %.17g\n",
+           rc->experiment, native ? "native" : "simulated", method_names[rc->method], rc->vcpus,
+           rc->width, rc->height, rc->tile_size, scheduling_names[rc->scheduling],
            placement_names[rc->placement], off_on[rc->migration], sync_names[rc->sync],
-           rc->quantum, rc->seed, rc->duration);
+           rc->seed, rc->duration);
+    /* the quantum means nothing in exact sync: the same run whatever it is */
+    if (rc->sync == 1)
+        append(&b, &len, &cap, "quantum = %ld\n", rc->quantum);
     /* host_threads is left out on purpose: results do not depend on it */
     append(&b, &len, &cap,
            "[render_cache]\ntrace_fraction = %.17g\ndepth_threshold = %.17g\n"

@@ -11,6 +11,7 @@
 
 typedef struct {
     char config_path[512];
+    char experiment[64]; /* the config file's name without folder and .ini */
     char scene_path[512];
     char machine_path[512];
     char machine_name[64];
@@ -33,6 +34,10 @@ extern const char *const sync_names[3];
  * values (a sweep); a run takes the first. Every key is checked. */
 int run_config_load(const char *path, char *const *sets, int nsets, run_config *rc,
                     rc_err *err);
+/* As run_config_load, with "section.key=value" picks from the file's own
+ * lists first (a sweep point), then the user's settings. */
+int run_config_load_sweep(const char *path, char *const *file_values, int nfile,
+                          char *const *sets, int nsets, run_config *rc, rc_err *err);
 
 typedef struct {
     double time, rmse, psnr;

@@ -7,9 +7,10 @@
 #include "config.h"
 
 typedef struct {
-    char key[160]; /* section.key */
+    char key[160]; /* section.key for the file's lists, the user's spelling for --set */
     char **values;
     int nvalues;
+    int from_file;
 } axis;
 
 /* Splits "a, b, c" into trimmed values. */
@@ -38,7 +39,7 @@ static int split_values(const char *list, char ***out)
     return n;
 }
 
-static void add_axis(axis **axes, int *n, const char *key, const char *values)
+static void add_axis(axis **axes, int *n, const char *key, const char *values, int from_file)
 {
     for (int i = 0; i < *n; i++)
         if (strcmp((*axes)[i].key, key) == 0) { /* a --set replaces the file's list */
@@ -54,6 +55,7 @@ static void add_axis(axis **axes, int *n, const char *key, const char *values)
     *axes = a;
     snprintf(a[*n].key, sizeof a[*n].key, "%s", key);
     a[*n].nvalues = split_values(values, &a[*n].values);
+    a[*n].from_file = from_file;
     (*n)++;
 }
 
@@ -69,7 +71,7 @@ int sweep_expand(const char *path, char *const *sets, int nsets, sweep_plan *pla
         if (strchr(cf.entries[i].value, ',')) {
             char key[160];
             snprintf(key, sizeof key, "%s.%s", cf.entries[i].section, cf.entries[i].key);
-            add_axis(&axes, &naxes, key, cf.entries[i].value);
+            add_axis(&axes, &naxes, key, cf.entries[i].value, 1);
         }
     cfg_free(&cf);
     /* --set keys are bare or section.key; run_config_load resolves them,
@@ -91,8 +93,10 @@ int sweep_expand(const char *path, char *const *sets, int nsets, sweep_plan *pla
                 k--;
             }
         }
-        add_axis(&axes, &naxes, key, eq + 1);
+        add_axis(&axes, &naxes, key, eq + 1, 0);
     }
+    if (naxes > 256)
+        return rc_fail(err, "%s: more than 256 keys list values", path);
     long total = 1;
     for (int k = 0; k < naxes; k++) {
         total *= axes[k].nvalues;
@@ -104,16 +108,28 @@ int sweep_expand(const char *path, char *const *sets, int nsets, sweep_plan *pla
         abort();
     for (long p = 0; p < total; p++) {
         sweep_point *pt = &plan->points[p];
+        pt->file_values = calloc((size_t)(naxes ? naxes : 1), sizeof *pt->file_values);
         pt->sets = calloc((size_t)(naxes ? naxes : 1), sizeof *pt->sets);
+        if (!pt->file_values || !pt->sets)
+            abort();
+        int idx_of[256];
         long rest = p;
         for (int k = naxes - 1; k >= 0; k--) {
-            int idx = (int)(rest % axes[k].nvalues);
+            idx_of[k] = (int)(rest % axes[k].nvalues);
             rest /= axes[k].nvalues;
-            size_t n = strlen(axes[k].key) + strlen(axes[k].values[idx]) + 2;
-            pt->sets[k] = malloc(n);
-            snprintf(pt->sets[k], n, "%s=%s", axes[k].key, axes[k].values[idx]);
         }
-        pt->nsets = naxes;
+        for (int k = 0; k < naxes; k++) {
+            const char *val = axes[k].values[idx_of[k]];
+            size_t n = strlen(axes[k].key) + strlen(val) + 2;
+            char *kv = malloc(n);
+            if (!kv)
+                abort();
+            snprintf(kv, n, "%s=%s", axes[k].key, val);
+            if (axes[k].from_file)
+                pt->file_values[pt->nfile++] = kv;
+            else
+                pt->sets[pt->nsets++] = kv;
+        }
     }
     plan->npoints = (int)total;
     for (int k = 0; k < naxes; k++) {
@@ -130,7 +146,10 @@ void sweep_plan_free(sweep_plan *plan)
     for (int p = 0; p < plan->npoints; p++) {
         for (int k = 0; k < plan->points[p].nsets; k++)
             free(plan->points[p].sets[k]);
+        for (int k = 0; k < plan->points[p].nfile; k++)
+            free(plan->points[p].file_values[k]);
         free(plan->points[p].sets);
+        free(plan->points[p].file_values);
     }
     free(plan->points);
     memset(plan, 0, sizeof *plan);

@@ -7,7 +7,9 @@
 #include "run.h"
 
 typedef struct {
-    char **sets;  /* KEY=VALUE strings for run_config_load */
+    char **file_values; /* section.key=value picks from the file's own lists */
+    int nfile;
+    char **sets;        /* the user's --set KEY=VALUE, one value each */
     int nsets;
 } sweep_point;
 
