@@ -34,7 +34,7 @@ LIB_OBJ  := $(filter-out $(BUILD)/obj/src/main.o,$(APP_OBJ))
 TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
 BENCHES  := $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(wildcard tests/bench/*.c))
 
-.PHONY: all deps run test test-plain test-asan bench clean
+.PHONY: all deps run plots paper images test test-plain test-asan bench clean
 all: $(BUILD)/rcsim
 
 deps:
@@ -89,19 +89,36 @@ bench: $(BUILD)/rcsim $(BENCHES)
 	@mkdir -p results
 	@for b in $(BENCHES); do $$b; done | tee results/bench.txt
 
-# The main job: reference images of both scenes, then the quickstart
-# experiment on the simulated Origin 3800, with its displayed frames as PNG.
+DB ?= results/results.db
+
+# The main job: the quickstart sweep on the simulated Origin 3800 into the
+# results database, its table, and its figures in plots/out/.
 run: $(BUILD)/rcsim
+	$(BUILD)/rcsim sweep configs/experiments/quickstart.ini --db $(DB)
+	$(BUILD)/rcsim report --db $(DB) --where "experiment = 'quickstart'"
+	@$(MAKE) --no-print-directory plots DB=$(DB)
+
+# The figures from an existing database (DB=FILE to pick another).
+plots: deps
+	@sh plots/draw.sh $(DB) plots/out
+
+# The seed's experiments and the prediction past 31 processors; SCALE=0.25
+# shrinks every image (and tile) for a quick look.
+PAPER := fig4 fig5 fig6 fig7 fig8 scale64 sched
+SCALE ?= 1
+paper: $(BUILD)/rcsim
+	@for e in $(PAPER); do \
+	  $(BUILD)/rcsim sweep configs/experiments/$$e.ini --db $(DB) --set scale=$(SCALE) || exit 1; \
+	done
+	@$(MAKE) --no-print-directory plots DB=$(DB)
+
+# Reference images of both scenes, fully ray traced.
+images: $(BUILD)/rcsim
 	@mkdir -p results
 	$(BUILD)/rcsim render --scene configs/scenes/teapot.ini --width 512 --height 512 \
 	  --out results/teapot.png
 	$(BUILD)/rcsim render --scene configs/scenes/room.ini --width 512 --height 512 \
 	  --out results/room.png
-	rm -rf results/frames
-	$(BUILD)/rcsim run configs/experiments/quickstart.ini --frames-dir results/frames \
-	  | tee results/quickstart.txt
-	@echo "images: results/teapot.png results/room.png; frames: results/frames/;" \
-	  "table: results/quickstart.txt"
 
 clean:
 	rm -rf build results/bench.txt

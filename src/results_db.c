@@ -20,6 +20,7 @@
 #endif
 
 static const char *schema =
+    "BEGIN IMMEDIATE;"
     "CREATE TABLE IF NOT EXISTS runs ("
     " id INTEGER PRIMARY KEY, experiment TEXT,"
     " scene TEXT NOT NULL, scene_path TEXT, method TEXT NOT NULL, vcpus INTEGER NOT NULL,"
@@ -43,7 +44,8 @@ static const char *schema =
     "CREATE TABLE IF NOT EXISTS vcpus ("
     " run_id INTEGER NOT NULL REFERENCES runs(id), vcpu INTEGER NOT NULL, role TEXT,"
     " busy_seconds REAL, messages_sent INTEGER, lock_acquires INTEGER,"
-    " bytes_read INTEGER, bytes_written INTEGER, PRIMARY KEY (run_id, vcpu));";
+    " bytes_read INTEGER, bytes_written INTEGER, PRIMARY KEY (run_id, vcpu));"
+    "COMMIT;";
 
 static int fail_db(sqlite3 *db, rc_err *err, const char *what)
 {

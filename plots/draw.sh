@@ -1,0 +1,42 @@
+#!/bin/sh
+# draw.sh DB OUT - draws every figure whose experiment is in the database.
+# Each figure is one gnuplot script; this only picks its variables.
+db=${1:-results/results.db}
+out=${2:-plots/out}
+if [ ! -f "$db" ]; then echo "plots: no results database at $db" >&2; exit 2; fi
+mkdir -p "$out"
+has() { [ "$(sqlite3 "$db" "SELECT count(*) FROM runs WHERE $1")" -gt 0 ]; }
+draw() { # script name variables...
+    script=$1; name=$2; shift 2
+    if gnuplot -e "db='$db'; out='$out'; name='$name'; $*" "plots/$script.gp" 2>"$out/$name.log"; then
+        echo "plots: $out/$name.png"
+        rm -f "$out/$name.log"
+    else
+        echo "plots: $name: gnuplot failed (no data for it?), see $out/$name.log" >&2
+        status=1
+    fi
+}
+status=0
+for exp in quickstart fig4 fig5 scale64; do
+    for scene in teapot room; do
+        for size in $(sqlite3 "$db" "SELECT DISTINCT width FROM runs WHERE experiment='$exp' AND scene='$scene' AND width = height"); do
+            draw rates_vs_vcpus "${exp}_${scene}_${size}_components" \
+                "exp='$exp'; scene='$scene'; size=$size"
+        done
+    done
+done
+for exp in fig7 fig8 scale64; do
+    for scene in teapot room; do
+        has "experiment='$exp' AND scene='$scene'" || continue
+        draw throughput_vs_vcpus "${exp}_${scene}_throughput" \
+            "exp='$exp'; scene='$scene'; col='method'; vals='serial_rc parallel_rc rtrt frameless'"
+    done
+done
+if has "experiment='quickstart'"; then
+    draw throughput_vs_vcpus quickstart_teapot_scheduling \
+        "exp='quickstart'; scene='teapot'; col='scheduling'; vals='static dynamic'"
+    draw psnr_vs_time quickstart_teapot_psnr "exp='quickstart'; scene='teapot'"
+fi
+if has "experiment='fig6'"; then draw rates_vs_tile fig6_tiles "exp='fig6'"; fi
+if has "experiment='accuracy' AND sync='quantum'"; then draw accuracy accuracy "exp='accuracy'"; fi
+exit $status

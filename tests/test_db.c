@@ -1,0 +1,343 @@
+/* test_db.c - the results database: a run written and read back, a run
+ * killed at random moments leaving no partial rows, a sweep that resumes
+ * only what is missing, bad input that writes nothing, and every plot
+ * script drawing from a small database made here. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <fcntl.h>
+#include <limits.h>
+#include <signal.h>
+#include <sqlite3.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "helpers.h"
+#include "rng.h"
+#include "sweep.h"
+
+static char scene_path[PATH_MAX], machine_path[PATH_MAX];
+
+static const char *rcsim(void)
+{
+    const char *p = getenv("RCSIM");
+    return p ? p : "build/rcsim";
+}
+
+static int setup(void **state)
+{
+    (void)state;
+    if (!realpath("configs/scenes/teapot.ini", scene_path) ||
+        !realpath("configs/machines/origin3800-32.ini", machine_path))
+        return -1;
+    return 0;
+}
+
+/* An experiment config NAME.ini in the test folder: the teapot at 32x32
+ * plus the [run] lines of extra (values may be lists). Returns its path. */
+static const char *experiment(const char *name, const char *extra, const char *more)
+{
+    char text[4 * PATH_MAX], file[64];
+    snprintf(text, sizeof text,
+             "[run]\nscene = %s\nmachine = %s\nsize = 32\n%s\n"
+             "[display]\nframe_interval = 0.3\n%s",
+             scene_path, machine_path, extra, more ? more : "");
+    snprintf(file, sizeof file, "%s.ini", name);
+    static char path[300];
+    snprintf(path, sizeof path, "%s", write_text(file, text));
+    return path;
+}
+
+static const char *db_file(const char *name)
+{
+    static char p[300];
+    snprintf(p, sizeof p, "%s/%s", test_dir(), name);
+    return p;
+}
+
+static long query_long(sqlite3 *db, const char *sql)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
+        fail_msg("%s: %s", sql, sqlite3_errmsg(db));
+    long v = sqlite3_step(st) == SQLITE_ROW ? (long)sqlite3_column_int64(st, 0) : -1;
+    sqlite3_finalize(st);
+    return v;
+}
+
+static double query_double(sqlite3 *db, const char *sql)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
+        fail_msg("%s: %s", sql, sqlite3_errmsg(db));
+    double v = sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_double(st, 0) : NAN;
+    sqlite3_finalize(st);
+    return v;
+}
+
+static void round_trip(void **state)
+{
+    (void)state;
+    const char *cfg = experiment("trip", "method = parallel_rc\ntile_size = 8\nduration = 1.2\nvcpus = 3", NULL);
+    run_config rc;
+    rc_err err;
+    assert_int_equal(run_config_load(cfg, NULL, 0, &rc, &err), 0);
+    scene s;
+    assert_int_equal(scene_load(rc.scene_path, &s, &err), 0);
+    run_result r;
+    assert_int_equal(run_execute(&rc, &s, 0, NULL, &r, &err), 0);
+    unlink(db_file("trip.db"));
+    sqlite3 *db;
+    assert_int_equal(db_open(db_file("trip.db"), &db, &err), 0);
+    char *text = run_config_text(&rc, 0);
+    long id = db_write_run(db, &rc, &s, &r, 0, text, "abc", &err);
+    assert_true(id > 0);
+    char sql[256];
+    snprintf(sql, sizeof sql, "SELECT vcpus FROM runs WHERE id = %ld", id);
+    assert_int_equal(query_long(db, sql), 3);
+    snprintf(sql, sizeof sql, "SELECT samples_per_s FROM runs WHERE id = %ld", id);
+    assert_true(query_double(db, sql) == r.samples_per_s);
+    snprintf(sql, sizeof sql, "SELECT points_per_s FROM runs WHERE id = %ld", id);
+    assert_true(query_double(db, sql) == r.points_per_s);
+    snprintf(sql, sizeof sql, "SELECT display_fps FROM runs WHERE id = %ld", id);
+    assert_true(query_double(db, sql) == r.display_fps);
+    snprintf(sql, sizeof sql, "SELECT virtual_seconds FROM runs WHERE id = %ld", id);
+    assert_true(query_double(db, sql) == r.elapsed);
+    snprintf(sql, sizeof sql, "SELECT points_traced FROM runs WHERE id = %ld", id);
+    assert_int_equal(query_long(db, sql), (long)r.traced);
+    for (int c = 0; c < C_COUNT; c++) {
+        snprintf(sql, sizeof sql,
+                 "SELECT events FROM components WHERE run_id = %ld AND component = '%s'", id,
+                 component_names[c]);
+        assert_int_equal(query_long(db, sql), (long)r.events[c]);
+        snprintf(sql, sizeof sql,
+                 "SELECT events_per_s_per_proc FROM components WHERE run_id = %ld AND "
+                 "component = '%s'",
+                 id, component_names[c]);
+        assert_true(query_double(db, sql) == r.rate[c]);
+    }
+    snprintf(sql, sizeof sql, "SELECT count(*) FROM frames WHERE run_id = %ld", id);
+    assert_int_equal(query_long(db, sql), r.nframes);
+    snprintf(sql, sizeof sql, "SELECT psnr FROM frames WHERE run_id = %ld AND frame = 1", id);
+    assert_true(query_double(db, sql) == r.frames[1].psnr);
+    snprintf(sql, sizeof sql, "SELECT count(*) FROM vcpus WHERE run_id = %ld", id);
+    assert_int_equal(query_long(db, sql), 4);
+    snprintf(sql, sizeof sql, "SELECT config_text = ? FROM runs WHERE id = %ld", id);
+    sqlite3_stmt *st;
+    assert_int_equal(sqlite3_prepare_v2(db, sql, -1, &st, NULL), SQLITE_OK);
+    sqlite3_bind_text(st, 1, text, -1, SQLITE_STATIC);
+    assert_int_equal(sqlite3_step(st), SQLITE_ROW);
+    assert_int_equal(sqlite3_column_int(st, 0), 1);
+    sqlite3_finalize(st);
+    /* the same hash cannot be written twice */
+    assert_true(db_write_run(db, &rc, &s, &r, 0, text, "abc", &err) < 0);
+    snprintf(sql, sizeof sql, "SELECT count(*) FROM components");
+    assert_int_equal(query_long(db, sql), C_COUNT); /* the failed write left nothing */
+    free(text);
+    db_close(db);
+    run_result_free(&r);
+    scene_free(&s);
+}
+
+static int run_rcsim(const char *const *args, int kill_after_us)
+{
+    pid_t pid = fork();
+    if (pid == 0) {
+        int null = open("/dev/null", O_WRONLY);
+        dup2(null, 1);
+        dup2(null, 2);
+        const char *argv[32];
+        int n = 0;
+        argv[n++] = rcsim();
+        while (args[n - 1] && n < 31) {
+            argv[n] = args[n - 1];
+            n++;
+        }
+        argv[n] = NULL;
+        execv(argv[0], (char *const *)argv);
+        _exit(127);
+    }
+    if (kill_after_us >= 0) {
+        usleep((useconds_t)kill_after_us);
+        kill(pid, SIGKILL);
+    }
+    int st;
+    waitpid(pid, &st, 0);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+/* SIGKILL at random moments: never a partial run, never a broken file. */
+static void killed_runs_leave_no_rows(void **state)
+{
+    (void)state;
+    const char *cfg = experiment("killme", "method = parallel_rc\ntile_size = 8\nvcpus = 2, 3, 4\nduration = 1.5", NULL);
+    const char *dbp = db_file("kill.db");
+    unlink(dbp);
+    rng r = {12345};
+    for (int i = 0; i < 8; i++) {
+        const char *args[] = {"sweep", cfg, "--db", dbp, NULL};
+        run_rcsim(args, (int)(rng_next(&r) % 1500000));
+        if (access(dbp, F_OK) != 0)
+            continue; /* killed before it made the file */
+        sqlite3 *db;
+        assert_int_equal(sqlite3_open(dbp, &db), SQLITE_OK);
+        sqlite3_stmt *st;
+        assert_int_equal(sqlite3_prepare_v2(db, "PRAGMA integrity_check", -1, &st, NULL),
+                         SQLITE_OK);
+        assert_int_equal(sqlite3_step(st), SQLITE_ROW);
+        assert_string_equal((const char *)sqlite3_column_text(st, 0), "ok");
+        sqlite3_finalize(st);
+        /* the schema is made in one transaction: all tables or none */
+        long tables = query_long(db, "SELECT count(*) FROM sqlite_master WHERE type = 'table'");
+        assert_true(tables == 0 || tables == 4);
+        if (tables == 0) {
+            sqlite3_close(db);
+            continue;
+        }
+        /* every run has all its components; nothing hangs loose */
+        long bad = query_long(db, "SELECT count(*) FROM runs r WHERE (SELECT count(*) FROM "
+                                  "components c WHERE c.run_id = r.id) != 6");
+        long loose = query_long(db, "SELECT count(*) FROM components WHERE run_id NOT IN "
+                                    "(SELECT id FROM runs)");
+        if (bad > 0 || loose > 0)
+            fail_msg("partial rows after a kill: %ld incomplete runs, %ld loose", bad, loose);
+        sqlite3_close(db);
+    }
+    /* and the sweep finishes without duplicates afterwards */
+    const char *args[] = {"sweep", cfg, "--db", dbp, NULL};
+    assert_int_equal(run_rcsim(args, -1), 0);
+    sqlite3 *db;
+    assert_int_equal(sqlite3_open(dbp, &db), SQLITE_OK);
+    assert_int_equal(query_long(db, "SELECT count(*) FROM runs"), 3);
+    assert_int_equal(query_long(db, "SELECT count(DISTINCT config_hash) FROM runs"), 3);
+    sqlite3_close(db);
+}
+
+/* A sweep run again runs only what is missing. */
+static void sweep_resumes(void **state)
+{
+    (void)state;
+    const char *cfg = experiment("resume", "method = parallel_rc\ntile_size = 8\nduration = 1.2\nvcpus = 1, 2, 3", NULL);
+    const char *dbp = db_file("resume.db");
+    unlink(dbp);
+    sweep_plan plan;
+    rc_err err;
+    assert_int_equal(sweep_expand(cfg, NULL, 0, &plan, &err), 0);
+    assert_int_equal(plan.npoints, 3);
+    sweep_plan_free(&plan);
+    const char *args[] = {"sweep", cfg, "--db", dbp, NULL};
+    assert_int_equal(run_rcsim(args, -1), 0);
+    sqlite3 *db;
+    assert_int_equal(sqlite3_open(dbp, &db), SQLITE_OK);
+    long id2 = query_long(db, "SELECT id FROM runs WHERE vcpus = 2");
+    char sql[200];
+    snprintf(sql, sizeof sql,
+             "DELETE FROM components WHERE run_id = %ld; DELETE FROM frames WHERE run_id = "
+             "%ld; DELETE FROM vcpus WHERE run_id = %ld; DELETE FROM runs WHERE id = %ld",
+             id2, id2, id2, id2);
+    assert_int_equal(sqlite3_exec(db, sql, NULL, NULL, NULL), SQLITE_OK);
+    long before = query_long(db, "SELECT max(id) FROM runs");
+    sqlite3_close(db);
+    /* count what the second sweep does through its own words */
+    char outp[300];
+    snprintf(outp, sizeof outp, "%s/sweep.out", test_dir());
+    char cmd[1200];
+    snprintf(cmd, sizeof cmd, "%s sweep %s --db %s > %s 2>&1", rcsim(), cfg, dbp, outp);
+    assert_int_equal(system(cmd), 0);
+    char *out = read_all(outp);
+    assert_non_null(strstr(out, "3 runs, 1 run now, 2 already done"));
+    free(out);
+    assert_int_equal(sqlite3_open(dbp, &db), SQLITE_OK);
+    assert_int_equal(query_long(db, "SELECT count(*) FROM runs"), 3);
+    assert_true(query_long(db, "SELECT id FROM runs WHERE vcpus = 2") > before);
+    sqlite3_close(db);
+}
+
+/* Bad input: exit 2, and the database is byte for byte as it was. */
+static void bad_input_writes_nothing(void **state)
+{
+    (void)state;
+    const char *dbp = db_file("resume.db"); /* made by sweep_resumes */
+    char *before = read_all(dbp);
+    struct stat st0;
+    assert_int_equal(stat(dbp, &st0), 0);
+    const char *cfg = experiment("badrun", "method = parallel_rc\nduration = 1.2\nvcpus = 2", NULL);
+    const char *cases[][2] = {{"vcpus=0", NULL}, {"vcpus=99", NULL}, {"tile_size=0", NULL},
+                              {"duration=-1", NULL}, {"quantum=0", NULL}, {"nokey", NULL},
+                              {"width=16385", NULL}};
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        const char *a1[] = {"run", cfg, "--db", dbp, "--set", cases[i][0], NULL};
+        assert_int_equal(run_rcsim(a1, -1), 2);
+        const char *a2[] = {"sweep", cfg, "--db", dbp, "--set", cases[i][0], NULL};
+        assert_int_equal(run_rcsim(a2, -1), 2);
+    }
+    char *after = read_all(dbp);
+    struct stat st1;
+    assert_int_equal(stat(dbp, &st1), 0);
+    assert_int_equal(st0.st_size, st1.st_size);
+    assert_memory_equal(before, after, (size_t)st0.st_size);
+    free(before);
+    free(after);
+}
+
+static long file_size(const char *p)
+{
+    struct stat st;
+    return stat(p, &st) == 0 ? (long)st.st_size : -1;
+}
+
+/* Every plot script draws a non-empty PNG from a small database. */
+static void every_plot_script_draws(void **state)
+{
+    (void)state;
+    const char *dbp = db_file("plots.db");
+    unlink(dbp);
+    struct {
+        const char *name, *extra, *more;
+    } exps[] = {
+        {"quickstart", "method = parallel_rc\nduration = 1.2\ntile_size = 8\n"
+                       "vcpus = 1, 2, 4\nscheduling = static, dynamic", NULL},
+        {"fig6", "method = parallel_rc\nduration = 0.4\nvcpus = 2\ntile_size = 4, 8, 16", NULL},
+        {"fig7", "duration = 0.4\ntile_size = 8\nvcpus = 2, 3\n"
+                 "method = serial_rc, parallel_rc, rtrt, frameless", NULL},
+        {"accuracy", "method = parallel_rc\nduration = 0.4\ntile_size = 8\nvcpus = 2\n"
+                     "sync = exact, quantum\nquantum = 1000, 100000", NULL},
+    };
+    for (size_t i = 0; i < sizeof exps / sizeof exps[0]; i++) {
+        const char *cfg = experiment(exps[i].name, exps[i].extra, exps[i].more);
+        const char *args[] = {"sweep", cfg, "--db", dbp, NULL};
+        assert_int_equal(run_rcsim(args, -1), 0);
+    }
+    char out[300], cmd[1000];
+    snprintf(out, sizeof out, "%s/plots", test_dir());
+    snprintf(cmd, sizeof cmd, "sh plots/draw.sh %s %s > /dev/null", dbp, out);
+    assert_int_equal(system(cmd), 0);
+    const char *pngs[] = {"quickstart_teapot_32_components", "quickstart_teapot_scheduling",
+                          "quickstart_teapot_psnr", "fig6_tiles", "fig7_teapot_throughput",
+                          "accuracy"};
+    for (size_t i = 0; i < sizeof pngs / sizeof pngs[0]; i++) {
+        char p[400];
+        snprintf(p, sizeof p, "%s/%s.png", out, pngs[i]);
+        if (file_size(p) < 1000)
+            fail_msg("%s missing or empty", p);
+        snprintf(p, sizeof p, "%s/%s.svg", out, pngs[i]);
+        if (file_size(p) < 1000)
+            fail_msg("%s missing or empty", p);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(round_trip),
+        cmocka_unit_test(killed_runs_leave_no_rows),
+        cmocka_unit_test(sweep_resumes),
+        cmocka_unit_test(bad_input_writes_nothing),
+        cmocka_unit_test(every_plot_script_draws),
+    };
+    return cmocka_run_group_tests(tests, setup, NULL);
+}
