@@ -185,6 +185,14 @@ static void bad_flags(void **state)
     assert_non_null(strstr(err, "--time"));
 }
 
+/* Runs write into the test's own database, never into results/. */
+static const char *cli_db(void)
+{
+    static char p[256];
+    snprintf(p, sizeof p, "%s/cli.db", test_dir());
+    return p;
+}
+
 /* `rcsim run --native` prints the paper's metric for every component. */
 static void run_native_prints_components(void **state)
 {
@@ -192,7 +200,7 @@ static void run_native_prints_components(void **state)
     char err[2048];
     const char *args[] = {"run", "configs/experiments/quickstart.ini", "--native", "--set",
                           "width=48", "--set", "height=40", "--set", "duration=0.5", "--set",
-                          "vcpus=2", NULL};
+                          "vcpus=2", "--db", cli_db(), NULL};
     int rc = run(err, sizeof err, args);
     if (rc != 0)
         fail_msg("exit %d: %s", rc, err);
@@ -214,10 +222,10 @@ static void run_bad_input(void **state)
     assert_int_equal(run(err, sizeof err, a1), 2);
     assert_non_null(strstr(err, "KEY=VALUE"));
     const char *a2[] = {"run", "configs/experiments/quickstart.ini", "--native", "--set",
-                        "vcpus=40", NULL};
+                        "vcpus=64", "--db", cli_db(), NULL};
     assert_int_equal(run(err, sizeof err, a2), 2);
-    assert_non_null(strstr(err, "vcpus=40"));
-    assert_non_null(strstr(err, "at most 31"));
+    assert_non_null(strstr(err, "vcpus=64"));
+    assert_non_null(strstr(err, "at most 63"));
     const char *a3[] = {"run", "/nonexistent.ini", "--native", NULL};
     assert_int_equal(run(err, sizeof err, a3), 2);
     assert_non_null(strstr(err, "/nonexistent.ini"));
