@@ -143,7 +143,10 @@ static int load_keys(cfg_file *cf, run_config *rc, rc_err *err)
         v[1] = v[2] = v[7];
     v[1] = (long)fmax(1.0, floor((double)v[1] * scale + 0.5));
     v[2] = (long)fmax(1.0, floor((double)v[2] * scale + 0.5));
-    v[3] = (long)fmax(1.0, floor((double)v[3] * scale + 0.5)); /* the same tile grid */
+    /* Tiles keep their size (a tiny tile is a different experiment, and a
+     * slow one); only a tile larger than the shrunk image is cut to it. */
+    if (scale < 1.0 && v[3] > (v[1] > v[2] ? v[1] : v[2]))
+        v[3] = v[1] > v[2] ? v[1] : v[2];
     if (cfg_double_open(cf, "render_cache", "trace_fraction", 0, 0.25, 0, 1.0000001,
                         &rc->rc.trace_fraction, err) ||
         cfg_double_open(cf, "render_cache", "depth_threshold", 0, 0.1, 0, 100,

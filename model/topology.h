@@ -1,0 +1,25 @@
+/* topology.h - where CPUs and memory sit on an Origin 3000-class machine:
+ * nodes (C-bricks) of a few CPUs and one memory, nodes on routers
+ * (R-bricks), routers in a hypercube. Gives the router hops between two
+ * nodes and the latency of a miss served by a node. */
+#ifndef RC_TOPOLOGY_H
+#define RC_TOPOLOGY_H
+
+#include <stdint.h>
+
+typedef struct {
+    int nodes, cpus_per_node, nodes_per_router;
+    double local_ns;      /* a miss served by the CPU's own node */
+    double remote_factor; /* nearest remote node : local */
+    double hop_ns;        /* each router hop past the first */
+    double clock_hz;
+} topology;
+
+int topo_node_of_cpu(const topology *t, int cpu);
+/* Routers between the nodes: 0 for the same node, 1 through a shared
+ * router, 1 + the hypercube distance between different routers. */
+int topo_hops(const topology *t, int node_a, int node_b);
+/* Cycles of a miss by a CPU on node `from` to memory on node `home`. */
+uint64_t topo_miss_cycles(const topology *t, int from, int home);
+
+#endif
