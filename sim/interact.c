@@ -97,7 +97,18 @@ void sim_post(sim_mailbox *mb, const void *data, size_t bytes)
     m->stamp = s.t;
     m->seq = s.seq;
     m->bytes = bytes;
+    m->va = 0;
+    m->home = -1;
     memcpy(m->data, data, bytes);
+    uint64_t copy_cycles = 0;
+    if (v && v->m->simulated && v->m->cfg.memory) {
+        /* The buffer is the sender's: it lives on the sender's node, at an
+         * address from the sender's own arena (deterministic). */
+        const sim_memory_model *mm = v->m->cfg.memory;
+        m->va = memmap_arena(v->id, bytes);
+        m->home = mm->node_of(mm->state, v->id);
+        copy_cycles = mm->access(mm->state, v->id, m->va, bytes, 1, v->id, m->home);
+    }
     pthread_mutex_lock(&mb->mu);
     if (mb->tail)
         mb->tail->next = m;
@@ -110,8 +121,29 @@ void sim_post(sim_mailbox *mb, const void *data, size_t bytes)
      * the stamp relies on the message being in the box already. */
     if (v) {
         v->st->messages_sent++;
-        charge(v, v->m->cfg.message_cycles);
+        v->st->memory_cycles += copy_cycles;
+        charge(v, v->m->cfg.message_cycles + copy_cycles);
     }
+}
+
+void sim_access_msg(const sim_msg *m)
+{
+    vcpu *v = sim_self();
+    if (!v)
+        return;
+    v->st->bytes_read += m->bytes;
+    if (!v->m->simulated || !m->bytes)
+        return;
+    const sim_memory_model *mm = v->m->cfg.memory;
+    uint64_t cycles;
+    if (mm && m->home >= 0) {
+        cycles = mm->access(mm->state, v->id, m->va, m->bytes, 0, m->from, m->home);
+    } else {
+        uint64_t lb = v->m->cfg.line_bytes ? v->m->cfg.line_bytes : 1;
+        cycles = (m->bytes + lb - 1) / lb * v->m->cfg.line_cycles;
+    }
+    v->st->memory_cycles += cycles;
+    charge(v, cycles);
 }
 
 static int msg_cmp(const void *a, const void *b)

@@ -228,7 +228,6 @@ void sim_compute(int op, uint64_t n)
 
 void sim_access(const void *addr, size_t bytes, int write)
 {
-    (void)addr;
     vcpu *v = self;
     if (!v)
         return;
@@ -236,13 +235,30 @@ void sim_access(const void *addr, size_t bytes, int write)
         v->st->bytes_written += bytes;
     else
         v->st->bytes_read += bytes;
-    /* Flat placeholder until the memory model: every line touched costs
-     * the same. By size only, never by address: host addresses vary from
-     * run to run and would make results differ. */
-    if (v->m->simulated && bytes) {
+    if (!v->m->simulated || !bytes)
+        return;
+    const sim_memory_model *mm = v->m->cfg.memory;
+    uint64_t va;
+    int owner;
+    uint64_t cycles;
+    if (mm && memmap_lookup(addr, &va, &owner)) {
+        cycles = mm->access(mm->state, v->id, va, bytes, write, owner, -1);
+    } else {
+        /* Memory the model cannot place (the engine's own message buffers)
+         * or no model: the flat cost per line, by size only; host
+         * addresses vary from run to run and would make results differ. */
         uint64_t lb = v->m->cfg.line_bytes ? v->m->cfg.line_bytes : 1;
-        clock_advance(v, (bytes + lb - 1) / lb * v->m->cfg.line_cycles);
+        cycles = (bytes + lb - 1) / lb * v->m->cfg.line_cycles;
     }
+    v->st->memory_cycles += cycles;
+    clock_advance(v, cycles);
+}
+
+void sim_syscall(void)
+{
+    vcpu *v = self;
+    if (v && v->m->simulated && v->m->cfg.memory && v->m->cfg.memory->syscall)
+        v->m->cfg.memory->syscall(v->m->cfg.memory->state, v->id);
 }
 
 void sim_region_begin(int region)
@@ -272,10 +288,3 @@ void sim_region_end(int region, uint64_t events)
     v->region = -1;
 }
 
-void *sim_alloc(size_t bytes, int owner)
-{
-    (void)owner;
-    return calloc(1, bytes ? bytes : 1);
-}
-
-void sim_release(void *p) { free(p); }

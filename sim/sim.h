@@ -28,6 +28,23 @@ typedef void (*sim_vcpu_fn)(int vcpu, void *arg);
 
 enum { SIM_EXACT, SIM_QUANTUM };
 
+/* A memory model (model/ provides one): the cycles of an access, given
+ * where the data lives. sim/ resolves host pointers to deterministic
+ * virtual addresses (see sim_alloc) and asks the model. */
+typedef struct {
+    void *state;
+    /* an access by vCPU `vcpu` to [vaddr, vaddr + bytes); owner is the
+     * allocation's owner hint (-1: none); home is the node the memory is
+     * known to live on (a message: its sender's node), or -1 to let the
+     * model's placement decide */
+    uint64_t (*access)(void *state, int vcpu, uint64_t vaddr, uint64_t bytes, int write,
+                       int owner, int home);
+    /* a system-call point of vCPU `vcpu` (the OS may migrate it) */
+    void (*syscall)(void *state, int vcpu);
+    /* the node vCPU `vcpu` runs on now (asked only by that vCPU) */
+    int (*node_of)(void *state, int vcpu);
+} sim_memory_model;
+
 typedef struct {
     int vcpus;           /* vCPUs in the run, including any display vCPU */
     int host_threads;    /* host threads that may run vCPUs at once (0: host cores) */
@@ -43,6 +60,7 @@ typedef struct {
     uint64_t lock_cycles;            /* acquiring a lock */
     int sync;                        /* SIM_EXACT or SIM_QUANTUM */
     uint64_t quantum;                /* window in cycles (SIM_QUANTUM) */
+    const sim_memory_model *memory;  /* NULL: the flat placeholder for every access */
 } sim_config;
 
 /* Per-vCPU and per-region totals of a finished run. */
@@ -53,6 +71,9 @@ typedef struct {
     uint64_t ops[SIM_MAX_OPS];
     uint64_t bytes_read, bytes_written;
     uint64_t messages_sent, lock_acquires;
+    /* filled by the memory model */
+    uint64_t l2_hits, local_misses, remote_misses[4]; /* by router hops 1, 2, 3, 4+ */
+    uint64_t migrations, memory_cycles;
     double busy_seconds; /* time not spent waiting */
 } sim_vcpu_stats;
 
@@ -93,10 +114,21 @@ void sim_access(const void *addr, size_t bytes, int write);
 void sim_region_begin(int region);
 void sim_region_end(int region, uint64_t events);
 
-/* Memory the machine may place (the memory model needs to know who
- * allocates what); owner is the vCPU expected to use it most, or -1. */
+/* Memory the machine may place: zeroed, and given a virtual address that
+ * depends only on the order of allocations since the last
+ * sim_memory_reset (never on host addresses), so a cache model sees the
+ * same addresses in every run. owner is the vCPU expected to use it most,
+ * or -1. Accesses to memory not allocated here cost the flat line rate. */
 void *sim_alloc(size_t bytes, int owner);
 void sim_release(void *p);
+/* Sets the owner hint later (dplace-style placement, once it is known). */
+void sim_place(void *p, int owner);
+/* Starts a new address space: call before a run's first sim_alloc. */
+void sim_memory_reset(void);
+
+/* A system-call point (a display flush, an allocation): where the OS may
+ * move the process to another CPU. */
+void sim_syscall(void);
 
 /* ---- interactions ---- */
 
@@ -110,6 +142,8 @@ typedef struct sim_msg {
     int from;
     uint64_t stamp; /* the sender's clock when it posted (simulated) */
     uint64_t seq;   /* the sender's interaction count */
+    uint64_t va;    /* where the message's buffer is, for the memory model */
+    int home;       /* the node it was written on (-1 natively) */
     size_t bytes;
     unsigned char data[];
 } sim_msg;
@@ -120,6 +154,8 @@ void sim_post(sim_mailbox *mb, const void *data, size_t bytes);
 /* Takes every delivered message (a list, oldest first), or NULL. The
  * caller frees each with sim_msg_free. */
 sim_msg *sim_take_all(sim_mailbox *mb);
+/* The receiver reads a message's data: charged where the sender wrote it. */
+void sim_access_msg(const sim_msg *m);
 void sim_msg_free(sim_msg *msg);
 /* Messages posted and not yet taken (for accounting after a run). */
 size_t sim_mailbox_pending_bytes(sim_mailbox *mb);

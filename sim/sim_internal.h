@@ -84,6 +84,12 @@ void order_park(vcpu *v);
 /* Fails the run (deadlock, misuse): every vCPU leaves its program. */
 void order_fail(sim_machine *m, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
+/* The virtual address and owner hint of host pointer p, if it lies in
+ * memory from sim_alloc (memmap.c). */
+int memmap_lookup(const void *p, uint64_t *va, int *owner);
+/* The next address in vCPU vcpu's own arena (only that vCPU calls it). */
+uint64_t memmap_arena(int id, uint64_t bytes);
+
 /* Adds cycles to the calling vCPU's clock (and pokes the scheduler when a
  * waiting vCPU may now be able to go on). */
 void clock_advance(vcpu *v, uint64_t cycles);

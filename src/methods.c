@@ -50,7 +50,7 @@ static void apply_pixels(method_run *mr)
             float *dst = &mr->frame[(size_t)px[i].index * 3];
             dst[0] = px[i].rgb[0], dst[1] = px[i].rgb[1], dst[2] = px[i].rgb[2];
         }
-        sim_access(m->data, m->bytes, 0);
+        sim_access_msg(m);
         sim_msg_free(m);
         m = next;
     }
@@ -320,9 +320,14 @@ void method_vcpu(int vcpu, void *arg)
 int method_init(method_run *mr)
 {
     size_t npix = (size_t)mr->sh.width * mr->sh.height;
-    mr->frame = calloc(npix * 3, sizeof(float));
+    mr->frame = sim_alloc(npix * 3 * sizeof(float), mr->renderers);
     if (!mr->frame || sched_init(mr))
         return -1;
+    /* Static tiles have a known owner: dplace can put them on its node. */
+    if (mr->scheduling == S_STATIC)
+        for (int r = 0; r < mr->renderers; r++)
+            for (int k = 0; k < sched_static_count(mr, r); k++)
+                rc_tile_place(&mr->sh.tiles[sched_static_tile(mr, r, (uint64_t)k)], r);
     if (mr->method == M_FRAMELESS) {
         mr->pixel_order = malloc(npix * sizeof *mr->pixel_order);
         if (!mr->pixel_order)
@@ -343,6 +348,7 @@ int method_init(method_run *mr)
         if (!mr->front || rc_tile_init(mr->front, 0, 0, 0, mr->sh.width, mr->sh.height,
                                        mr->sh.p.capacity_factor))
             return -1;
+        rc_tile_place(mr->front, 0);
         mr->requests = calloc((size_t)mr->renderers, sizeof *mr->requests);
         mr->serial_traced = calloc((size_t)mr->renderers + 1, sizeof *mr->serial_traced);
         if (!mr->requests || !mr->serial_traced)
@@ -356,7 +362,7 @@ int method_init(method_run *mr)
 
 void method_free(method_run *mr)
 {
-    free(mr->frame);
+    sim_release(mr->frame);
     sched_free(mr);
     free(mr->pixel_order);
     for (int i = 0; i < mr->nframes; i++)

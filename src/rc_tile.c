@@ -81,6 +81,7 @@ void display_buffer_flush(display_buffer *db)
         return;
     sim_post(db->to, db->px, (size_t)db->count * sizeof *db->px);
     db->count = 0;
+    sim_syscall(); /* handing pixels to the display is where IRIX may migrate */
 }
 
 void display_buffer_push(display_buffer *db, uint32_t index, vec3 rgb)
@@ -190,7 +191,7 @@ void rc_add_points(rc_shared *sh, rc_tile *t)
         /* A message bigger than the whole cloud: the surplus is the
          * oldest-first overflow of a full cloud. */
         t->evicted[EV_CAPACITY] += (uint64_t)(n - fit);
-        sim_access(m->data, m->bytes, 0);
+        sim_access_msg(m);
         sim_access(&t->points[t->npoints], (size_t)fit * sizeof(rc_point), 1);
         t->npoints += fit;
         added += (uint64_t)n;
@@ -524,6 +525,14 @@ int rc_tile_init(rc_tile *t, int id, int x0, int y0, int w, int h, double capaci
     for (int q = 0; q < n; q++)
         t->pix_point[q] = -1;
     return 0;
+}
+
+void rc_tile_place(rc_tile *t, int owner)
+{
+    sim_place(t->points, owner);
+    sim_place(t->depth, owner);
+    sim_place(t->pix_point, owner);
+    sim_place(t->priority, owner);
 }
 
 void rc_tile_free(rc_tile *t)

@@ -147,6 +147,8 @@ void rc_shared_free(rc_shared *sh);
  * the size of the image. */
 int rc_tile_init(rc_tile *t, int id, int x0, int y0, int w, int h, double capacity_factor);
 void rc_tile_free(rc_tile *t);
+/* Tells the machine which vCPU will use the tile (pinned placement). */
+void rc_tile_place(rc_tile *t, int owner);
 
 /* The budget highest-priority pixels of the tile's priority image. */
 int rc_choose_pixels(rc_tile *t, int budget, int *chosen);

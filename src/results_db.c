@@ -44,7 +44,10 @@ static const char *schema =
     "CREATE TABLE IF NOT EXISTS vcpus ("
     " run_id INTEGER NOT NULL REFERENCES runs(id), vcpu INTEGER NOT NULL, role TEXT,"
     " busy_seconds REAL, messages_sent INTEGER, lock_acquires INTEGER,"
-    " bytes_read INTEGER, bytes_written INTEGER, PRIMARY KEY (run_id, vcpu));"
+    " bytes_read INTEGER, bytes_written INTEGER, l2_hits INTEGER, local_misses INTEGER,"
+    " remote_misses_1hop INTEGER, remote_misses_2hops INTEGER, remote_misses_3hops INTEGER,"
+    " remote_misses_4hops INTEGER, migrations INTEGER, memory_cycles INTEGER,"
+    " PRIMARY KEY (run_id, vcpu));"
     "COMMIT;";
 
 static int fail_db(sqlite3 *db, rc_err *err, const char *what)
@@ -197,8 +200,13 @@ static int write_rows(sqlite3 *db, const run_config *rc, const scene *s, const r
         const sim_vcpu_stats *st = &r->vcpu[v];
         const db_value row[] = {I(*id), I(v), T(v == r->nvcpus - 1 ? "display" : "renderer"),
                                 D(st->busy_seconds), I(st->messages_sent), I(st->lock_acquires),
-                                I(st->bytes_read), I(st->bytes_written)};
-        if (exec_row(db, "INSERT INTO vcpus VALUES (?,?,?,?,?,?,?,?)", row, 8, err))
+                                I(st->bytes_read), I(st->bytes_written), I(st->l2_hits),
+                                I(st->local_misses), I(st->remote_misses[0]),
+                                I(st->remote_misses[1]), I(st->remote_misses[2]),
+                                I(st->remote_misses[3]), I(st->migrations),
+                                I(st->memory_cycles)};
+        if (exec_row(db, "INSERT INTO vcpus VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)", row, 16,
+                     err))
             return -1;
     }
     return 0;

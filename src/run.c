@@ -77,18 +77,43 @@ static int load_costs(cfg_file *mf, run_config *rc, rc_err *err)
             return -1;
         rc->machine.op_cycles[i] = (uint64_t)c;
     }
-    long lb, lc, mc, kc;
+    long lb, lc, mc, kc, l2, ways, hit, page;
+    double local_ns, factor, hop_ns, mig;
     if (cfg_long(mf, "memory", "line_bytes", 1, 0, 1, 1 << 20, &lb, err) ||
         cfg_long(mf, "memory", "line_cycles", 1, 0, 0, 1000000, &lc, err) ||
         cfg_long(mf, "memory", "message_cycles", 1, 0, 0, 100000000L, &mc, err) ||
-        cfg_long(mf, "memory", "lock_cycles", 1, 0, 0, 100000000L, &kc, err))
+        cfg_long(mf, "memory", "lock_cycles", 1, 0, 0, 100000000L, &kc, err) ||
+        cfg_long(mf, "memory", "l2_bytes", 1, 0, 1, 1L << 32, &l2, err) ||
+        cfg_long(mf, "memory", "l2_ways", 1, 0, 1, 1024, &ways, err) ||
+        cfg_long(mf, "memory", "l2_hit_cycles", 1, 0, 0, 100000, &hit, err) ||
+        cfg_long(mf, "memory", "page_bytes", 1, 0, 1, 1L << 30, &page, err) ||
+        cfg_double(mf, "memory", "local_ns", 1, 0, 0, 1e6, &local_ns, err) ||
+        cfg_double(mf, "memory", "remote_factor", 1, 0, 1, 100, &factor, err) ||
+        cfg_double(mf, "memory", "hop_ns", 1, 0, 0, 1e6, &hop_ns, err) ||
+        cfg_double(mf, "memory", "migration_probability", 1, 0, 0, 1, &mig, err))
         return -1;
-    if (lb & (lb - 1))
-        return cfg_bad(mf, cfg_peek(mf, "memory", "line_bytes"), err, "not a power of two");
+    const char *pow2_keys[] = {"line_bytes", "l2_bytes", "l2_ways", "page_bytes"};
+    const long pow2_vals[] = {lb, l2, ways, page};
+    for (int i = 0; i < 4; i++)
+        if (pow2_vals[i] & (pow2_vals[i] - 1))
+            return cfg_bad(mf, cfg_peek(mf, "memory", pow2_keys[i]), err, "not a power of two");
+    if (l2 < ways * lb)
+        return cfg_bad(mf, cfg_peek(mf, "memory", "l2_bytes"), err,
+                       "smaller than one set (l2_ways x line_bytes)");
     rc->machine.line_bytes = (uint64_t)lb;
     rc->machine.line_cycles = (uint64_t)lc;
     rc->machine.message_cycles = (uint64_t)mc;
     rc->machine.lock_cycles = (uint64_t)kc;
+    mem_params *mp = &rc->memory;
+    mp->l2_bytes = (uint64_t)l2;
+    mp->l2_ways = (uint32_t)ways;
+    mp->line_bytes = (uint32_t)lb;
+    mp->l2_hit_cycles = (uint64_t)hit;
+    mp->page_bytes = (uint64_t)page;
+    mp->topo.local_ns = local_ns;
+    mp->topo.remote_factor = factor;
+    mp->topo.hop_ns = hop_ns;
+    mp->migrate_probability = mig;
     return 0;
 }
 
@@ -98,17 +123,27 @@ static int load_machine(run_config *rc, rc_err *err)
     if (cfg_load(rc->machine_path, &mf, err))
         return -1;
     const char *name;
-    long cpus, nodes;
+    long cpus, nodes, per_node, per_router;
     double mhz;
     int bad = cfg_string(&mf, "machine", "name", 1, NULL, &name, err) ||
               cfg_long(&mf, "machine", "cpus", 1, 0, 2, SIM_MAX_VCPUS, &cpus, err) ||
               cfg_long(&mf, "machine", "nodes", 1, 0, 1, SIM_MAX_VCPUS, &nodes, err) ||
+              cfg_long(&mf, "machine", "cpus_per_node", 1, 0, 1, 64, &per_node, err) ||
+              cfg_long(&mf, "machine", "nodes_per_router", 1, 0, 1, 64, &per_router, err) ||
               cfg_double_open(&mf, "machine", "clock_mhz", 1, 0, 0, 1e6, &mhz, err) ||
               load_costs(&mf, rc, err) || cfg_check_unused(&mf, err);
+    if (!bad && nodes * per_node != cpus)
+        bad = cfg_bad(&mf, cfg_peek(&mf, "machine", "cpus"), err,
+                      "is not nodes x cpus_per_node (%ld x %ld)", nodes, per_node);
     if (!bad) {
         snprintf(rc->machine_name, sizeof rc->machine_name, "%s", name);
         rc->machine_cpus = (int)cpus;
         rc->machine.clock_hz = mhz * 1e6;
+        rc->memory.cpus = (int)cpus;
+        rc->memory.topo.nodes = (int)nodes;
+        rc->memory.topo.cpus_per_node = (int)per_node;
+        rc->memory.topo.nodes_per_router = (int)per_router;
+        rc->memory.topo.clock_hz = mhz * 1e6;
     }
     cfg_free(&mf);
     return bad ? -1 : 0;
@@ -236,6 +271,11 @@ int run_config_load_sweep(const char *path, char *const *file_values, int nfile,
     if (!bad)
         bad = load_keys(&cf, rc, err) || cfg_check_unused(&cf, err) || load_machine(rc, err) ||
               cross_checks(&cf, rc, err);
+    if (!bad) {
+        rc->memory.placement = rc->placement; /* same order as placement_names */
+        rc->memory.migration = rc->migration;
+        rc->memory.seed = (uint64_t)rc->seed;
+    }
     cfg_free(&cf);
     return bad ? -1 : 0;
 }
@@ -377,6 +417,7 @@ int run_execute(const run_config *rc, const scene *s, int native, const char *fr
     mr.frame_interval = rc->frame_interval;
     mr.frameless_update = rc->frameless_update;
     mr.serial_batch = rc->serial_batch;
+    sim_memory_reset(); /* the same virtual addresses in every run */
     if (rc_shared_init(&mr.sh, s, rc->width, rc->height, rc->tile_size, &rc->rc) ||
         method_init(&mr)) {
         method_free(&mr);
@@ -394,7 +435,15 @@ int run_execute(const run_config *rc, const scene *s, int native, const char *fr
     sc.op_names = op_names;
     sc.sync = rc->sync == 0 ? SIM_EXACT : SIM_QUANTUM;
     sc.quantum = (uint64_t)rc->quantum;
-    sim_machine *m = native ? sim_native_new(&sc) : sim_simulated_new(&sc);
+    mem_model *mem = native ? NULL : mem_model_new(&rc->memory, sc.vcpus);
+    sim_memory_model hooks;
+    if (mem) {
+        hooks = mem_model_hooks(mem);
+        sc.memory = &hooks;
+    }
+    sim_machine *m = (!native && !mem) ? NULL
+                     : native          ? sim_native_new(&sc)
+                                       : sim_simulated_new(&sc);
     int bad = 0;
     if (!m)
         bad = rc_fail(err, "cannot set up the machine");
@@ -408,6 +457,13 @@ int run_execute(const run_config *rc, const scene *s, int native, const char *fr
         out->vcpu = malloc((size_t)sr->vcpus * sizeof *out->vcpu);
         if (out->vcpu)
             memcpy(out->vcpu, sr->per_vcpu, (size_t)sr->vcpus * sizeof *out->vcpu);
+        for (int v = 0; mem && out->vcpu && v < sr->vcpus; v++) {
+            const mem_stats *ms = mem_model_stats(mem, v);
+            out->vcpu[v].l2_hits = ms->l2_hits;
+            out->vcpu[v].local_misses = ms->local_misses;
+            memcpy(out->vcpu[v].remote_misses, ms->remote_misses, sizeof ms->remote_misses);
+            out->vcpu[v].migrations = ms->migrations;
+        }
         size_t n = (size_t)rc->width * rc->height * 3;
         out->last_frame = malloc(n * sizeof(float));
         if (!out->last_frame)
@@ -418,6 +474,7 @@ int run_execute(const run_config *rc, const scene *s, int native, const char *fr
             bad = frame_errors(rc, s, &mr, frames_dir, out, err);
     }
     sim_free(m);
+    mem_model_free(mem);
     method_free(&mr);
     rc_shared_free(&mr.sh);
     return bad ? -1 : 0;
@@ -458,6 +515,20 @@ void run_print(const run_config *rc, const run_result *r, FILE *f)
     for (int e = 0; e < EV_COUNT; e++)
         fprintf(f, "%s%s %llu", e ? ", " : "", evict_names[e], (unsigned long long)r->evicted[e]);
     fprintf(f, ")%s\n", r->traced == r->held + r->in_flight + ev ? "" : "  MISMATCH");
+    uint64_t hits = 0, local = 0, remote = 0, migr = 0;
+    for (int v = 0; v < r->nvcpus; v++) {
+        hits += r->vcpu[v].l2_hits;
+        local += r->vcpu[v].local_misses;
+        for (int h = 0; h < 4; h++)
+            remote += r->vcpu[v].remote_misses[h];
+        migr += r->vcpu[v].migrations;
+    }
+    if (!r->measured)
+        fprintf(f, "memory: L2 hits %llu, local misses %llu, remote misses %llu (%.1f%% of "
+                   "misses), migrations %llu\n",
+                (unsigned long long)hits, (unsigned long long)local, (unsigned long long)remote,
+                local + remote ? 100.0 * (double)remote / (double)(local + remote) : 0.0,
+                (unsigned long long)migr);
     fprintf(f, "%10s %10s %10s\n", "time_s", "rmse", "psnr_db");
     for (int i = 0; i < r->nframes; i++)
         fprintf(f, "%10.3f %10.5f %10.2f\n", r->frames[i].time, r->frames[i].rmse,

@@ -7,6 +7,7 @@
 
 #include "methods.h"
 #include "scene.h"
+#include "memory.h"
 #include "sim.h"
 
 typedef struct {
@@ -17,6 +18,7 @@ typedef struct {
     char machine_name[64];
     int machine_cpus;
     sim_config machine; /* the machine's clock and cost table */
+    mem_params memory;  /* the machine's memory system */
     int method, vcpus, width, height, tile_size, scheduling, placement, migration, sync;
     long quantum;
     long seed;

@@ -10,8 +10,8 @@ int sched_init(method_run *mr)
 {
     int n = mr->sh.ntiles;
     mr->order = malloc((size_t)n * sizeof *mr->order);
-    mr->busy = calloc((size_t)n, 1);
-    mr->stamp = calloc((size_t)n, sizeof *mr->stamp);
+    mr->busy = sim_alloc((size_t)n, -1);
+    mr->stamp = sim_alloc((size_t)n * sizeof *mr->stamp, -1);
     mr->list_lock = sim_lock_new();
     if (!mr->order || !mr->busy || !mr->stamp || !mr->list_lock)
         return -1;
@@ -30,8 +30,8 @@ int sched_init(method_run *mr)
 void sched_free(method_run *mr)
 {
     free(mr->order);
-    free(mr->busy);
-    free(mr->stamp);
+    sim_release(mr->busy);
+    sim_release(mr->stamp);
     sim_lock_free(mr->list_lock);
 }
 

@@ -7,6 +7,7 @@
 #include <cmocka.h>
 
 #include "cache.h"
+#include "memory.h"
 #include "topology.h"
 
 /* 2 sets x 2 ways x 128-byte lines = 512 bytes. Lines 0, 2, 4 map to set
@@ -86,12 +87,90 @@ static void hops_and_latency(void **state)
     assert_int_equal(topo_miss_cycles(&t, 0, 12), 220);
 }
 
+static mem_params origin16(int placement, int migration)
+{
+    mem_params p = {{16, 4, 4, 300.0, 1.5, 50.0, 400e6}, 64, 8u << 20, 2, 128, 11, 16384,
+                    placement, migration, 1.0, 7};
+    return p;
+}
+
+/* Page homes for a known pattern: pages 0..5 of an allocation, with and
+ * without an owner. */
+static void placement_homes(void **state)
+{
+    (void)state;
+    mem_params p = origin16(PLACE_FIRST_TOUCH, 0);
+    mem_model *m = mem_model_new(&p, 4);
+    for (int page = 0; page < 6; page++)
+        assert_int_equal(mem_home(m, (uint64_t)page * 16384, 9), 0); /* the set-up thread's node */
+    mem_model_free(m);
+    p = origin16(PLACE_ROUND_ROBIN, 0);
+    m = mem_model_new(&p, 4);
+    for (int page = 0; page < 40; page++)
+        assert_int_equal(mem_home(m, (uint64_t)page * 16384 + 100, 9), page % 16);
+    mem_model_free(m);
+    p = origin16(PLACE_PINNED, 0);
+    m = mem_model_new(&p, 4);
+    assert_int_equal(mem_home(m, 5 * 16384, 9), 2);  /* vCPU 9 runs on CPU 9: node 2 */
+    assert_int_equal(mem_home(m, 5 * 16384, 63), 15);
+    assert_int_equal(mem_home(m, 5 * 16384, -1), 5); /* no owner: round robin */
+    mem_model_free(m);
+}
+
+/* A remote miss at 1 and at 3 router hops, then hits. */
+static void remote_latency_through_the_model(void **state)
+{
+    (void)state;
+    mem_params p = origin16(PLACE_ROUND_ROBIN, 0);
+    mem_model *m = mem_model_new(&p, 4);
+    sim_memory_model h = mem_model_hooks(m);
+    /* vCPU 0 is on CPU 0, node 0; node 3 shares its router, node 12 is two
+     * hypercube dimensions away */
+    assert_int_equal(h.node_of(h.state, 0), 0);
+    assert_int_equal(h.access(h.state, 0, 1 << 20, 8, 0, -1, 3), 180);
+    assert_int_equal(h.access(h.state, 0, 1 << 20, 8, 0, -1, 3), 11); /* now in L2 */
+    assert_int_equal(h.access(h.state, 0, 2 << 20, 8, 0, -1, 12), 220);
+    assert_int_equal(h.access(h.state, 0, 3 << 20, 8, 0, -1, 0), 120); /* local */
+    /* 256 bytes from a line boundary + 64: three lines */
+    assert_int_equal(h.access(h.state, 0, (4 << 20) + 64, 256, 0, -1, 0), 3 * 120);
+    const mem_stats *st = mem_model_stats(m, 0);
+    assert_int_equal(st->l2_hits, 1);
+    assert_int_equal(st->local_misses, 4);
+    assert_int_equal(st->remote_misses[0], 1);
+    assert_int_equal(st->remote_misses[2], 1);
+    mem_model_free(m);
+}
+
+/* A migration moves the vCPU to another CPU and empties its cache. */
+static void migration_empties_the_cache(void **state)
+{
+    (void)state;
+    mem_params p = origin16(PLACE_ROUND_ROBIN, 1); /* probability 1 */
+    mem_model *m = mem_model_new(&p, 2);
+    sim_memory_model h = mem_model_hooks(m);
+    h.access(h.state, 1, 1 << 20, 8, 0, -1, 0);
+    assert_int_equal(h.access(h.state, 1, 1 << 20, 8, 0, -1, 0), 11);
+    h.syscall(h.state, 1);
+    assert_int_equal(mem_model_stats(m, 1)->migrations, 1);
+    assert_true(h.access(h.state, 1, 1 << 20, 8, 0, -1, 0) > 11); /* a miss again */
+    p.migration = 0;
+    mem_model_free(m);
+    m = mem_model_new(&p, 2);
+    h = mem_model_hooks(m);
+    h.syscall(h.state, 1);
+    assert_int_equal(mem_model_stats(m, 1)->migrations, 0); /* migration = off */
+    mem_model_free(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(lru_stream),
         cmocka_unit_test(bad_geometry),
         cmocka_unit_test(hops_and_latency),
+        cmocka_unit_test(placement_homes),
+        cmocka_unit_test(remote_latency_through_the_model),
+        cmocka_unit_test(migration_empties_the_cache),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -155,12 +155,69 @@ static void paper_findings(void **state)
     assert_true(ser_pts[4] / ser_pts[2] < 1.3);  /* the front end is the limit */
 }
 
+static uint64_t remote_misses(const run_result *r)
+{
+    uint64_t n = 0;
+    for (int v = 0; v < r->nvcpus; v++)
+        for (int h = 0; h < 4; h++)
+            n += r->vcpu[v].remote_misses[h];
+    return n;
+}
+
+/* The seed's memory argument (sections 4 and 5.1), qualitatively, with
+ * the memory model: pinned placement has fewer remote misses than round
+ * robin; a global tile list with first-touch pages has more remote misses
+ * than static tiles; add_points gets dearer per point as renderers grow
+ * (neighbours on other nodes) while project_points stays flat. */
+static void memory_findings(void **state)
+{
+    (void)state;
+    run_result rr, pin, stat_ft, dyn_ft;
+    char *a[] = {"vcpus=16", "width=128", "height=128", "duration=0.6", "placement=round_robin"};
+    run(&rr, a, 5);
+    a[4] = "placement=pinned";
+    run(&pin, a, 5);
+    a[4] = "placement=first_touch";
+    run(&stat_ft, a, 5);
+    char *b[] = {"vcpus=16", "width=128", "height=128", "duration=0.6", "placement=first_touch",
+                 "scheduling=dynamic"};
+    run(&dyn_ft, b, 6);
+    printf("  remote misses: round_robin %llu, pinned %llu; first_touch static %llu, dynamic "
+           "%llu\n",
+           (unsigned long long)remote_misses(&rr), (unsigned long long)remote_misses(&pin),
+           (unsigned long long)remote_misses(&stat_ft), (unsigned long long)remote_misses(&dyn_ft));
+    assert_true(remote_misses(&pin) < remote_misses(&rr));
+    assert_true(remote_misses(&dyn_ft) > remote_misses(&stat_ft));
+    run_result_free(&rr);
+    run_result_free(&pin);
+    run_result_free(&stat_ft);
+    run_result_free(&dyn_ft);
+
+    const char *counts[] = {"vcpus=1", "vcpus=4", "vcpus=16", "vcpus=31"};
+    double add[4], proj[4];
+    for (int i = 0; i < 4; i++) {
+        run_result r;
+        char *c[] = {(char *)counts[i], "width=128", "height=128", "duration=1.6"};
+        run(&r, c, 4);
+        add[i] = r.rate[C_ADD_POINTS];
+        proj[i] = r.rate[C_PROJECT_POINTS];
+        run_result_free(&r);
+    }
+    printf("  add_points %.3g %.3g %.3g %.3g, project_points %.3g %.3g %.3g %.3g /s/proc\n",
+           add[0], add[1], add[2], add[3], proj[0], proj[1], proj[2], proj[3]);
+    assert_true(add[3] < 0.8 * add[0]);
+    assert_true(add[1] > add[2] && add[2] > add[3]);
+    for (int i = 1; i < 4; i++)
+        assert_true(fabs(proj[i] / proj[0] - 1) < 0.15);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(deterministic_for_any_host_threads),
         cmocka_unit_test(idle_components_have_rate_zero),
         cmocka_unit_test(paper_findings),
+        cmocka_unit_test(memory_findings),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -1,0 +1,47 @@
+/* memory.h - the Origin 3800's memory as the render cache feels it: a
+ * tags-only L2 per vCPU, pages homed on nodes by the placement policy,
+ * misses costing node-local or remote latency by router hops, and process
+ * migration at system calls. Plugs into sim/ as a sim_memory_model.
+ *
+ * Not modelled yet: coherence between caches (a write does not invalidate
+ * other copies), bandwidth contention at a node's memory, and ray tracing's
+ * accesses to scene data. */
+#ifndef RC_MEMORY_H
+#define RC_MEMORY_H
+
+#include <stdint.h>
+
+#include "cache.h"
+#include "sim.h"
+#include "topology.h"
+
+enum { PLACE_FIRST_TOUCH, PLACE_ROUND_ROBIN, PLACE_PINNED };
+
+typedef struct {
+    topology topo;
+    int cpus;                /* physical CPUs: nodes x cpus_per_node */
+    uint64_t l2_bytes;
+    uint32_t l2_ways, line_bytes;
+    uint64_t l2_hit_cycles;
+    uint64_t page_bytes;
+    int placement;
+    int migration;           /* 1: the OS may move a vCPU at a system call */
+    double migrate_probability; /* per system call */
+    uint64_t seed;
+} mem_params;
+
+typedef struct {
+    uint64_t l2_hits, local_misses, remote_misses[4], migrations;
+} mem_stats;
+
+typedef struct mem_model mem_model;
+
+mem_model *mem_model_new(const mem_params *p, int vcpus);
+void mem_model_free(mem_model *m);
+/* The callbacks for sim_config.memory. */
+sim_memory_model mem_model_hooks(mem_model *m);
+const mem_stats *mem_model_stats(const mem_model *m, int vcpu);
+/* The node a page of placed memory lives on (for tests and reports). */
+int mem_home(const mem_model *m, uint64_t vaddr, int owner);
+
+#endif
