@@ -139,8 +139,7 @@ void sim_access_msg(const sim_msg *m)
     if (mm && m->home >= 0) {
         cycles = mm->access(mm->state, v->id, m->va, m->bytes, 0, m->from, m->home);
     } else {
-        uint64_t lb = v->m->cfg.line_bytes ? v->m->cfg.line_bytes : 1;
-        cycles = (m->bytes + lb - 1) / lb * v->m->cfg.line_cycles;
+        cycles = flat_cycles(v->m, m->bytes);
     }
     v->st->memory_cycles += cycles;
     charge(v, cycles);

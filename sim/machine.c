@@ -244,11 +244,7 @@ void sim_access(const void *addr, size_t bytes, int write)
     if (mm && memmap_lookup(addr, &va, &owner)) {
         cycles = mm->access(mm->state, v->id, va, bytes, write, owner, -1);
     } else {
-        /* Memory the model cannot place (the engine's own message buffers)
-         * or no model: the flat cost per line, by size only; host
-         * addresses vary from run to run and would make results differ. */
-        uint64_t lb = v->m->cfg.line_bytes ? v->m->cfg.line_bytes : 1;
-        cycles = (bytes + lb - 1) / lb * v->m->cfg.line_cycles;
+        cycles = flat_cycles(v->m, bytes); /* not sim_alloc'd, or no model */
     }
     v->st->memory_cycles += cycles;
     clock_advance(v, cycles);

@@ -90,6 +90,14 @@ int memmap_lookup(const void *p, uint64_t *va, int *owner);
 /* The next address in vCPU vcpu's own arena (only that vCPU calls it). */
 uint64_t memmap_arena(int id, uint64_t bytes);
 
+/* The flat cost of bytes the memory model cannot place: line_cycles per
+ * line, by size alone (host addresses vary between runs). */
+static inline uint64_t flat_cycles(const sim_machine *m, uint64_t bytes)
+{
+    uint64_t lb = m->cfg.line_bytes ? m->cfg.line_bytes : 1;
+    return (bytes + lb - 1) / lb * m->cfg.line_cycles;
+}
+
 /* Adds cycles to the calling vCPU's clock (and pokes the scheduler when a
  * waiting vCPU may now be able to go on). */
 void clock_advance(vcpu *v, uint64_t cycles);
