@@ -38,7 +38,9 @@ static void record_frame(method_run *mr, double t)
     memcpy(f->rgb, mr->frame, n * sizeof(float));
 }
 
-/* Applies every pixel batch the renderers have sent. */
+/* Applies every pixel batch the renderers have sent: in the seed the
+ * renderers write the global array and the display only reads it, so the
+ * display's cost does not grow with the renderers. */
 static void apply_pixels(method_run *mr)
 {
     sim_msg *m = sim_take_all(mr->sh.display_inbox);
@@ -50,7 +52,8 @@ static void apply_pixels(method_run *mr)
             float *dst = &mr->frame[(size_t)px[i].index * 3];
             dst[0] = px[i].rgb[0], dst[1] = px[i].rgb[1], dst[2] = px[i].rgb[2];
         }
-        sim_access_msg(m);
+        /* Not charged here: the renderer paid for writing these pixels
+         * into the global array when it flushed them. */
         sim_msg_free(m);
         m = next;
     }
@@ -133,6 +136,7 @@ static void tiled_renderer(method_run *mr, int r)
 {
     display_buffer db;
     display_buffer_init(&db, mr->sh.display_inbox, mr->sh.p.display_batch);
+    db.frame = mr->frame;
     uint64_t k = 0;
     while (sim_running()) {
         if (mr->scheduling == S_STATIC) {
@@ -173,6 +177,7 @@ static void frameless_renderer(method_run *mr, int r)
         every = 1;
     display_buffer db;
     display_buffer_init(&db, mr->sh.display_inbox, 1);
+    db.frame = mr->frame;
     camera c;
     rc_current_camera(&mr->sh, &c);
     for (uint64_t k = 0; sim_running(); k++) {
@@ -223,6 +228,7 @@ static void serial_front_end(method_run *mr)
         batch[k] = mr->serial_batch;
     display_buffer db;
     display_buffer_init(&db, sh->display_inbox, sh->p.display_batch);
+    db.frame = mr->frame;
     while (sim_running()) {
         camera c;
         rc_current_camera(sh, &c);

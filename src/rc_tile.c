@@ -70,6 +70,7 @@ void display_buffer_init(display_buffer *db, sim_mailbox *to, int cap)
     db->cap = cap > 0 ? cap : 1;
     db->count = 0;
     db->to = to;
+    db->frame = NULL;
     db->px = malloc((size_t)db->cap * sizeof *db->px);
     if (!db->px)
         abort();
@@ -79,6 +80,11 @@ void display_buffer_flush(display_buffer *db)
 {
     if (db->count == 0)
         return;
+    /* A batch is rows of tiles: counted as one run of the frame from its
+     * first pixel, 12 bytes a pixel. */
+    if (db->frame)
+        sim_access(&db->frame[(size_t)db->px[0].index * 3], (size_t)db->count * 3 * sizeof(float),
+                   1);
     sim_post(db->to, db->px, (size_t)db->count * sizeof *db->px);
     db->count = 0;
     sim_syscall(); /* handing pixels to the display is where IRIX may migrate */

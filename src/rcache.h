@@ -125,6 +125,10 @@ typedef struct {
     rc_pixel *px;
     int count, cap;
     sim_mailbox *to;
+    /* The global pixel array the flush writes (the seed's renderers write
+     * it themselves), for the cost; NULL: not charged. The post to the
+     * display is only how the pixels travel in virtual-time order. */
+    const float *frame;
 } display_buffer;
 
 typedef struct {
