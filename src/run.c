@@ -397,7 +397,7 @@ static void summarise(const sim_result *sr, const method_run *mr, run_result *ou
     out->load_imbalance = busy_sum > 0 ? busy_max / (busy_sum / mr->renderers) : 1;
 }
 
-int run_execute(const run_config *rc, const scene *s, int native, const char *frames_dir,
+int run_execute(const run_config *rc, scene *s, int native, const char *frames_dir,
                 run_result *out, rc_err *err)
 {
     memset(out, 0, sizeof *out);
@@ -418,6 +418,8 @@ int run_execute(const run_config *rc, const scene *s, int native, const char *fr
     mr.frameless_update = rc->frameless_update;
     mr.serial_batch = rc->serial_batch;
     sim_memory_reset(); /* the same virtual addresses in every run */
+    if (!native && scene_proxy_attach(s))
+        return rc_fail(err, "out of memory for the scene's memory proxy");
     if (rc_shared_init(&mr.sh, s, rc->width, rc->height, rc->tile_size, &rc->rc) ||
         method_init(&mr)) {
         method_free(&mr);
@@ -475,6 +477,7 @@ int run_execute(const run_config *rc, const scene *s, int native, const char *fr
     }
     sim_free(m);
     mem_model_free(mem);
+    scene_proxy_detach(s);
     method_free(&mr);
     rc_shared_free(&mr.sh);
     return bad ? -1 : 0;

@@ -72,7 +72,7 @@ uint64_t run_config_hash(const char *text);
 
 /* Runs natively (host threads, wall clock) or simulated (virtual clocks
  * and the machine's cost table). frames_dir may be NULL. */
-int run_execute(const run_config *rc, const scene *s, int native, const char *frames_dir,
+int run_execute(const run_config *rc, scene *s, int native, const char *frames_dir,
                 run_result *out, rc_err *err);
 void run_result_free(run_result *r);
 void run_print(const run_config *rc, const run_result *r, FILE *f);

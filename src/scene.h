@@ -55,9 +55,23 @@ typedef struct {
     vec3 lo, hi;   /* bounds of all geometry */
     double eps;    /* offset against self-intersection, from the bounds */
     uint64_t hash; /* identity of the generated triangles (0 without) */
+
+    /* A stand-in for the scene's memory, so that the machine model sees
+     * ray tracing's accesses (scene_proxy.c). NULL outside simulated runs. */
+    unsigned char *proxy;
+    uint64_t proxy_prims;
+    int proxy_levels;
 } scene;
 
 int scene_load(const char *path, scene *s, rc_err *err);
 void scene_free(scene *s);
+
+/* Allocates the proxy through sim_alloc (call after sim_memory_reset) and
+ * frees it; trace.c reports a ray's accesses to it. */
+int scene_proxy_attach(scene *s);
+void scene_proxy_detach(scene *s);
+/* The accesses of one ray that hit primitive prim of geometry geom (or
+ * missed: prim < 0): the BVH nodes on the way down and the primitive. */
+void scene_proxy_touch(const scene *s, unsigned geom, long prim);
 
 #endif

@@ -86,6 +86,7 @@ vec3 trace_ray(const scene *s, vec3 o, vec3 d, double tnear, int depth, trace_co
     rtcIntersect1(s->rtc, &tc.rtc, &rh);
     c->newton += tc.newton_iterations;
     *hit = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+    scene_proxy_touch(s, rh.hit.geomID, *hit ? (long)rh.hit.primID : -1);
     if (!*hit) {
         *t_hit = INFINITY;
         return s->background;

@@ -211,6 +211,51 @@ static void memory_findings(void **state)
         assert_true(fabs(proj[i] / proj[0] - 1) < 0.15);
 }
 
+static uint64_t misses(const run_result *r)
+{
+    uint64_t n = 0;
+    for (int v = 0; v < r->nvcpus; v++) {
+        n += r->vcpu[v].local_misses;
+        for (int h = 0; h < 4; h++)
+            n += r->vcpu[v].remote_misses[h];
+    }
+    return n;
+}
+
+/* Frameless rendering's random pixel order destroys the coherence of the
+ * rays (the seed, section 5.3): through the scene-data proxy it misses
+ * the cache far more often per sample than rtrt's tiles, and gets fewer
+ * samples per second per processor. Also a regression test: with the
+ * memory model the display once paid for every pixel message and its rate
+ * fell with the renderer count; it must stay at its 30 frames/s. */
+static void frameless_loses_coherence_and_display_keeps_its_rate(void **state)
+{
+    (void)state;
+    run_result rt, fl, many;
+    char *a[] = {"vcpus=4", "width=128", "height=128", "duration=0.5", "method=rtrt"};
+    run(&rt, a, 5);
+    a[4] = "method=frameless";
+    run(&fl, a, 5);
+    double rt_mps = (double)misses(&rt) / (double)rt.events[C_TRACE_RAYS];
+    double fl_mps = (double)misses(&fl) / (double)fl.events[C_TRACE_RAYS];
+    printf("  misses per sample: rtrt %.3f, frameless %.3f; samples/s/proc %.0f, %.0f\n",
+           rt_mps, fl_mps, rt.rate[C_TRACE_RAYS], fl.rate[C_TRACE_RAYS]);
+    assert_true(fl_mps > 3 * rt_mps);
+    assert_true(fl.rate[C_TRACE_RAYS] < rt.rate[C_TRACE_RAYS]);
+    run_result_free(&rt);
+    run_result_free(&fl);
+    /* a renderer's pixel output per virtual second does not depend on the
+     * image size: 63 renderers load the display most at any size */
+    char m64[PATH_MAX + 16], real[PATH_MAX];
+    assert_non_null(realpath("configs/machines/origin3800-64.ini", real));
+    snprintf(m64, sizeof m64, "machine=%s", real);
+    char *b[] = {"vcpus=63", "width=64", "height=64", "tile_size=8", "duration=0.4", m64};
+    run(&many, b, 6);
+    printf("  display at 63 renderers: %.2f frames/s\n", many.display_fps);
+    assert_true(fabs(many.display_fps - 30.0) < 1.5);
+    run_result_free(&many);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -218,6 +263,7 @@ int main(void)
         cmocka_unit_test(idle_components_have_rate_zero),
         cmocka_unit_test(paper_findings),
         cmocka_unit_test(memory_findings),
+        cmocka_unit_test(frameless_loses_coherence_and_display_keeps_its_rate),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

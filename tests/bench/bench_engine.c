@@ -35,7 +35,7 @@ static int write_config(void)
     return fclose(f);
 }
 
-static int run(const scene *s, int native, char **sets, int nsets, run_result *r)
+static int run(scene *s, int native, char **sets, int nsets, run_result *r)
 {
     run_config rc;
     rc_err err;

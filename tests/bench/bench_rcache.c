@@ -101,7 +101,7 @@ static void bench_reprojection(const scene *s)
     rc_shared_free(&sh);
 }
 
-static void bench_frame_times(const scene *s, const char *scene_path)
+static void bench_frame_times(scene *s, const char *scene_path)
 {
     char machine[PATH_MAX], text[3 * PATH_MAX];
     if (!realpath("configs/machines/origin3800-32.ini", machine))
