@@ -15,6 +15,16 @@
 static const char *usage =
     "usage: rcsim sweep CONFIG [--set KEY=VALUE]... [--db FILE] [--jobs N] [--native]\n";
 
+/* SIGINT: the run under way finishes (its transaction commits, or a kill
+ * rolls it back), then the sweep stops and says how far it got. */
+static volatile sig_atomic_t interrupted;
+
+static void on_sigint(int sig)
+{
+    (void)sig;
+    interrupted = 1;
+}
+
 static double now(void)
 {
     struct timespec t;
@@ -37,7 +47,7 @@ static int worker(const char *config, const sweep_plan *plan, const run_config *
     int mine = 0, done = 0;
     for (int p = k; p < plan->npoints; p += jobs)
         mine++;
-    for (int p = k; p < plan->npoints; p += jobs) {
+    for (int p = k; p < plan->npoints && !interrupted; p += jobs) {
         int skipped;
         if (sweep_run_one(&rcs[p], native, db, NULL, NULL, &skipped, &err)) {
             fprintf(stderr, "rcsim sweep: %s: run %d: %s\n", config, p + 1, err.msg);
@@ -72,6 +82,10 @@ int cmd_sweep(int argc, char **argv)
     run_config *rcs = NULL;
     if (!sets)
         return 1;
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_sigint;
+    sigaction(SIGINT, &sa, NULL);
     for (int i = 0; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (strcmp(a, "--set") == 0 && v)
@@ -133,6 +147,18 @@ int cmd_sweep(int argc, char **argv)
             failures += !(WIFEXITED(st) && WEXITSTATUS(st) == 0);
         }
         ran = -1;
+    }
+    if (interrupted) {
+        if (ran >= 0)
+            fprintf(stderr, "rcsim sweep: interrupted: %d of %d runs done (%d now, %d before); "
+                            "run the same sweep again to finish it\n",
+                    ran + skipped, plan.npoints, ran, skipped);
+        else
+            fprintf(stderr, "rcsim sweep: interrupted: each of the %ld jobs finished its run "
+                            "under way; run the same sweep again to finish it\n",
+                    jobs);
+        status = 130;
+        goto out;
     }
     if (ran >= 0)
         printf("sweep: %s: %d runs, %d run now, %d already done, %d failed\n", config,

@@ -330,6 +330,90 @@ static void every_plot_script_draws(void **state)
     }
 }
 
+/* SIGINT: the run under way finishes, the sweep stops with exit code 130
+ * and says how many runs are done, and the database holds exactly those. */
+static void sigint_stops_after_the_current_run(void **state)
+{
+    (void)state;
+    const char *cfg = experiment("intr", "method = parallel_rc\ntile_size = 8\nduration = 2.5\n"
+                                         "vcpus = 2, 3, 4, 5",
+                                 NULL);
+    const char *dbp = db_file("intr.db");
+    unlink(dbp);
+    char errp[300];
+    snprintf(errp, sizeof errp, "%s/intr.err", test_dir());
+    pid_t pid = fork();
+    if (pid == 0) {
+        int fd = open(errp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        dup2(fd, 2);
+        int null = open("/dev/null", O_WRONLY);
+        dup2(null, 1);
+        execl(rcsim(), rcsim(), "sweep", cfg, "--db", dbp, (char *)NULL);
+        _exit(127);
+    }
+    usleep(400000); /* inside the first run: validation takes a few ms */
+    kill(pid, SIGINT);
+    int st;
+    waitpid(pid, &st, 0);
+    assert_true(WIFEXITED(st));
+    assert_int_equal(WEXITSTATUS(st), 130);
+    char *e = read_all(errp);
+    int done = -1, total = -1;
+    const char *at = strstr(e, "interrupted: ");
+    assert_non_null(at);
+    assert_int_equal(sscanf(at, "interrupted: %d of %d runs done", &done, &total), 2);
+    free(e);
+    assert_int_equal(total, 4);
+    assert_true(done >= 0 && done < 4); /* 0 if the signal came before the first run */
+    if (done > 0) {
+        sqlite3 *db;
+        assert_int_equal(sqlite3_open(dbp, &db), SQLITE_OK);
+        assert_int_equal(query_long(db, "SELECT count(*) FROM runs"), done);
+        sqlite3_close(db);
+    }
+}
+
+/* A folder that cannot hold the database: a clear error, no crash. */
+static void unwritable_database_is_a_clear_error(void **state)
+{
+    (void)state;
+    const char *cfg = experiment("ro", "method = parallel_rc\nduration = 0.3\nvcpus = 2", NULL);
+    char cmd[1000], outp[300];
+    snprintf(outp, sizeof outp, "%s/ro.err", test_dir());
+    snprintf(cmd, sizeof cmd, "%s run %s --db /proc/rcsim-no/x.db 2> %s", rcsim(), cfg, outp);
+    int rc = system(cmd);
+    assert_true(WIFEXITED(rc) && WEXITSTATUS(rc) == 1);
+    char *e = read_all(outp);
+    assert_non_null(strstr(e, "/proc/rcsim-no/x.db"));
+    free(e);
+}
+
+/* Two processes writing one database at once lose nothing. */
+static void two_writers_at_once(void **state)
+{
+    (void)state;
+    const char *a = strdup(experiment("wa", "method = parallel_rc\ntile_size = 8\n"
+                                            "duration = 0.4\nvcpus = 1, 2, 3, 4",
+                                      NULL));
+    const char *b = experiment("wb", "method = rtrt\ntile_size = 8\nduration = 0.4\n"
+                                     "vcpus = 1, 2, 3, 4",
+                               NULL);
+    const char *dbp = db_file("two.db");
+    unlink(dbp);
+    char cmd[2000];
+    snprintf(cmd, sizeof cmd,
+             "%s sweep %s --db %s > /dev/null 2>&1 & %s sweep %s --db %s > /dev/null 2>&1; "
+             "wait $!; wait",
+             rcsim(), a, dbp, rcsim(), b, dbp);
+    assert_int_equal(system(cmd), 0);
+    sqlite3 *db;
+    assert_int_equal(sqlite3_open(dbp, &db), SQLITE_OK);
+    assert_int_equal(query_long(db, "SELECT count(*) FROM runs"), 8);
+    assert_int_equal(query_long(db, "SELECT count(*) FROM components"), 8 * 6);
+    sqlite3_close(db);
+    free((void *)a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -338,6 +422,9 @@ int main(void)
         cmocka_unit_test(sweep_resumes),
         cmocka_unit_test(bad_input_writes_nothing),
         cmocka_unit_test(every_plot_script_draws),
+        cmocka_unit_test(sigint_stops_after_the_current_run),
+        cmocka_unit_test(unwritable_database_is_a_clear_error),
+        cmocka_unit_test(two_writers_at_once),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }
