@@ -2,7 +2,8 @@
 #
 #   make          build build/rcsim
 #   make run      the main job (see README)
-#   make test     every test, plain and under ASan+UBSan (build/asan/)
+#   make test     every test, plain and under ASan+UBSan (build/asan/), the threaded
+#                 ones under TSan too (build/tsan/)
 #   make bench    benchmark figures as "bench: NAME VALUE UNIT" lines
 #
 # Every target first installs the Debian packages it needs (as root), or
@@ -24,6 +25,10 @@ ifeq ($(SAN),asan)
   CFLAGS  := -O1 -g -fno-omit-frame-pointer
   SANFLAGS := -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
 endif
+ifeq ($(SAN),tsan)
+  CFLAGS  := -O1 -g -fno-omit-frame-pointer
+  SANFLAGS := -fsanitize=thread
+endif
 
 PACKAGES := gcc make libembree-dev libsqlite3-dev sqlite3 gnuplot-nox libpng-dev \
             libinih-dev libcmocka-dev povray-examples
@@ -34,7 +39,7 @@ LIB_OBJ  := $(filter-out $(BUILD)/obj/src/main.o,$(APP_OBJ))
 TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
 BENCHES  := $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(wildcard tests/bench/*.c))
 
-.PHONY: all deps run plots paper images test test-plain test-asan bench clean
+.PHONY: all deps run plots paper images test test-plain test-asan test-tsan bench clean
 all: $(BUILD)/rcsim
 
 deps:
@@ -76,13 +81,25 @@ test-plain: $(BUILD)/rcsim $(TESTS)
 test-asan: deps
 	@$(MAKE) --no-print-directory BUILD=build/asan SAN=asan test-plain
 
+# ThreadSanitizer over the threaded parts: the engine, native runs of all
+# methods (render cache, display) and simulated runs. No suppressions.
+TSAN_TESTS := test_engine test_methods test_simulated test_rcache
+test-tsan: deps
+	@$(MAKE) --no-print-directory BUILD=build/tsan SAN=tsan build/tsan/rcsim \
+	  $(addprefix build/tsan/tests/,$(TSAN_TESTS))
+	@status=0; for t in $(TSAN_TESTS); do echo "== build/tsan/tests/$$t"; \
+	  RCSIM=build/tsan/rcsim RCSIM_TSAN_PASS=1 \
+	  TSAN_OPTIONS=halt_on_error=1:exitcode=66:suppressions=tests/tsan.supp \
+	  build/tsan/tests/$$t || status=1; done; exit $$status
+
 # Both builds always run; the target fails if either had a failure.
 test: deps
 	@status=0; \
 	$(MAKE) --no-print-directory test-plain || status=1; \
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  $(MAKE) --no-print-directory test-asan || status=1; \
-	if [ $$status = 0 ]; then echo "make test: all test programs passed (plain and ASan+UBSan)"; \
+	$(MAKE) --no-print-directory test-tsan || status=1; \
+	if [ $$status = 0 ]; then echo "make test: all test programs passed (plain, ASan+UBSan, TSan)"; \
 	else echo "make test: FAILURES (see above)"; fi; exit $$status
 
 bench: $(BUILD)/rcsim $(BENCHES)

@@ -77,11 +77,12 @@ static void deterministic_for_any_host_threads(void **state)
                              "method=frameless"};
     const char *scheds[] = {"scheduling=static", "scheduling=dynamic"};
     const char *syncs[] = {"sync=exact", "sync=quantum"};
+    int light = getenv("RCSIM_TSAN_PASS") != NULL; /* see main */
     for (int mth = 0; mth < 4; mth++)
         for (int s = 0; s < 2; s++) {
             if (s == 1 && mth != 0)
                 continue; /* dynamic lists matter for the tiled cache */
-            for (int y = 0; y < 2; y++) {
+            for (int y = 0; y < 2 - light; y++) {
                 run_result a, b, c;
                 /* 0.15 s of camera motion: points cross tiles */
                 char *base[] = {(char *)methods[mth], (char *)scheds[s], (char *)syncs[y],
@@ -265,5 +266,10 @@ int main(void)
         cmocka_unit_test(memory_findings),
         cmocka_unit_test(frameless_loses_coherence_and_display_keeps_its_rate),
     };
+    /* Under ThreadSanitizer (about 15x slower) only the threaded
+     * determinism runs: the findings are single numbers that the plain and
+     * ASan passes already check. */
+    if (getenv("RCSIM_TSAN_PASS"))
+        cmocka_set_test_filter("deterministic_for_any_host_threads");
     return cmocka_run_group_tests(tests, setup, teardown);
 }
