@@ -51,23 +51,24 @@ int cmd_run(int argc, char **argv)
         fprintf(stderr, "rcsim run: %s\n", err.msg);
         goto out;
     }
-    /* The scene is checked before the database is touched: bad input
-     * writes nothing. */
+    /* The scene is loaded (and so checked) before the database is
+     * touched: bad input writes nothing. The run uses this same load. */
     scene s;
     if (scene_load(rc.scene_path, &s, &err)) {
         fprintf(stderr, "rcsim run: %s\n", err.msg);
         goto out;
     }
-    scene_free(&s);
     sqlite3 *db;
     if (db_open(db_path, &db, &err)) {
         fprintf(stderr, "rcsim run: %s\n", err.msg);
+        scene_free(&s);
         status = 1;
         goto out;
     }
     int skipped;
-    int rc_run = sweep_run_one(&rc, native, db, frames_dir, stdout, &skipped, &err);
+    int rc_run = sweep_run_one(&rc, &s, native, db, frames_dir, stdout, &skipped, &err);
     db_close(db);
+    scene_free(&s);
     if (rc_run) {
         fprintf(stderr, "rcsim run: %s\n", err.msg);
         status = rc_run == -2 ? 2 : 1;

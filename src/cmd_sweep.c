@@ -49,7 +49,7 @@ static int worker(const char *config, const sweep_plan *plan, const run_config *
         mine++;
     for (int p = k; p < plan->npoints && !interrupted; p += jobs) {
         int skipped;
-        if (sweep_run_one(&rcs[p], native, db, NULL, NULL, &skipped, &err)) {
+        if (sweep_run_one(&rcs[p], NULL, native, db, NULL, NULL, &skipped, &err)) {
             fprintf(stderr, "rcsim sweep: %s: run %d: %s\n", config, p + 1, err.msg);
             failures++;
         } else if (skipped) {

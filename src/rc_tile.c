@@ -410,6 +410,7 @@ void rc_trace_rays(rc_shared *sh, rc_tile *t, const camera *c)
         abort();
     int k = rc_choose_pixels(t, budget, chosen);
     make_room(t, k);
+    const rc_projector pj = rc_projector_of(c); /* once, not once a sample */
     trace_counts tc = {0};
     for (int i = 0; i < k; i++) {
         int p = chosen[i];
@@ -424,7 +425,7 @@ void rc_trace_rays(rc_shared *sh, rc_tile *t, const camera *c)
             evict(t, t->pix_point[p], EV_REPLACED);
         double px, py, z;
         int why;
-        t->depth[p] = rc_project(c, pt->pos, &px, &py, &z, &why) ? (float)z : 0.0f;
+        t->depth[p] = rc_project_with(&pj, pt->pos, &px, &py, &z, &why) ? (float)z : 0.0f;
         t->pix_point[p] = t->npoints++;
         t->traced++;
     }

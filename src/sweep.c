@@ -155,8 +155,8 @@ void sweep_plan_free(sweep_plan *plan)
     memset(plan, 0, sizeof *plan);
 }
 
-int sweep_run_one(const run_config *rc, int native, sqlite3 *db, const char *frames_dir,
-                  FILE *out, int *skipped, rc_err *err)
+int sweep_run_one(const run_config *rc, scene *given, int native, sqlite3 *db,
+                  const char *frames_dir, FILE *out, int *skipped, rc_err *err)
 {
     char *text = run_config_text(rc, native);
     char hash[20];
@@ -168,21 +168,22 @@ int sweep_run_one(const run_config *rc, int native, sqlite3 *db, const char *fra
         free(text);
         return done < 0 ? -1 : 0;
     }
-    scene s;
-    if (scene_load(rc->scene_path, &s, err)) {
+    scene own, *s = given ? given : &own;
+    if (!given && scene_load(rc->scene_path, &own, err)) {
         free(text);
         return -2; /* bad input */
     }
     run_result r;
-    int rc_run = run_execute(rc, &s, native, frames_dir, &r, err);
+    int rc_run = run_execute(rc, s, native, frames_dir, &r, err);
     if (rc_run == 0) {
         if (out)
             run_print(rc, &r, out);
-        if (db && db_write_run(db, rc, &s, &r, native, text, hash, err) < 0)
+        if (db && db_write_run(db, rc, s, &r, native, text, hash, err) < 0)
             rc_run = -1;
     }
     run_result_free(&r);
-    scene_free(&s);
+    if (!given)
+        scene_free(&own);
     free(text);
     return rc_run;
 }

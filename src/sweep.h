@@ -26,8 +26,9 @@ void sweep_plan_free(sweep_plan *plan);
 
 /* Runs one configuration and writes it to db (if db is not NULL) unless
  * its hash is already done there. *skipped says which happened. Prints
- * the run's table to out when out is not NULL. */
-int sweep_run_one(const run_config *rc, int native, sqlite3 *db, const char *frames_dir,
+ * the run's table to out when out is not NULL. s is the run's scene if the
+ * caller has loaded it already, or NULL to load it here. */
+int sweep_run_one(const run_config *rc, scene *s, int native, sqlite3 *db, const char *frames_dir,
                   FILE *out, int *skipped, rc_err *err);
 
 #endif
