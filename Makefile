@@ -16,8 +16,7 @@ CFLAGS  ?= -O2 -g
 WARN    := -Wall -Wextra -Wshadow -Wstrict-prototypes -Werror
 # -ffp-contract=off: no fused multiply-add, so results are the same bit for
 # bit on hosts whose compilers would otherwise fuse (aarch64, -march=native).
-CPPFLAGS := -std=c11 -ffp-contract=off -D_DEFAULT_SOURCE -Isrc -Isim -Imodel -MMD -MP \
-            -DRCSIM_VERSION='"$(VERSION)"'
+CPPFLAGS := -std=c11 -ffp-contract=off -D_DEFAULT_SOURCE -Isrc -Isim -Imodel -MMD -MP
 LDLIBS  := -lembree3 -linih -lpng -lsqlite3 -lpthread -lm
 VERSION := $(shell git describe --always --dirty 2>/dev/null || echo unknown)
 
@@ -25,13 +24,18 @@ ifeq ($(SAN),asan)
   CFLAGS  := -O1 -g -fno-omit-frame-pointer
   SANFLAGS := -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
 endif
+ifeq ($(SAN),fuzz)
+  CFLAGS  := -O1 -g -fno-omit-frame-pointer
+  SANFLAGS := -fsanitize=fuzzer-no-link,address,undefined,float-cast-overflow \
+              -fno-sanitize-recover=all
+endif
 ifeq ($(SAN),tsan)
   CFLAGS  := -O1 -g -fno-omit-frame-pointer
   SANFLAGS := -fsanitize=thread
 endif
 
 PACKAGES := gcc make libembree-dev libsqlite3-dev sqlite3 gnuplot-nox libpng-dev \
-            libinih-dev libcmocka-dev povray-examples
+            libinih-dev libcmocka-dev povray-examples parallel
 
 SRC      := $(wildcard src/*.c sim/*.c model/*.c)
 APP_OBJ  := $(patsubst %.c,$(BUILD)/obj/%.o,$(SRC))
@@ -39,7 +43,7 @@ LIB_OBJ  := $(filter-out $(BUILD)/obj/src/main.o,$(APP_OBJ))
 TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
 BENCHES  := $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(wildcard tests/bench/*.c))
 
-.PHONY: all deps run plots paper images test test-plain test-asan test-tsan bench clean
+.PHONY: all deps run plots paper sweep images fuzz fuzz-build test test-plain test-asan test-tsan bench clean
 all: $(BUILD)/rcsim
 
 deps:
@@ -59,6 +63,15 @@ deps:
 
 $(BUILD)/rcsim: $(APP_OBJ) | deps
 	$(CC) $(SANFLAGS) -o $@ $^ $(LDLIBS)
+
+# The version the database records (git describe): only results_db.o
+# carries it, and it is rebuilt whenever the describe changes.
+$(BUILD)/version.txt: FORCE
+	@mkdir -p $(dir $@)
+	@echo '$(VERSION)' | cmp -s - $@ || echo '$(VERSION)' > $@
+$(BUILD)/obj/src/results_db.o: $(BUILD)/version.txt
+$(BUILD)/obj/src/results_db.o: CPPFLAGS += -DRCSIM_VERSION='"$(VERSION)"'
+FORCE:
 
 $(BUILD)/obj/%.o: %.c | deps
 	@mkdir -p $(dir $@)
@@ -119,14 +132,48 @@ run: $(BUILD)/rcsim
 plots: deps
 	@sh plots/draw.sh $(DB) plots/out
 
+# A sweep as independent jobs through GNU parallel: the runs not yet in
+# DB become one command each (rcsim sweep --emit-jobs), parallel runs them
+# JOBS at a time into shard databases under SHARDS, and rcsim merge puts
+# the shards into DB. A killed sweep started again runs only what is
+# missing. Shards stay in SHARDS (results/shards/NAME) until removed.
+# SETS passes --set options, e.g. SETS="--set scale=0.25".
+CONFIG ?=
+JOBS   ?= 2
+SETS   ?=
+SHARDS ?= results/shards/$(if $(CONFIG),$(basename $(notdir $(CONFIG))),paper)
+PARALLEL_BAR = $$([ -t 2 ] && echo --bar)
+sweep: $(BUILD)/rcsim
+	@[ -n "$(CONFIG)" ] || { echo "make sweep: CONFIG=configs/experiments/NAME.ini is required"; exit 2; }
+	@mkdir -p $(SHARDS)
+	$(BUILD)/rcsim sweep $(CONFIG) $(SETS) --db $(DB) --emit-jobs --shard-dir $(SHARDS) > $(SHARDS)/jobs.txt
+	@status=0; parallel --jobs $(JOBS) $(PARALLEL_BAR) --joblog $(SHARDS)/joblog \
+	  < $(SHARDS)/jobs.txt > $(SHARDS)/jobs.out || status=1; \
+	ls $(SHARDS)/*.db >/dev/null 2>&1 && $(BUILD)/rcsim merge $(DB) $(SHARDS)/*.db || true; \
+	[ $$status = 0 ] || echo "make sweep: some jobs failed, see $(SHARDS)/joblog and $(SHARDS)/jobs.out"; \
+	exit $$status
+
 # The seed's experiments and the prediction past 31 processors; SCALE=0.25
-# shrinks every image (and tile) for a quick look.
+# shrinks every image (and tile) for a quick look. With JOBS=N the runs of
+# all experiments go through GNU parallel as one job list (see sweep).
 PAPER := fig4 fig5 fig6 fig7 fig8 scale64 sched
 SCALE ?= 1
 paper: $(BUILD)/rcsim
-	@for e in $(PAPER); do \
-	  $(BUILD)/rcsim sweep configs/experiments/$$e.ini --db $(DB) --set scale=$(SCALE) || exit 1; \
-	done
+	@if [ "$(origin JOBS)" = "command line" ]; then \
+	  mkdir -p $(SHARDS) && : > $(SHARDS)/jobs.txt; \
+	  for e in $(PAPER); do \
+	    $(BUILD)/rcsim sweep configs/experiments/$$e.ini --db $(DB) --set scale=$(SCALE) \
+	      --emit-jobs --shard-dir $(SHARDS) >> $(SHARDS)/jobs.txt || exit 1; \
+	  done; \
+	  status=0; parallel --jobs $(JOBS) $(PARALLEL_BAR) --joblog $(SHARDS)/joblog \
+	    < $(SHARDS)/jobs.txt > $(SHARDS)/jobs.out || status=1; \
+	  ls $(SHARDS)/*.db >/dev/null 2>&1 && $(BUILD)/rcsim merge $(DB) $(SHARDS)/*.db; \
+	  [ $$status = 0 ] || { echo "make paper: some jobs failed, see $(SHARDS)/joblog"; exit 1; }; \
+	else \
+	  for e in $(PAPER); do \
+	    $(BUILD)/rcsim sweep configs/experiments/$$e.ini --db $(DB) --set scale=$(SCALE) || exit 1; \
+	  done; \
+	fi
 	@$(MAKE) --no-print-directory plots DB=$(DB)
 
 # Reference images of both scenes, fully ray traced.
@@ -136,6 +183,35 @@ images: $(BUILD)/rcsim
 	  --out results/teapot.png
 	$(BUILD)/rcsim render --scene configs/scenes/room.ini --width 512 --height 512 \
 	  --out results/room.png
+
+# libFuzzer (clang) on the config loader, both patch parsers and --set,
+# FUZZ_SECONDS each (default 60), from the seed corpus in tests/fuzz/corpus
+# plus the teapot Debian installs. The working corpus grows in build/fuzz/;
+# a crash stops its fuzzer, leaves the input in build/fuzz/crashes/ and
+# fails the target.
+FUZZ_SECONDS ?= 60
+FUZZERS := fuzz_config fuzz_patch fuzz_set
+fuzz-build: deps
+	@command -v clang >/dev/null && [ -f "$$(clang -print-file-name=libclang_rt.fuzzer-x86_64.a)" ] \
+	  || { [ "$$(id -u)" = 0 ] && DEBIAN_FRONTEND=noninteractive apt-get install -y -q clang \
+	       libclang-rt-14-dev >/dev/null; } \
+	  || { echo "make fuzz needs clang and libFuzzer: apt-get install clang libclang-rt-14-dev"; exit 2; }
+	@$(MAKE) --no-print-directory BUILD=build/fuzz SAN=fuzz CC=clang \
+	  $(addprefix build/fuzz/,$(FUZZERS))
+$(BUILD)/fuzz_%: tests/fuzz/fuzz_%.c $(LIB_OBJ)
+	$(CC) $(CPPFLAGS) $(CFLAGS) $(WARN) -fsanitize=fuzzer,address,undefined,float-cast-overflow \
+	  -fno-sanitize-recover=all -o $@ $< $(LIB_OBJ) $(LDLIBS)
+fuzz: fuzz-build
+	@mkdir -p build/fuzz/crashes
+	@status=0; for f in $(FUZZERS); do kind=$${f#fuzz_}; dir=build/fuzz/corpus/$$kind; \
+	  mkdir -p $$dir; cp tests/fuzz/corpus/$$kind/* $$dir/; \
+	  [ $$kind = patch ] && cp /usr/share/doc/povray/examples/advanced/teapot/teapot.inc $$dir/; \
+	  build/fuzz/$$f -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 -max_len=4096 \
+	    -artifact_prefix=build/fuzz/crashes/$$f- $$dir > build/fuzz/$$f.log 2>&1 || status=1; \
+	  runs=$$(sed -n 's/^stat::number_of_executed_units: *//p' build/fuzz/$$f.log); \
+	  crashes=$$(ls build/fuzz/crashes/ | grep -c "^$$f-"); \
+	  echo "fuzz: $$f: $${runs:-?} executions in $(FUZZ_SECONDS) s, $$crashes crash files"; \
+	done; [ $$status = 0 ] || echo "make fuzz: a fuzzer failed, see build/fuzz/*.log"; exit $$status
 
 clean:
 	rm -rf build results/bench.txt

@@ -110,6 +110,14 @@ static void *vcpu_main(void *p)
     return NULL;
 }
 
+_Atomic uint64_t sim_runs_started, sim_last_grant;
+
+void sim_progress(uint64_t *runs, uint64_t *cycles)
+{
+    *runs = atomic_load(&sim_runs_started);
+    *cycles = atomic_load(&sim_last_grant);
+}
+
 int sim_run(sim_machine *m, sim_vcpu_fn fn, void *arg)
 {
     pthread_t *tid = calloc((size_t)m->n, sizeof *tid);
@@ -119,6 +127,7 @@ int sim_run(sim_machine *m, sim_vcpu_fn fn, void *arg)
     m->arg = arg;
     clock_gettime(CLOCK_MONOTONIC, &m->t0);
     if (m->simulated) {
+        atomic_fetch_add(&sim_runs_started, 1);
         pthread_mutex_lock(&m->lock);
         order_schedule(m);
         pthread_mutex_unlock(&m->lock);

@@ -109,6 +109,7 @@ void order_schedule(sim_machine *m)
         if (!best)
             break;
         best->state = V_RUNNING;
+        atomic_store(&sim_last_grant, bc);
         m->tokens_free--;
         running++;
         pthread_cond_signal(&best->cv);

@@ -99,6 +99,12 @@ int sim_run(sim_machine *m, sim_vcpu_fn fn, void *arg);
 const sim_result *sim_result_of(const sim_machine *m);
 void sim_free(sim_machine *m);
 
+/* For watchdogs: the number of simulated runs started in this process and
+ * the virtual clock (cycles) of the latest vCPU the scheduler let run.
+ * While a simulated run makes progress one of the two changes; a run
+ * whose virtual time has stopped leaves both where they are. */
+void sim_progress(uint64_t *runs, uint64_t *cycles);
+
 /* ---- calls made from inside a vCPU ---- */
 
 int sim_vcpu(void);        /* id of the calling vCPU */

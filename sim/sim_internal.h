@@ -78,6 +78,9 @@ uint64_t order_min_clock(const sim_machine *m);
 
 /* Scheduling, under m->lock: hands free tokens to the vCPUs that may run. */
 void order_schedule(sim_machine *m);
+
+/* What sim_progress reports (machine.c); order_schedule sets the grant. */
+extern _Atomic uint64_t sim_runs_started, sim_last_grant;
 /* The calling vCPU gives up its token and sleeps until it is RUNNING
  * again; m->lock is held on entry and on return. */
 void order_park(vcpu *v);

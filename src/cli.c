@@ -5,6 +5,8 @@
 #include <math.h>
 #include <stdlib.h>
 
+const char *cli_program = "rcsim";
+
 int cli_long(const char *flag, const char *value, long lo, long hi, long *out, rc_err *err)
 {
     if (!value)

@@ -1,6 +1,10 @@
 /* cmd_sweep.c - `rcsim sweep CONFIG [--set KEY=VALUE]... [--db FILE]
  * [--jobs N] [--native]`: every run the config lists, skipping those
- * already done, with progress on stderr when it is a terminal. */
+ * already done, with progress on stderr when it is a terminal.
+ * `--emit-jobs` prints the pending runs as commands instead, and
+ * `--only HASH` runs the one run with that config hash (what an emitted
+ * command does). */
+#include <errno.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,7 +17,9 @@
 #include "sweep.h"
 
 static const char *usage =
-    "usage: rcsim sweep CONFIG [--set KEY=VALUE]... [--db FILE] [--jobs N] [--native]\n";
+    "usage: rcsim sweep CONFIG [--set KEY=VALUE]... [--db FILE] [--jobs N] [--native]\n"
+    "       rcsim sweep CONFIG [--set KEY=VALUE]... [--db FILE] --emit-jobs [--shard-dir DIR]\n"
+    "       rcsim sweep CONFIG [--set KEY=VALUE]... --only HASH --db SHARD.db\n";
 
 /* SIGINT: the run under way finishes (its transaction commits, or a kill
  * rolls it back), then the sweep stops and says how far it got. */
@@ -32,48 +38,120 @@ static double now(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-/* Runs the points k, k+jobs, ... of the plan; returns the failures. */
-static int worker(const char *config, const sweep_plan *plan, const run_config *rcs, int k,
-                  int jobs, int native, const char *db_path, int *ran, int *skipped_n)
+/* What a sweep has done so far, for its progress line and summary. */
+typedef struct {
+    int total, ran, skipped, failed;
+    double t0;
+} tally;
+
+static void count(tally *t, char outcome)
+{
+    if (outcome == 'r')
+        t->ran++;
+    else if (outcome == 's')
+        t->skipped++;
+    else
+        t->failed++;
+    if (!isatty(2))
+        return;
+    int done = t->ran + t->skipped + t->failed;
+    double left = t->ran ? (now() - t->t0) / t->ran * (t->total - done) : 0;
+    fprintf(stderr, "\rsweep: %d/%d runs (%d skipped, %d failed), about %.0f s left   ", done,
+            t->total, t->skipped, t->failed, left);
+    if (done == t->total)
+        fprintf(stderr, "\n");
+}
+
+/* Runs the points k, k+step, ... below end. Each outcome ('r' ran, 's'
+ * skipped, 'f' failed) goes to the tally, or down report_fd from a forked
+ * worker to the parent that keeps the tally. */
+static void worker(const char *config, int end, const run_config *rcs, int k, int step,
+                   int native, const char *db_path, int report_fd, tally *t)
 {
     rc_err err = {""};
     sqlite3 *db;
     if (db_open(db_path, &db, &err)) {
         fprintf(stderr, "rcsim sweep: %s\n", err.msg);
-        return 1;
+        db = NULL;
     }
-    int failures = 0, tty = isatty(2);
-    double t0 = now();
-    int mine = 0, done = 0;
-    for (int p = k; p < plan->npoints; p += jobs)
-        mine++;
-    for (int p = k; p < plan->npoints && !interrupted; p += jobs) {
+    for (int p = k; p < end && !interrupted; p += step) {
         int skipped;
-        if (sweep_run_one(&rcs[p], NULL, native, db, NULL, NULL, &skipped, &err)) {
-            fprintf(stderr, "rcsim sweep: %s: run %d: %s\n", config, p + 1, err.msg);
-            failures++;
-        } else if (skipped) {
-            (*skipped_n)++;
+        char outcome = 'f';
+        if (!db)
+            ;
+        else if (sweep_run_one(&rcs[p], NULL, native, db, NULL, NULL, &skipped, &err))
+            fprintf(stderr, "\nrcsim sweep: %s: run %d: %s\n", config, p + 1, err.msg);
+        else
+            outcome = skipped ? 's' : 'r';
+        if (report_fd >= 0) {
+            if (write(report_fd, &outcome, 1) != 1)
+                break;
         } else {
-            (*ran)++;
-        }
-        done++;
-        if (tty) {
-            double el = now() - t0, left = (*ran ? el / *ran : 0) * (mine - done);
-            fprintf(stderr, "\rsweep%s: %d/%d runs (%d skipped), about %.0f s left   ",
-                    jobs > 1 ? " worker" : "", done, mine, *skipped_n, left);
+            count(t, outcome);
         }
     }
-    if (tty)
-        fprintf(stderr, "\n");
     db_close(db);
-    return failures;
+}
+
+/* jobs forked workers share the points round robin; the parent keeps the
+ * tally from what they report through one pipe. */
+static void fork_workers(const char *config, int first, int end, const run_config *rcs,
+                         int jobs, int native, const char *db_path, tally *t)
+{
+    int fds[2];
+    if (pipe(fds) != 0) {
+        perror("rcsim sweep: pipe");
+        t->failed = t->total;
+        return;
+    }
+    pid_t pids[64];
+    int started = 0;
+    for (int k = 0; k < jobs; k++) {
+        pid_t pid = fork();
+        if (pid == 0) {
+            close(fds[0]);
+            worker(config, end, rcs, first + k, jobs, native, db_path, fds[1], t);
+            _exit(0);
+        }
+        if (pid > 0)
+            pids[started++] = pid;
+    }
+    close(fds[1]);
+    char outcome;
+    ssize_t n;
+    while ((n = read(fds[0], &outcome, 1)) != 0)
+        if (n == 1)
+            count(t, outcome);
+        else if (errno != EINTR)
+            break;
+    close(fds[0]);
+    for (int k = 0; k < started; k++)
+        while (waitpid(pids[k], NULL, 0) < 0 && errno == EINTR)
+            ;
+}
+
+/* The index of the run whose config hash is hash, or -1. */
+static int find_hash(const run_config *rcs, int n, int native, const char *hash)
+{
+    for (int p = 0; p < n; p++) {
+        char h[20];
+        sweep_run_hash(&rcs[p], native, h);
+        if (strcmp(h, hash) == 0)
+            return p;
+    }
+    return -1;
+}
+
+static int is_hash(const char *s)
+{
+    return strlen(s) == 16 && strspn(s, "0123456789abcdef") == 16;
 }
 
 int cmd_sweep(int argc, char **argv)
 {
     const char *config = NULL, *db_path = DB_DEFAULT_PATH;
-    int native = 0, nsets = 0;
+    const char *shard_dir = "results/shards", *only = NULL;
+    int native = 0, nsets = 0, emit = 0;
     long jobs = 1;
     char **sets = calloc((size_t)argc + 1, sizeof *sets);
     rc_err err = {""};
@@ -94,7 +172,18 @@ int cmd_sweep(int argc, char **argv)
             native = 1;
         else if (strcmp(a, "--db") == 0 && v)
             db_path = argv[++i];
-        else if (strcmp(a, "--jobs") == 0) {
+        else if (strcmp(a, "--emit-jobs") == 0)
+            emit = 1;
+        else if (strcmp(a, "--shard-dir") == 0 && v)
+            shard_dir = argv[++i];
+        else if (strcmp(a, "--only") == 0 && v) {
+            only = argv[++i];
+            if (!is_hash(only)) {
+                fprintf(stderr, "rcsim sweep: --only '%s': not a config hash (allowed: 16 "
+                                "lower-case hex digits, as --emit-jobs prints)\n", only);
+                goto out;
+            }
+        } else if (strcmp(a, "--jobs") == 0) {
             if (cli_long(a, v, 1, 64, &jobs, &err)) {
                 fprintf(stderr, "rcsim sweep: %s\n", err.msg);
                 goto out;
@@ -126,47 +215,44 @@ int cmd_sweep(int argc, char **argv)
             fprintf(stderr, "rcsim sweep: run %d of %d: %s\n", p + 1, plan.npoints, err.msg);
             goto out;
         }
-    int ran = 0, skipped = 0, failures = 0;
-    if (jobs == 1) {
-        failures = worker(config, &plan, rcs, 0, 1, native, db_path, &ran, &skipped);
-    } else {
-        pid_t pids[64];
-        int started = 0;
-        for (int k = 0; k < jobs; k++) {
-            pid_t pid = fork();
-            if (pid == 0) {
-                int r = 0, s = 0;
-                _exit(worker(config, &plan, rcs, k, (int)jobs, native, db_path, &r, &s) ? 1 : 0);
-            }
-            if (pid > 0)
-                pids[started++] = pid;
+    if (emit) {
+        sweep_job_list jl = {config, sets, nsets, rcs, plan.npoints, native, db_path, shard_dir};
+        int pending;
+        if (sweep_emit_jobs(&jl, stdout, &pending, &err)) {
+            fprintf(stderr, "rcsim sweep: %s\n", err.msg);
+            status = 1;
+            goto out;
         }
-        for (int k = 0; k < started; k++) {
-            int st;
-            waitpid(pids[k], &st, 0);
-            failures += !(WIFEXITED(st) && WEXITSTATUS(st) == 0);
-        }
-        ran = -1;
+        fprintf(stderr, "sweep: %s: %d runs, %d jobs emitted, %d already in %s\n", config,
+                plan.npoints, pending, plan.npoints - pending, db_path);
+        status = 0;
+        goto out;
     }
+    int first = 0, end = plan.npoints;
+    if (only) {
+        first = find_hash(rcs, plan.npoints, native, only);
+        if (first < 0) {
+            fprintf(stderr, "rcsim sweep: %s: no run has config hash %s (was the config or a "
+                            "--set changed after the jobs were emitted?)\n", config, only);
+            goto out;
+        }
+        end = first + 1;
+    }
+    tally t = {end - first, 0, 0, 0, now()};
+    if (jobs == 1)
+        worker(config, end, rcs, first, 1, native, db_path, -1, &t);
+    else
+        fork_workers(config, first, end, rcs, (int)jobs, native, db_path, &t);
     if (interrupted) {
-        if (ran >= 0)
-            fprintf(stderr, "rcsim sweep: interrupted: %d of %d runs done (%d now, %d before); "
-                            "run the same sweep again to finish it\n",
-                    ran + skipped, plan.npoints, ran, skipped);
-        else
-            fprintf(stderr, "rcsim sweep: interrupted: each of the %ld jobs finished its run "
-                            "under way; run the same sweep again to finish it\n",
-                    jobs);
+        fprintf(stderr, "\nrcsim sweep: interrupted: %d of %d runs done (%d now, %d before); "
+                        "run the same sweep again to finish it\n",
+                t.ran + t.skipped, t.total, t.ran, t.skipped);
         status = 130;
         goto out;
     }
-    if (ran >= 0)
-        printf("sweep: %s: %d runs, %d run now, %d already done, %d failed\n", config,
-               plan.npoints, ran, skipped, failures);
-    else
-        printf("sweep: %s: %d runs over %ld jobs, %d jobs failed\n", config, plan.npoints, jobs,
-               failures);
-    status = failures ? 1 : 0;
+    printf("sweep: %s: %d runs, %d run now, %d already done, %d failed\n", config, t.total,
+           t.ran, t.skipped, t.failed);
+    status = t.failed ? 1 : 0;
 out:
     sweep_plan_free(&plan);
     free(rcs);

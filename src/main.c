@@ -14,11 +14,16 @@ static const char *usage =
     "         one experiment run, simulated (or --native: host threads, wall clock)\n"
     "  sweep CONFIG [--set KEY=VALUE]... [--db FILE] [--jobs N] [--native]\n"
     "         every run an experiment config lists; runs already done are skipped\n"
+    "  sweep CONFIG --emit-jobs [--db FILE] [--shard-dir DIR] ...\n"
+    "         one command per run not yet in FILE, each writing its own shard\n"
+    "  merge OUT.db SHARD.db...\n"
+    "         shards merged into OUT, runs deduplicated by config hash\n"
     "  report [--db FILE] [--where SQL]\n"
     "         the runs in a results database (default results/results.db)\n";
 
 int main(int argc, char **argv)
 {
+    cli_program = argv[0];
     if (argc < 2) {
         fputs(usage, stderr);
         return 2;
@@ -29,6 +34,8 @@ int main(int argc, char **argv)
         return cmd_run(argc - 2, argv + 2);
     if (strcmp(argv[1], "sweep") == 0)
         return cmd_sweep(argc - 2, argv + 2);
+    if (strcmp(argv[1], "merge") == 0)
+        return cmd_merge(argc - 2, argv + 2);
     if (strcmp(argv[1], "report") == 0)
         return cmd_report(argc - 2, argv + 2);
     if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "help") == 0) {

@@ -22,6 +22,14 @@ int db_has_run(sqlite3 *db, const char *hash_hex, rc_err *err);
 long db_write_run(sqlite3 *db, const run_config *rc, const scene *s, const run_result *r,
                   int native, const char *config_text, const char *hash_hex, rc_err *err);
 
+/* Copies the finished runs of the shard database at shard_path whose
+ * config hash db lacks, with all their rows, in one transaction; counts
+ * them in *added and the runs db already had in *present. */
+int db_merge_shard(sqlite3 *db, const char *shard_path, int *added, int *present, rc_err *err);
+
+/* 0 if shard_path is a results database with db's schema. */
+int db_check_shard(sqlite3 *db, const char *shard_path, rc_err *err);
+
 /* Prints runs as a table; where_sql (may be NULL) filters them. */
 int db_report(sqlite3 *db, const char *where_sql, FILE *out, rc_err *err);
 

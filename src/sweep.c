@@ -155,12 +155,24 @@ void sweep_plan_free(sweep_plan *plan)
     memset(plan, 0, sizeof *plan);
 }
 
+void sweep_hash_hex(const char *config_text, char hash[20])
+{
+    snprintf(hash, 20, "%016llx", (unsigned long long)run_config_hash(config_text));
+}
+
+void sweep_run_hash(const run_config *rc, int native, char hash[20])
+{
+    char *text = run_config_text(rc, native);
+    sweep_hash_hex(text, hash);
+    free(text);
+}
+
 int sweep_run_one(const run_config *rc, scene *given, int native, sqlite3 *db,
                   const char *frames_dir, FILE *out, int *skipped, rc_err *err)
 {
     char *text = run_config_text(rc, native);
     char hash[20];
-    snprintf(hash, sizeof hash, "%016llx", (unsigned long long)run_config_hash(text));
+    sweep_hash_hex(text, hash);
     *skipped = 0;
     int done = db ? db_has_run(db, hash, err) : 0;
     if (done < 0 || done == 1) {

@@ -1,0 +1,56 @@
+/* cmd_merge.c - `rcsim merge OUT.db SHARD.db...`: the shards of a sweep
+ * that ran as separate jobs, merged into one results database. */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+#include "results_db.h"
+
+static const char *usage = "usage: rcsim merge OUT.db SHARD.db...\n";
+
+/* Every shard is checked against the schema, in a database held in
+ * memory, before OUT is created or touched: a bad shard writes nothing. */
+static int check_all(int nshards, char **shards)
+{
+    rc_err err = {""};
+    sqlite3 *mem;
+    if (db_open(":memory:", &mem, &err)) {
+        fprintf(stderr, "rcsim merge: %s\n", err.msg);
+        return 1;
+    }
+    int status = 0;
+    for (int i = 0; i < nshards && !status; i++)
+        if (db_check_shard(mem, shards[i], &err)) {
+            fprintf(stderr, "rcsim merge: %s\n", err.msg);
+            status = 2;
+        }
+    db_close(mem);
+    return status;
+}
+
+int cmd_merge(int argc, char **argv)
+{
+    if (argc < 2 || argv[0][0] == '-') {
+        fprintf(stderr, "rcsim merge: an output and at least one shard are required\n%s", usage);
+        return 2;
+    }
+    int status = check_all(argc - 1, argv + 1);
+    if (status)
+        return status;
+    rc_err err = {""};
+    sqlite3 *db;
+    if (db_open(argv[0], &db, &err)) {
+        fprintf(stderr, "rcsim merge: %s\n", err.msg);
+        return 1;
+    }
+    int added = 0, present = 0;
+    for (int i = 1; i < argc && !status; i++)
+        if (db_merge_shard(db, argv[i], &added, &present, &err)) {
+            fprintf(stderr, "rcsim merge: %s\n", err.msg);
+            status = 1;
+        }
+    db_close(db);
+    printf("merge: %s: %d runs added from %d shards, %d already there\n", argv[0], added,
+           argc - 1, present);
+    return status;
+}

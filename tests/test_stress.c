@@ -1,0 +1,150 @@
+/* test_stress.c - the engine at 64 vCPUs (63 renderers and the display on
+ * origin3800-64), host_threads 1 and 2, both sync modes and both tile
+ * schedulers, each case repeated: every repeat must give the same results
+ * bit for bit, and none may hang. A watchdog thread ends the program with
+ * a message if virtual time stops advancing, so a deadlock fails CI
+ * instead of stalling it. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <limits.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <unistd.h>
+
+#include "helpers.h"
+#include "run.h"
+#include "sim.h"
+
+/* Longer than any gap between two scheduling grants of a healthy run,
+ * even under ThreadSanitizer on a loaded 2-core host. */
+#define STALL_SECONDS 120
+
+static scene teapot;
+static char config_path[300];
+static const char *current_case = "setup";
+
+static void *watchdog(void *arg)
+{
+    (void)arg;
+    uint64_t runs, cycles, last_runs = UINT64_MAX, last_cycles = UINT64_MAX;
+    int still = 0;
+    for (;;) {
+        sleep(1);
+        sim_progress(&runs, &cycles);
+        if (runs != last_runs || cycles != last_cycles) {
+            last_runs = runs, last_cycles = cycles, still = 0;
+            continue;
+        }
+        if (++still >= STALL_SECONDS) {
+            fprintf(stderr, "watchdog: virtual time has not advanced for %d s (case %s, "
+                            "run %llu, clock %llu cycles): the engine is stuck\n",
+                    STALL_SECONDS, current_case, (unsigned long long)runs,
+                    (unsigned long long)cycles);
+            _exit(3);
+        }
+    }
+    return NULL;
+}
+
+static int setup(void **state)
+{
+    (void)state;
+    char scene_path[PATH_MAX], machine[PATH_MAX];
+    if (!realpath("configs/scenes/teapot.ini", scene_path) ||
+        !realpath("configs/machines/origin3800-64.ini", machine))
+        return -1;
+    char text[4 * PATH_MAX];
+    /* 64 tiles of 8x8 for 63 renderers; still for 1 s, then 0.1 s turning */
+    snprintf(text, sizeof text,
+             "[run]\nscene = %s\nmethod = parallel_rc\nvcpus = 64\nwidth = 64\nheight = 64\n"
+             "tile_size = 8\nmachine = %s\nduration = 1.1\nquantum = 20000\n"
+             "[display]\nframe_interval = 0.5\n",
+             scene_path, machine);
+    snprintf(config_path, sizeof config_path, "%s", write_text("stress.ini", text));
+    pthread_t t;
+    if (pthread_create(&t, NULL, watchdog, NULL) != 0)
+        return -1;
+    pthread_detach(t);
+    rc_err err;
+    return scene_load(scene_path, &teapot, &err);
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    scene_free(&teapot);
+    return 0;
+}
+
+static void run(run_result *r, char **sets, int nsets)
+{
+    run_config rc;
+    rc_err err;
+    if (run_config_load(config_path, sets, nsets, &rc, &err))
+        fail_msg("%s", err.msg);
+    if (run_execute(&rc, &teapot, 0, NULL, r, &err))
+        fail_msg("%s: %s", current_case, err.msg);
+}
+
+static void assert_same(const run_result *a, const run_result *b)
+{
+    assert_memory_equal(a->events, b->events, sizeof a->events);
+    assert_memory_equal(a->seconds, b->seconds, sizeof a->seconds);
+    assert_true(a->elapsed == b->elapsed && a->samples_per_s == b->samples_per_s &&
+                a->points_per_s == b->points_per_s && a->display_fps == b->display_fps &&
+                a->load_imbalance == b->load_imbalance);
+    assert_int_equal(a->traced, b->traced);
+    assert_int_equal(a->held, b->held);
+    assert_memory_equal(a->evicted, b->evicted, sizeof a->evicted);
+    assert_int_equal(a->nvcpus, b->nvcpus);
+    for (int v = 0; v < a->nvcpus; v++) {
+        assert_int_equal(a->vcpu[v].memory_cycles, b->vcpu[v].memory_cycles);
+        assert_int_equal(a->vcpu[v].messages_sent, b->vcpu[v].messages_sent);
+        assert_int_equal(a->vcpu[v].l2_hits, b->vcpu[v].l2_hits);
+    }
+    assert_int_equal(a->nframes, b->nframes);
+    for (int i = 0; i < a->nframes; i++)
+        assert_true(a->frames[i].time == b->frames[i].time &&
+                    a->frames[i].rmse == b->frames[i].rmse);
+    assert_memory_equal(a->last_frame, b->last_frame, 64 * 64 * 3 * sizeof(float));
+}
+
+/* Each case: one run on one host thread, then repeats on two. */
+static void sixty_four_vcpus_repeat_exactly(void **state)
+{
+    (void)state;
+    const char *scheds[] = {"scheduling=static", "scheduling=dynamic"};
+    const char *syncs[] = {"sync=exact", "sync=quantum"};
+    int repeats = getenv("RCSIM_TSAN_PASS") ? 1 : 3;
+    char name[64];
+    for (int s = 0; s < 2; s++)
+        for (int y = 0; y < 2; y++) {
+            snprintf(name, sizeof name, "%s %s", scheds[s], syncs[y]);
+            current_case = name;
+            char *sets[] = {(char *)scheds[s], (char *)syncs[y], "host_threads=1"};
+            run_result first;
+            run(&first, sets, 3);
+            assert_int_equal(first.nvcpus, 64);
+            assert_true(first.elapsed >= 1.1);
+            assert_true(first.events[C_ADD_POINTS] > 0 && first.frames_shown > 0);
+            sets[2] = "host_threads=2";
+            for (int k = 0; k < repeats; k++) {
+                run_result again;
+                run(&again, sets, 3);
+                assert_same(&first, &again);
+                run_result_free(&again);
+            }
+            run_result_free(&first);
+        }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(sixty_four_vcpus_repeat_exactly),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
