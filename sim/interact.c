@@ -152,12 +152,12 @@ static int msg_cmp(const void *a, const void *b)
     return stamp_less(&sx, &sy) ? -1 : stamp_less(&sy, &sx) ? 1 : 0;
 }
 
-/* Drops take records nobody can ask about any more. */
-static void prune_log(sim_mailbox *mb, uint64_t min_clock)
+/* Drops take records every vCPU already sees (stamped before seen). */
+static void prune_log(sim_mailbox *mb, uint64_t seen)
 {
     int k = 0;
     for (int i = 0; i < mb->nlog; i++)
-        if (mb->log[i].taken.t >= min_clock)
+        if (mb->log[i].taken.t >= seen)
             mb->log[k++] = mb->log[i];
     mb->nlog = k;
 }
@@ -218,7 +218,7 @@ sim_msg *sim_take_all(sim_mailbox *mb)
     mb->head = keep;
     mb->tail = keep_tail;
     if (simulated && mb->nlog > 256)
-        prune_log(mb, order_min_clock(v->m));
+        prune_log(mb, order_seen_by_all(v->m));
     pthread_mutex_unlock(&mb->mu);
     /* Host arrival order is an accident; the stamp order is not. */
     qsort(got, n, sizeof *got, msg_cmp);
@@ -340,7 +340,7 @@ uint64_t sim_board_read(sim_board *b, void *data)
     }
     /* Versions older than one every vCPU can already see are dead. */
     if (v && v->m->simulated && b->nver > 4) {
-        uint64_t lo = order_min_clock(v->m);
+        uint64_t lo = order_seen_by_all(v->m);
         int keep_from = 0;
         for (int i = 0; i < b->nver; i++)
             if (b->ver[i].at.t < lo || b->ver[i].at.from < 0)

@@ -48,6 +48,13 @@ uint64_t order_min_clock(const sim_machine *m)
     return lo;
 }
 
+uint64_t order_seen_by_all(const sim_machine *m)
+{
+    uint64_t lo = order_min_clock(m);
+    /* in quantum mode a stamp is seen only from the next window on */
+    return m->cfg.sync == SIM_QUANTUM && lo != UINT64_MAX ? window_start(m, lo) : lo;
+}
+
 /* May v, at a blocking interaction at t, go on? Lock-free: clocks only
  * grow, so a yes stays a yes. */
 static int may_go(const sim_machine *m, const vcpu *v, uint64_t t, int exact)

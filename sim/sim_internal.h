@@ -76,6 +76,12 @@ int order_visible(const sim_machine *m, uint64_t t, int from, uint64_t rt, int r
 /* The smallest clock of any vCPU not done (UINT64_MAX if none). */
 uint64_t order_min_clock(const sim_machine *m);
 
+/* A stamp earlier than this is visible to every vCPU now and from now on:
+ * the bound below which history (take records, board versions) may be
+ * dropped. In quantum mode it is the start of the smallest clock's
+ * window, not the clock itself. */
+uint64_t order_seen_by_all(const sim_machine *m);
+
 /* Scheduling, under m->lock: hands free tokens to the vCPUs that may run. */
 void order_schedule(sim_machine *m);
 

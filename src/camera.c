@@ -50,8 +50,15 @@ camera camera_at(const camera_path *p, double t, int width, int height)
         return camera_look(k->pos, k->look, p->up, k->fov, p->near, width, height);
     }
     const camera_key *a = &p->keys[i], *b = &p->keys[i + 1];
-    return camera_look(v_lerp(a->pos, b->pos, s), v_lerp(a->look, b->look, s), p->up,
-                 a->fov + (b->fov - a->fov) * s, p->near, width, height);
+    vec3 pos = v_lerp(a->pos, b->pos, s), look = v_lerp(a->look, b->look, s);
+    /* A half turn between two keys passes the look-at point through the
+     * eye; there the view has no direction, so the nearer key's is kept. */
+    if (!(v_len(v_sub(look, pos)) > 0)) {
+        const camera_key *nearer = s < 0.5 ? a : b;
+        look = v_add(pos, v_sub(nearer->look, nearer->pos));
+    }
+    return camera_look(pos, look, p->up, a->fov + (b->fov - a->fov) * s, p->near, width,
+                       height);
 }
 
 int camera_moving(const camera_path *p, double t)

@@ -17,7 +17,7 @@ int cmd_render(int argc, char **argv)
     double t = 0;
     rc_err err = {""};
     int have_w = 0, have_h = 0;
-    for (int i = 0; i < argc; i++) {
+    for (int i = 0; i < argc; i += 2) { /* every option takes a value */
         const char *f = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         int bad = 0;
         if (strcmp(f, "--scene") == 0 && v)
@@ -38,7 +38,6 @@ int cmd_render(int argc, char **argv)
             fprintf(stderr, "rcsim render: %s\n", err.msg);
             return 2;
         }
-        i++;
     }
     if (!scene_path || !out || !have_w || !have_h) {
         fprintf(stderr, "rcsim render: --scene, --width, --height and --out are required\n%s",

@@ -76,13 +76,20 @@ int image_write_png(const image *im, const char *path, rc_err *err)
     FILE *f = fopen(tmp, "wb");
     if (!f)
         return rc_fail(err, "%s: cannot create: %s", path, strerror(errno));
+    errno = 0;
     int bad = write_rows(f, im);
     bad |= fflush(f) != 0 || fsync(fileno(f)) != 0;
+    int e = errno;
     bad |= fclose(f) != 0;
-    if (bad || rename(tmp, path) != 0) {
-        int e = errno;
+    e = e ? e : errno;
+    if (bad) {
         unlink(tmp);
-        return rc_fail(err, "%s: write failed: %s", path, bad ? "PNG encoding or disk error" : strerror(e));
+        return rc_fail(err, "%s: write failed: %s", path, e ? strerror(e) : "PNG encoding error");
+    }
+    if (rename(tmp, path) != 0) {
+        e = errno;
+        unlink(tmp);
+        return rc_fail(err, "%s: write failed: %s", path, strerror(e));
     }
     return 0;
 }

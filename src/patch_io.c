@@ -7,6 +7,7 @@
 #include <ctype.h>
 #include <errno.h>
 #include <stdio.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -80,7 +81,8 @@ int patch_parse_bpt(const char *name, const char *text, bezier_patch **patches, 
     double n;
     if (read_number(&lx, &n, "the patch count", err))
         return -1;
-    if (n != (double)(long)n || n < 1 || n > PATCH_MAX_COUNT)
+    /* the range first: casting a double beyond long's range is undefined */
+    if (!(n >= 1 && n <= PATCH_MAX_COUNT) || n != floor(n))
         return rc_fail(err, "%s:1: patch count %g is not an integer in 1..%d", name, n,
                        PATCH_MAX_COUNT);
     int np = (int)n;

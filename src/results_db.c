@@ -50,9 +50,24 @@ static const char *schema =
     " PRIMARY KEY (run_id, vcpu));"
     "COMMIT;";
 
+/* SQLite's message, and the system's when there is one: "disk I/O error"
+ * alone does not say that the disk is full. */
+static const char *db_why(sqlite3 *db, char *buf, size_t n)
+{
+    if (!db)
+        return "out of memory";
+    int code = sqlite3_errcode(db), e = sqlite3_system_errno(db);
+    if (e && (code == SQLITE_IOERR || code == SQLITE_FULL || code == SQLITE_CANTOPEN))
+        snprintf(buf, n, "%s (%s)", sqlite3_errmsg(db), strerror(e));
+    else
+        snprintf(buf, n, "%s", sqlite3_errmsg(db));
+    return buf;
+}
+
 static int fail_db(sqlite3 *db, rc_err *err, const char *what)
 {
-    return rc_fail(err, "results database: %s: %s", what, db ? sqlite3_errmsg(db) : "?");
+    char why[512];
+    return rc_fail(err, "results database: %s: %s", what, db_why(db, why, sizeof why));
 }
 
 static int make_parent(const char *path, rc_err *err)
@@ -74,9 +89,10 @@ int db_open(const char *path, sqlite3 **db, rc_err *err)
     *db = NULL;
     if (make_parent(path, err))
         return -1;
+    char why[512];
     if (sqlite3_open_v2(path, db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, NULL) != SQLITE_OK) {
         int rc = rc_fail(err, "%s: cannot open the results database: %s", path,
-                         *db ? sqlite3_errmsg(*db) : "out of memory");
+                         db_why(*db, why, sizeof why));
         sqlite3_close(*db);
         *db = NULL;
         return rc;
@@ -85,7 +101,8 @@ int db_open(const char *path, sqlite3 **db, rc_err *err)
     char *msg = NULL;
     if (sqlite3_exec(*db, "PRAGMA journal_mode=WAL;", NULL, NULL, &msg) != SQLITE_OK ||
         sqlite3_exec(*db, schema, NULL, NULL, &msg) != SQLITE_OK) {
-        rc_fail(err, "%s: cannot set up the results database: %s", path, msg ? msg : "?");
+        rc_fail(err, "%s: cannot set up the results database: %s", path,
+                db_why(*db, why, sizeof why));
         sqlite3_free(msg);
         sqlite3_close(*db);
         *db = NULL;

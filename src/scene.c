@@ -63,7 +63,7 @@ static int material_key(cfg_file *cf, const char *sec, const scene *s, int *out,
     return 0;
 }
 
-static int load_bezier(cfg_file *cf, scene *s, rc_err *err)
+static int load_bezier(cfg_file *cf, scene *s, double scale, rc_err *err)
 {
     char path[512];
     long expect, depth;
@@ -87,6 +87,9 @@ static int load_bezier(cfg_file *cf, scene *s, rc_err *err)
     if (!rc && n != expect)
         rc = cfg_bad(cf, cfg_peek(cf, "bezier", "patch_count"), err,
                      "the patch file %s holds %d patches", path, n);
+    for (int k = 0; k < n && !rc; k++)
+        for (int i = 0; i < 16; i++)
+            patches[k].p[i / 4][i % 4] = v_mul(patches[k].p[i / 4][i % 4], scale);
     if (!rc)
         rc = bezier_build(patches, n, (int)depth, &s->bezier, err);
     free(patches);
@@ -106,15 +109,16 @@ static int add_light(scene *s, vec3 pos, vec3 color, rc_err *err)
     return 0;
 }
 
-static int load_room(cfg_file *cf, scene *s, rc_err *err)
+static int load_room(cfg_file *cf, scene *s, double scale, rc_err *err)
 {
     long seed, tris, nlights;
-    vec3 color;
+    vec3 color, offset;
     if (cfg_long(cf, "room", "seed", 0, 1, 0, 2147483647L, &seed, err) ||
         cfg_long(cf, "room", "triangles", 0, 846563, ROOM_MIN_TRIANGLES, ROOM_MAX_TRIANGLES,
                  &tris, err) ||
         cfg_long(cf, "room", "lights", 0, 80, 1, ROOM_MAX_LIGHTS, &nlights, err) ||
-        cfg_vec3(cf, "room", "light_color", 1, v3(0, 0, 0), 0, 100, &color, err))
+        cfg_vec3(cf, "room", "light_color", 1, v3(0, 0, 0), 0, 100, &color, err) ||
+        cfg_vec3(cf, "room", "light_offset", 0, v3(0, 0, 0), -1e6, 1e6, &offset, err))
         return -1;
     for (int r = 0; r < RM_COUNT; r++) {
         char sec[64];
@@ -128,8 +132,10 @@ static int load_room(cfg_file *cf, scene *s, rc_err *err)
         return rc_fail(err, "out of memory for lights");
     room_params rp = {(uint64_t)seed, tris, (int)nlights};
     int rc = room_generate(&rp, &s->tris, pos, err);
+    for (size_t i = 0; !rc && i < 3 * s->tris.nverts; i++)
+        s->tris.verts[i] = (float)(s->tris.verts[i] * scale);
     for (int i = 0; i < nlights && !rc; i++)
-        rc = add_light(s, pos[i], color, err);
+        rc = add_light(s, v_mul(v_add(pos[i], offset), scale), color, err);
     free(pos);
     s->hash = rc ? 0 : mesh_hash(&s->tris);
     return rc;
@@ -263,6 +269,20 @@ static int build_bvh(scene *s, rc_err *err)
     return 0;
 }
 
+/* [scene] scale multiplies every length in the file: geometry (done as it
+ * loads), the file's own lights, the camera path and the near distance.
+ * It exists to check that nothing in the pipeline assumes a size. */
+static void scale_lights_and_camera(scene *s, double scale, int nfile_lights)
+{
+    for (int i = 0; i < nfile_lights; i++)
+        s->lights[i].pos = v_mul(s->lights[i].pos, scale);
+    for (int i = 0; i < s->path.nkeys; i++) {
+        s->path.keys[i].pos = v_mul(s->path.keys[i].pos, scale);
+        s->path.keys[i].look = v_mul(s->path.keys[i].look, scale);
+    }
+    s->path.near *= scale;
+}
+
 static int load_all(cfg_file *cf, scene *s, rc_err *err)
 {
     const char *name;
@@ -274,16 +294,20 @@ static int load_all(cfg_file *cf, scene *s, rc_err *err)
         return -1;
     snprintf(s->name, sizeof s->name, "%s", name);
     s->max_depth = (int)depth;
-    if (load_materials(cf, s, err) || load_camera(cf, s, err) || load_lights(cf, s, err))
+    double scale;
+    if (cfg_double(cf, "scene", "scale", 0, 1, 1e-9, 1e9, &scale, err) ||
+        load_materials(cf, s, err) || load_camera(cf, s, err) || load_lights(cf, s, err))
         return -1;
+    int nfile_lights = s->nlights; /* the room's come scaled already */
     int has_bezier = cfg_peek(cf, "bezier", "patch_file") || cfg_peek(cf, "bezier", "patch_count");
     int has_room = cfg_next_section(cf, "room", &(int){0}) != NULL;
     if (!has_bezier && !has_room)
         return rc_fail(err, "%s: no geometry: add a [bezier] or a [room] section", cf->path);
-    if (has_bezier && load_bezier(cf, s, err))
+    if (has_bezier && load_bezier(cf, s, scale, err))
         return -1;
-    if (has_room && load_room(cf, s, err))
+    if (has_room && load_room(cf, s, scale, err))
         return -1;
+    scale_lights_and_camera(s, scale, nfile_lights);
     if (cfg_check_unused(cf, err))
         return -1;
     return build_bvh(s, err);

@@ -72,12 +72,37 @@ static void pixel_mapping(void **state)
     assert_true(fabs(v_len(d.right) - 1) < 1e-12 && fabs(v_dot(d.right, d.fwd)) < 1e-12);
 }
 
+/* Regression: a half turn between two keys put the interpolated look-at
+ * point on the eye half way, and the view direction became the zero
+ * vector; every ray of that frame had no direction. */
+static void half_turn_keeps_a_direction(void **state)
+{
+    (void)state;
+    camera_path p = {0};
+    p.up = v3(0, 0, 1);
+    p.near = 1e-4;
+    p.nkeys = 2;
+    p.keys[0] = (camera_key){0, v3(0, 0, 1), v3(1, 0, 1), 40};
+    p.keys[1] = (camera_key){1, v3(0, 0, 1), v3(-1, 0, 1), 40};
+    for (int i = 0; i <= 100; i++) {
+        camera c = camera_at(&p, i / 100.0, 16, 16);
+        assert_true(fabs(v_len(c.fwd) - 1) < 1e-12);
+        assert_true(fabs(v_len(c.right) - 1) < 1e-12);
+        vec3 d = camera_dir(&c, 8, 8);
+        assert_true(v_finite(d) && fabs(v_len(d) - 1) < 1e-12);
+    }
+    /* exactly half way the nearer key's direction is kept (the second) */
+    camera mid = camera_at(&p, 0.5, 16, 16);
+    assert_true(mid.fwd.x < -0.99);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(holds_are_still_and_motion_moves),
         cmocka_unit_test(motion_is_smooth),
         cmocka_unit_test(pixel_mapping),
+        cmocka_unit_test(half_turn_keeps_a_direction),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

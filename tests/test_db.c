@@ -388,6 +388,72 @@ static void unwritable_database_is_a_clear_error(void **state)
     free(e);
 }
 
+/* A full disk: a tmpfs of 256 KB mounted for the test (root only; the
+ * test says so and skips elsewhere), filled to the last block. The run
+ * fails with exit 1 and a message naming the file and the cause, the
+ * database already there stays intact with its runs, and no partial PNG
+ * is left in the frames folder. */
+static void full_disk_is_a_clear_error(void **state)
+{
+    (void)state;
+    char dir[300], cmd[2000], outp[300];
+    snprintf(dir, sizeof dir, "%s/fullfs", test_dir());
+    mkdir(dir, 0755);
+    snprintf(cmd, sizeof cmd, "mount -t tmpfs -o size=256k tmpfs %s 2>/dev/null", dir);
+    if (system(cmd) != 0) {
+        print_message("full-disk case skipped: cannot mount a small tmpfs here (not root?)\n");
+        skip();
+    }
+    const char *one = strdup(experiment("full1", "method = parallel_rc\nduration = 0.3\nvcpus = 1", NULL));
+    const char *two = experiment("full2", "method = parallel_rc\nduration = 0.3\nvcpus = 2", NULL);
+    snprintf(outp, sizeof outp, "%s/full.err", test_dir());
+    snprintf(cmd, sizeof cmd,
+             "%s run %s --db %s/full.db > /dev/null && "
+             "(dd if=/dev/zero of=%s/filler bs=4k > /dev/null 2>&1; true) && "
+             "%s run %s --db %s/full.db > /dev/null 2> %s",
+             rcsim(), one, dir, dir, rcsim(), two, dir, outp);
+    int rc = system(cmd);
+    char *e = read_all(outp);
+    int db_failed = WIFEXITED(rc) && WEXITSTATUS(rc) == 1;
+    int names_cause = e && strstr(e, "full.db") && strstr(e, "No space left on device");
+    free(e);
+    /* the frames of a run on the full disk */
+    snprintf(cmd, sizeof cmd, "%s run %s --db %s/elsewhere.db --frames-dir %s/frames > /dev/null 2> %s",
+             rcsim(), two, test_dir(), dir, outp);
+    rc = system(cmd);
+    e = read_all(outp);
+    int png_failed = WIFEXITED(rc) && WEXITSTATUS(rc) == 1 && e && strstr(e, ".png") &&
+                     strstr(e, "No space left on device");
+    free(e);
+    snprintf(cmd, sizeof cmd, "ls %s/frames | grep -c . > %s", dir, outp);
+    system(cmd);
+    e = read_all(outp);
+    int leftovers = e ? atoi(e) : -1;
+    free(e);
+    snprintf(cmd, sizeof cmd, "rm -f %s/filler", dir);
+    system(cmd);
+    sqlite3 *db;
+    char dbp[400];
+    snprintf(dbp, sizeof dbp, "%s/full.db", dir);
+    assert_int_equal(sqlite3_open(dbp, &db), SQLITE_OK);
+    sqlite3_stmt *st;
+    assert_int_equal(sqlite3_prepare_v2(db, "PRAGMA integrity_check", -1, &st, NULL), SQLITE_OK);
+    assert_int_equal(sqlite3_step(st), SQLITE_ROW);
+    int ok = strcmp((const char *)sqlite3_column_text(st, 0), "ok") == 0;
+    sqlite3_finalize(st);
+    long runs = query_long(db, "SELECT count(*) FROM runs");
+    sqlite3_close(db);
+    snprintf(cmd, sizeof cmd, "umount %s", dir);
+    system(cmd);
+    free((void *)one);
+    assert_true(db_failed);
+    assert_true(names_cause);
+    assert_true(png_failed);
+    assert_int_equal(leftovers, 0);
+    assert_true(ok);
+    assert_int_equal(runs, 1);
+}
+
 /* Two processes writing one database at once lose nothing. */
 static void two_writers_at_once(void **state)
 {
@@ -424,6 +490,7 @@ int main(void)
         cmocka_unit_test(every_plot_script_draws),
         cmocka_unit_test(sigint_stops_after_the_current_run),
         cmocka_unit_test(unwritable_database_is_a_clear_error),
+        cmocka_unit_test(full_disk_is_a_clear_error),
         cmocka_unit_test(two_writers_at_once),
     };
     return cmocka_run_group_tests(tests, setup, NULL);

@@ -80,6 +80,10 @@ static void bad_patch_files(void **state)
     expect_error("count.bpt", "2\n3 3\n0 0 0\n", 12, "truncated");
     expect_error("degree.bpt", "1\n2 3\n", 6, "degrees 2 3");
     expect_error("zero.bpt", "0\n", 2, "patch count");
+    /* found by fuzz_patch: a count beyond long's range was cast before the
+     * range check (undefined behaviour; UBSan stops the ASan build here) */
+    expect_error("huge.bpt", "5.5e46\n", 7, "patch count");
+    expect_error("half.bpt", "1.5\n", 4, "patch count");
     expect_error("junk.bpt", "hello world\n", 12, "expected the patch count");
     expect_error("empty.bpt", "", 0, "empty");
     expect_error("binary.bpt", "1\n3 3\n\0\0\0", 9, "binary");

@@ -52,16 +52,29 @@ static void *watchdog(void *arg)
 static int setup(void **state)
 {
     (void)state;
-    char scene_path[PATH_MAX], machine[PATH_MAX];
-    if (!realpath("configs/scenes/teapot.ini", scene_path) ||
-        !realpath("configs/machines/origin3800-64.ini", machine))
+    char machine[PATH_MAX];
+    if (!realpath("configs/machines/origin3800-64.ini", machine))
         return -1;
+    /* the teapot, still for 0.2 s and then turning, so that a short run
+     * has both still visits and points crossing tiles */
+    char scene_path[300];
+    snprintf(scene_path, sizeof scene_path, "%s",
+             write_text("fast-teapot.ini",
+                        "[scene]\nname = teapot\n[bezier]\n"
+                        "patch_file = /usr/share/doc/povray/examples/advanced/teapot/teapot.inc\n"
+                        "patch_count = 32\nmaterial = teapot\n"
+                        "[material teapot]\ndiffuse = 0.75 0.32 0.18\n"
+                        "[light key]\nposition = 6 -8 10\ncolor = 1 1 1\n"
+                        "[camera]\nup = 0 0 1\n"
+                        "key0 = 0.0  7.0 -5.0 4.5  0.2 0.0 1.4  35\n"
+                        "key1 = 0.2  7.0 -5.0 4.5  0.2 0.0 1.4  35\n"
+                        "key2 = 1.2  8.4  1.0 4.0  0.2 0.0 1.4  35\n"));
     char text[4 * PATH_MAX];
-    /* 64 tiles of 8x8 for 63 renderers; still for 1 s, then 0.1 s turning */
+    /* 64 tiles of 16x16 for 63 renderers */
     snprintf(text, sizeof text,
-             "[run]\nscene = %s\nmethod = parallel_rc\nvcpus = 64\nwidth = 64\nheight = 64\n"
-             "tile_size = 8\nmachine = %s\nduration = 1.1\nquantum = 20000\n"
-             "[display]\nframe_interval = 0.5\n",
+             "[run]\nscene = %s\nmethod = parallel_rc\nvcpus = 63\nwidth = 128\n"
+             "height = 128\ntile_size = 16\nmachine = %s\nduration = 0.35\nquantum = 20000\n"
+             "[display]\nframe_interval = 0.1\n",
              scene_path, machine);
     snprintf(config_path, sizeof config_path, "%s", write_text("stress.ini", text));
     pthread_t t;
@@ -109,7 +122,7 @@ static void assert_same(const run_result *a, const run_result *b)
     for (int i = 0; i < a->nframes; i++)
         assert_true(a->frames[i].time == b->frames[i].time &&
                     a->frames[i].rmse == b->frames[i].rmse);
-    assert_memory_equal(a->last_frame, b->last_frame, 64 * 64 * 3 * sizeof(float));
+    assert_memory_equal(a->last_frame, b->last_frame, 128 * 128 * 3 * sizeof(float));
 }
 
 /* Each case: one run on one host thread, then repeats on two. */
@@ -118,7 +131,12 @@ static void sixty_four_vcpus_repeat_exactly(void **state)
     (void)state;
     const char *scheds[] = {"scheduling=static", "scheduling=dynamic"};
     const char *syncs[] = {"sync=exact", "sync=quantum"};
-    int repeats = getenv("RCSIM_TSAN_PASS") ? 1 : 3;
+    /* the sanitizer builds are several times slower: fewer repeats */
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+    int repeats = 1;
+#else
+    int repeats = 3;
+#endif
     char name[64];
     for (int s = 0; s < 2; s++)
         for (int y = 0; y < 2; y++) {
@@ -128,7 +146,7 @@ static void sixty_four_vcpus_repeat_exactly(void **state)
             run_result first;
             run(&first, sets, 3);
             assert_int_equal(first.nvcpus, 64);
-            assert_true(first.elapsed >= 1.1);
+            assert_true(first.elapsed >= 0.35);
             assert_true(first.events[C_ADD_POINTS] > 0 && first.frames_shown > 0);
             sets[2] = "host_threads=2";
             for (int k = 0; k < repeats; k++) {
