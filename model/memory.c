@@ -9,12 +9,34 @@
  * where no owner is known; first_touch is IRIX's default with the render
  * cache's single-threaded set-up: the thread that allocates and clears the
  * tiles first touches every page, so all of them live on CPU 0's node.
- * Message buffers are written by their sender and live on its node. */
+ * Message buffers are written by their sender and live on its node.
+ *
+ * Coherence (write invalidate, as the Origin's directory does it) comes in
+ * three forms, each decided from what the accessing vCPU itself knows, so
+ * that no vCPU's result depends on how the host interleaved the others:
+ * - data touched under a lock (the global tile list) goes through one
+ *   directory; locks are granted in virtual-time order, so the directory
+ *   sees the accesses in that order (directory.c);
+ * - a message's lines were written by its sender just before it posted:
+ *   the receiver reads them from the sender's cache, a three-leg
+ *   intervention;
+ * - shared memory (the display's pixel array, see sim_share): a write by a
+ *   vCPU other than its reader must take the line from the reader, which
+ *   reads all of it every frame; the reader learns which lines were
+ *   written, and by whom, from the messages that carry the pixels, and
+ *   reads those lines from the writer's cache.
+ * Bandwidth: every fetch from a node's memory also waits in that node's
+ * queue, estimated per vCPU (bandwidth.c). */
+
 #include "memory.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "bandwidth.h"
+#include "directory.h"
+#include "linemap.h"
 #include "rng.h"
 
 struct mem_model {
@@ -24,6 +46,11 @@ struct mem_model {
     int *cpu;   /* the physical CPU each vCPU runs on now */
     rng *mig;   /* each vCPU's migration stream */
     mem_stats *st;
+    linemap *stale; /* per vCPU: line -> writer's node + 1 (0: none), lines
+                     * another vCPU wrote since this one last read them */
+    bw_state *bw;   /* per vCPU */
+    bw_params bwp;
+    directory dir;  /* lines accessed under locks */
 };
 
 mem_model *mem_model_new(const mem_params *p, int vcpus)
@@ -37,18 +64,27 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
     m->cpu = calloc((size_t)vcpus, sizeof *m->cpu);
     m->mig = calloc((size_t)vcpus, sizeof *m->mig);
     m->st = calloc((size_t)vcpus, sizeof *m->st);
-    if (!m->l2 || !m->cpu || !m->mig || !m->st) {
+    m->stale = calloc((size_t)vcpus, sizeof *m->stale);
+    m->bw = calloc((size_t)vcpus, sizeof *m->bw);
+    directory_init(&m->dir);
+    if (!m->l2 || !m->cpu || !m->mig || !m->st || !m->stale || !m->bw) {
         mem_model_free(m);
         return NULL;
     }
     for (int v = 0; v < vcpus; v++) {
-        if (cache_init(&m->l2[v], p->l2_bytes, p->l2_ways, p->line_bytes)) {
+        linemap_init(&m->stale[v]);
+        if (cache_init(&m->l2[v], p->l2_bytes, p->l2_ways, p->line_bytes) ||
+            bw_init(&m->bw[v], p->topo.nodes)) {
             mem_model_free(m);
             return NULL;
         }
         m->cpu[v] = v % p->cpus; /* vCPU v starts on CPU v, as dplace would put it */
         m->mig[v].state = p->seed * 0x9E3779B97F4A7C15ULL + (uint64_t)v * 7919 + 1;
     }
+    double hz = p->topo.clock_hz;
+    m->bwp = (bw_params){p->node_bandwidth_gbs * 1e9 / hz, p->line_bytes,
+                         (uint64_t)llround(p->bandwidth_window_us * 1e-6 * hz), vcpus,
+                         p->topo.nodes, p->placement == PLACE_FIRST_TOUCH};
     return m;
 }
 
@@ -56,8 +92,17 @@ void mem_model_free(mem_model *m)
 {
     if (!m)
         return;
-    for (int v = 0; m->l2 && v < m->vcpus; v++)
-        cache_free(&m->l2[v]);
+    for (int v = 0; v < m->vcpus; v++) {
+        if (m->l2)
+            cache_free(&m->l2[v]);
+        if (m->stale)
+            linemap_free(&m->stale[v]);
+        if (m->bw)
+            bw_free(&m->bw[v]);
+    }
+    directory_free(&m->dir);
+    free(m->stale);
+    free(m->bw);
     free(m->l2);
     free(m->cpu);
     free(m->mig);
@@ -76,31 +121,91 @@ int mem_home(const mem_model *m, uint64_t vaddr, int owner)
     return (int)((vaddr / m->p.page_bytes) % (uint64_t)nodes);
 }
 
-static uint64_t access(void *state, int vcpu, uint64_t vaddr, uint64_t bytes, int write,
-                       int owner, int home)
+/* A line from node at's memory: latency by hops, plus the queue there. */
+static uint64_t fetch(mem_model *m, int vcpu, int here, int at, uint64_t now)
+{
+    mem_stats *st = &m->st[vcpu];
+    int hops = topo_hops(&m->p.topo, here, at);
+    if (hops == 0)
+        st->local_misses++;
+    else
+        st->remote_misses[hops > 4 ? 3 : hops - 1]++;
+    uint64_t wait = bw_fetch(&m->bw[vcpu], &m->bwp, at, now);
+    st->bandwidth_stall_cycles += wait;
+    return topo_miss_cycles(&m->p.topo, here, at) + wait;
+}
+
+/* A line held dirty in the cache of a vCPU on node owner_node. */
+static uint64_t intervention(mem_model *m, int vcpu, int here, int home, int owner_node)
+{
+    m->st[vcpu].interventions++;
+    return topo_dirty_cycles(&m->p.topo, here, home, owner_node);
+}
+
+static uint64_t locked_line(mem_model *m, int vcpu, int here, uint64_t line, int home,
+                            const sim_mem_op *op)
+{
+    dir_result r = directory_access(&m->dir, line, vcpu, here, op->write);
+    m->st[vcpu].invalidations += (uint64_t)r.invalidated;
+    if (r.kind == DIR_DIRTY)
+        return intervention(m, vcpu, here, home, r.owner_node);
+    if (r.kind == DIR_MISS)
+        return fetch(m, vcpu, here, home, op->now);
+    m->st[vcpu].l2_hits++;
+    return m->p.l2_hit_cycles;
+}
+
+static uint64_t one_line(mem_model *m, int vcpu, int here, uint64_t line, const sim_mem_op *op)
+{
+    uint64_t addr = line << m->l2[vcpu].line_shift;
+    int home = op->home >= 0 ? op->home : mem_home(m, addr, op->owner);
+    if (op->locked)
+        return locked_line(m, vcpu, here, line, home, op);
+    cache_result r = cache_access(&m->l2[vcpu], addr, op->write);
+    int shared_write = op->reader >= 0 && op->write && op->reader != vcpu;
+    if (shared_write) {
+        /* the reader holds the line: take it exclusive, removing its copy */
+        m->st[vcpu].invalidations++;
+        if (r.hit)
+            m->st[vcpu].l2_hits++;
+        return fetch(m, vcpu, here, home, op->now);
+    }
+    if (r.hit) {
+        m->st[vcpu].l2_hits++;
+        return m->p.l2_hit_cycles;
+    }
+    if (op->writer >= 0 && op->writer != vcpu)
+        return intervention(m, vcpu, here, home, op->home);
+    uint64_t writer_node;
+    if (linemap_get(&m->stale[vcpu], line, &writer_node) && writer_node) {
+        linemap_put(&m->stale[vcpu], line, 0);
+        return intervention(m, vcpu, here, home, (int)writer_node - 1);
+    }
+    return fetch(m, vcpu, here, home, op->now);
+}
+
+static uint64_t access(void *state, int vcpu, const sim_mem_op *op)
 {
     mem_model *m = state;
-    cache *c = &m->l2[vcpu];
-    mem_stats *st = &m->st[vcpu];
     int here = topo_node_of_cpu(&m->p.topo, m->cpu[vcpu]);
-    uint64_t shift = c->line_shift, cycles = 0;
-    uint64_t first = vaddr >> shift, last = (vaddr + bytes - 1) >> shift;
-    for (uint64_t line = first; line <= last; line++) {
-        cache_result r = cache_access(c, line << shift, write);
-        if (r.hit) {
-            st->l2_hits++;
-            cycles += m->p.l2_hit_cycles;
-            continue;
-        }
-        int at = home >= 0 ? home : mem_home(m, line << shift, owner);
-        int hops = topo_hops(&m->p.topo, here, at);
-        if (hops == 0)
-            st->local_misses++;
-        else
-            st->remote_misses[hops > 4 ? 3 : hops - 1]++;
-        cycles += topo_miss_cycles(&m->p.topo, here, at);
-    }
+    uint64_t shift = m->l2[vcpu].line_shift, cycles = 0;
+    uint64_t first = op->vaddr >> shift, last = (op->vaddr + op->bytes - 1) >> shift;
+    for (uint64_t line = first; line <= last; line++)
+        cycles += one_line(m, vcpu, here, line, op);
     return cycles;
+}
+
+static void written_by(void *state, int vcpu, uint64_t vaddr, uint64_t bytes, int writer,
+                       int writer_node)
+{
+    mem_model *m = state;
+    if (writer == vcpu)
+        return;
+    uint64_t shift = m->l2[vcpu].line_shift;
+    for (uint64_t line = vaddr >> shift; line <= (vaddr + bytes - 1) >> shift; line++) {
+        cache_invalidate(&m->l2[vcpu], line);
+        linemap_put(&m->stale[vcpu], line, (uint64_t)writer_node + 1);
+    }
 }
 
 static void syscall_point(void *state, int vcpu)
@@ -125,7 +230,7 @@ static int node_of(void *state, int vcpu)
 
 sim_memory_model mem_model_hooks(mem_model *m)
 {
-    sim_memory_model h = {m, access, syscall_point, node_of};
+    sim_memory_model h = {m, access, written_by, syscall_point, node_of};
     return h;
 }
 

@@ -1,11 +1,9 @@
 /* memory.h - the Origin 3800's memory as the render cache feels it: a
  * tags-only L2 per vCPU, pages homed on nodes by the placement policy,
  * misses costing node-local or remote latency by router hops, and process
- * migration at system calls. Plugs into sim/ as a sim_memory_model.
- *
- * Not modelled yet: coherence between caches (a write does not invalidate
- * other copies), bandwidth contention at a node's memory, and ray tracing's
- * accesses to scene data. */
+ * migration at system calls, write-invalidate coherence for shared data,
+ * and queueing at each node's memory. Plugs into sim/ as a
+ * sim_memory_model. */
 #ifndef RC_MEMORY_H
 #define RC_MEMORY_H
 
@@ -28,10 +26,13 @@ typedef struct {
     int migration;           /* 1: the OS may move a vCPU at a system call */
     double migrate_probability; /* per system call */
     uint64_t seed;
+    double node_bandwidth_gbs;   /* a node's memory bandwidth, 10^9 bytes/s */
+    double bandwidth_window_us;  /* the window of the contention estimate; 0: none */
 } mem_params;
 
 typedef struct {
     uint64_t l2_hits, local_misses, remote_misses[4], migrations;
+    uint64_t invalidations, interventions, bandwidth_stall_cycles;
 } mem_stats;
 
 typedef struct mem_model mem_model;

@@ -19,3 +19,17 @@ uint64_t topo_miss_cycles(const topology *t, int from, int home)
     double ns = h == 0 ? t->local_ns : t->local_ns * t->remote_factor + (h - 1) * t->hop_ns;
     return (uint64_t)llround(ns * 1e-9 * t->clock_hz);
 }
+
+/* The Origin protocol's three legs for a line dirty in another cache: the
+ * request goes to the home as for any miss, the home forwards it to the
+ * owner, and the owner replies to the requester directly. Each forward leg
+ * costs its network part, the clean latency between the two nodes less the
+ * memory access. Within one node that is a local miss; across nodes about
+ * 1.5x to 2x a clean remote miss (an estimate; see the machine config). */
+uint64_t topo_dirty_cycles(const topology *t, int from, int home, int owner)
+{
+    uint64_t local = topo_miss_cycles(t, from, from);
+    uint64_t net_home_owner = topo_miss_cycles(t, home, owner) - local;
+    uint64_t net_owner_from = topo_miss_cycles(t, owner, from) - local;
+    return topo_miss_cycles(t, from, home) + net_home_owner + net_owner_from;
+}

@@ -21,5 +21,8 @@ int topo_node_of_cpu(const topology *t, int cpu);
 int topo_hops(const topology *t, int node_a, int node_b);
 /* Cycles of a miss by a CPU on node `from` to memory on node `home`. */
 uint64_t topo_miss_cycles(const topology *t, int from, int home);
+/* Cycles of a miss by a CPU on node `from` to a line whose home is `home`
+ * and which a cache on node `owner` holds dirty (three legs). */
+uint64_t topo_dirty_cycles(const topology *t, int from, int home, int owner);
 
 #endif

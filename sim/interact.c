@@ -107,7 +107,8 @@ void sim_post(sim_mailbox *mb, const void *data, size_t bytes)
         const sim_memory_model *mm = v->m->cfg.memory;
         m->va = memmap_arena(v->id, bytes);
         m->home = mm->node_of(mm->state, v->id);
-        copy_cycles = mm->access(mm->state, v->id, m->va, bytes, 1, v->id, m->home);
+        sim_mem_op op = {m->va, bytes, 1, v->id, m->home, -1, 0, -1, atomic_load(&v->clock)};
+        copy_cycles = mm->access(mm->state, v->id, &op);
     }
     pthread_mutex_lock(&mb->mu);
     if (mb->tail)
@@ -137,12 +138,26 @@ void sim_access_msg(const sim_msg *m)
     const sim_memory_model *mm = v->m->cfg.memory;
     uint64_t cycles;
     if (mm && m->home >= 0) {
-        cycles = mm->access(mm->state, v->id, m->va, m->bytes, 0, m->from, m->home);
+        sim_mem_op op = {m->va, m->bytes, 0, m->from, m->home, m->from, 0, -1,
+                         atomic_load(&v->clock)};
+        cycles = mm->access(mm->state, v->id, &op);
     } else {
         cycles = flat_cycles(v->m, m->bytes);
     }
     v->st->memory_cycles += cycles;
     charge(v, cycles);
+}
+
+void sim_access_written_by(const void *addr, size_t bytes, const sim_msg *m)
+{
+    vcpu *v = sim_self();
+    if (!v || !v->m->simulated || !bytes || m->home < 0)
+        return;
+    const sim_memory_model *mm = v->m->cfg.memory;
+    uint64_t va;
+    int owner, reader;
+    if (mm && mm->written_by && memmap_lookup(addr, &va, &owner, &reader))
+        mm->written_by(mm->state, v->id, va, bytes, m->from, m->home);
 }
 
 static int msg_cmp(const void *a, const void *b)

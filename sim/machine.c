@@ -247,11 +247,11 @@ void sim_access(const void *addr, size_t bytes, int write)
     if (!v->m->simulated || !bytes)
         return;
     const sim_memory_model *mm = v->m->cfg.memory;
-    uint64_t va;
-    int owner;
+    sim_mem_op op = {0, bytes, write, -1, -1, -1, v->locks_held > 0, -1, 0};
     uint64_t cycles;
-    if (mm && memmap_lookup(addr, &va, &owner)) {
-        cycles = mm->access(mm->state, v->id, va, bytes, write, owner, -1);
+    if (mm && memmap_lookup(addr, &op.vaddr, &op.owner, &op.reader)) {
+        op.now = atomic_load(&v->clock);
+        cycles = mm->access(mm->state, v->id, &op);
     } else {
         cycles = flat_cycles(v->m, bytes); /* not sim_alloc'd, or no model */
     }

@@ -21,6 +21,7 @@ typedef struct {
     size_t bytes;
     uint64_t va;
     int owner;
+    int reader; /* see sim_share; -1: not shared */
 } mapping;
 
 static pthread_rwlock_t map_lock = PTHREAD_RWLOCK_INITIALIZER;
@@ -60,7 +61,7 @@ void *sim_alloc(size_t bytes, int owner)
         maps[i] = maps[i - 1];
         i--;
     }
-    maps[i] = (mapping){(uintptr_t)p, bytes ? bytes : 1, next_va, owner};
+    maps[i] = (mapping){(uintptr_t)p, bytes ? bytes : 1, next_va, owner, -1};
     next_va += ((bytes ? bytes : 1) + VA_ALIGN - 1) / VA_ALIGN * VA_ALIGN;
     pthread_rwlock_unlock(&map_lock);
     return p;
@@ -104,13 +105,23 @@ void sim_place(void *p, int owner)
     pthread_rwlock_unlock(&map_lock);
 }
 
-int memmap_lookup(const void *p, uint64_t *va, int *owner)
+void sim_share(void *p, int reader)
+{
+    pthread_rwlock_wrlock(&map_lock);
+    int i = find((uintptr_t)p);
+    if (i >= 0)
+        maps[i].reader = reader;
+    pthread_rwlock_unlock(&map_lock);
+}
+
+int memmap_lookup(const void *p, uint64_t *va, int *owner, int *reader)
 {
     pthread_rwlock_rdlock(&map_lock);
     int i = find((uintptr_t)p);
     if (i >= 0) {
         *va = maps[i].va + ((uintptr_t)p - maps[i].host);
         *owner = maps[i].owner;
+        *reader = maps[i].reader;
     }
     pthread_rwlock_unlock(&map_lock);
     return i >= 0;

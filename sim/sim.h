@@ -28,17 +28,31 @@ typedef void (*sim_vcpu_fn)(int vcpu, void *arg);
 
 enum { SIM_EXACT, SIM_QUANTUM };
 
+/* One access, as sim/ describes it to the memory model. */
+typedef struct {
+    uint64_t vaddr, bytes;
+    int write;
+    int owner;       /* the allocation's owner hint (-1: none) */
+    int home;        /* the node the memory is known to live on, or -1 to let
+                      * the model's placement decide */
+    int writer;      /* a message: its sender, who wrote it just before (-1: none) */
+    int locked;      /* made while holding a lock: shared data in lock order */
+    int reader;      /* shared memory: the vCPU that reads it while others write
+                      * it (see sim_share), or -1 */
+    uint64_t now;    /* the vCPU's clock, cycles */
+} sim_mem_op;
+
 /* A memory model (model/ provides one): the cycles of an access, given
  * where the data lives. sim/ resolves host pointers to deterministic
- * virtual addresses (see sim_alloc) and asks the model. */
+ * virtual addresses (see sim_alloc) and asks the model. Every call is made
+ * by the vCPU it names, on that vCPU's thread. */
 typedef struct {
     void *state;
-    /* an access by vCPU `vcpu` to [vaddr, vaddr + bytes); owner is the
-     * allocation's owner hint (-1: none); home is the node the memory is
-     * known to live on (a message: its sender's node), or -1 to let the
-     * model's placement decide */
-    uint64_t (*access)(void *state, int vcpu, uint64_t vaddr, uint64_t bytes, int write,
-                       int owner, int home);
+    uint64_t (*access)(void *state, int vcpu, const sim_mem_op *op);
+    /* vCPU `vcpu` learned (from a message) that `writer`, then on node
+     * writer_node, wrote [vaddr, vaddr + bytes): its copies are stale */
+    void (*written_by)(void *state, int vcpu, uint64_t vaddr, uint64_t bytes, int writer,
+                       int writer_node);
     /* a system-call point of vCPU `vcpu` (the OS may migrate it) */
     void (*syscall)(void *state, int vcpu);
     /* the node vCPU `vcpu` runs on now (asked only by that vCPU) */
@@ -74,6 +88,9 @@ typedef struct {
     /* filled by the memory model */
     uint64_t l2_hits, local_misses, remote_misses[4]; /* by router hops 1, 2, 3, 4+ */
     uint64_t migrations, memory_cycles;
+    uint64_t invalidations;  /* copies in other caches this vCPU's writes removed */
+    uint64_t interventions;  /* lines read from another cache, dirty there (3 legs) */
+    uint64_t bandwidth_stall_cycles; /* queueing at node memories */
     double busy_seconds; /* time not spent waiting */
 } sim_vcpu_stats;
 
@@ -129,6 +146,11 @@ void *sim_alloc(size_t bytes, int owner);
 void sim_release(void *p);
 /* Sets the owner hint later (dplace-style placement, once it is known). */
 void sim_place(void *p, int owner);
+/* Marks memory that vCPU `reader` reads while other vCPUs write it (the
+ * display's pixel array): a write by another vCPU must take the line from
+ * the reader's cache, and the reader learns of such writes through
+ * sim_access_written_by. Placement still follows the owner hint. */
+void sim_share(void *p, int reader);
 /* Starts a new address space: call before a run's first sim_alloc. */
 void sim_memory_reset(void);
 
@@ -162,6 +184,10 @@ void sim_post(sim_mailbox *mb, const void *data, size_t bytes);
 sim_msg *sim_take_all(sim_mailbox *mb);
 /* The receiver reads a message's data: charged where the sender wrote it. */
 void sim_access_msg(const sim_msg *m);
+/* The receiver of m learned from it that m's sender wrote [addr, addr +
+ * bytes) before posting: its own copies of those lines are stale, and its
+ * next read of them comes from the sender's cache. */
+void sim_access_written_by(const void *addr, size_t bytes, const sim_msg *m);
 void sim_msg_free(sim_msg *msg);
 /* Messages posted and not yet taken (for accounting after a run). */
 size_t sim_mailbox_pending_bytes(sim_mailbox *mb);

@@ -95,7 +95,7 @@ void order_fail(sim_machine *m, const char *fmt, ...) __attribute__((format(prin
 
 /* The virtual address and owner hint of host pointer p, if it lies in
  * memory from sim_alloc (memmap.c). */
-int memmap_lookup(const void *p, uint64_t *va, int *owner);
+int memmap_lookup(const void *p, uint64_t *va, int *owner, int *reader);
 /* The next address in vCPU vcpu's own arena (only that vCPU calls it). */
 uint64_t memmap_arena(int id, uint64_t bytes);
 

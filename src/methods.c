@@ -48,6 +48,9 @@ static void apply_pixels(method_run *mr)
         sim_msg *next = m->next;
         const rc_pixel *px = (const rc_pixel *)m->data;
         size_t n = m->bytes / sizeof *px;
+        /* the same run of the array the renderer was charged for writing */
+        if (n)
+            sim_access_written_by(&mr->frame[(size_t)px[0].index * 3], n * 3 * sizeof(float), m);
         for (size_t i = 0; i < n; i++) {
             float *dst = &mr->frame[(size_t)px[i].index * 3];
             dst[0] = px[i].rgb[0], dst[1] = px[i].rgb[1], dst[2] = px[i].rgb[2];
@@ -326,7 +329,11 @@ void method_vcpu(int vcpu, void *arg)
 int method_init(method_run *mr)
 {
     size_t npix = (size_t)mr->sh.width * mr->sh.height;
-    mr->frame = sim_alloc(npix * 3 * sizeof(float), mr->renderers);
+    /* Renderers write the array, the display reads it. It is not a tile's
+     * data, so pinned placement (dplace of the tiles) leaves it to round
+     * robin, as memory without an owner. */
+    mr->frame = sim_alloc(npix * 3 * sizeof(float), -1);
+    sim_share(mr->frame, mr->renderers);
     if (!mr->frame || sched_init(mr))
         return -1;
     /* Static tiles have a known owner: dplace can put them on its node. */

@@ -47,7 +47,14 @@ static const char *schema =
     " bytes_read INTEGER, bytes_written INTEGER, l2_hits INTEGER, local_misses INTEGER,"
     " remote_misses_1hop INTEGER, remote_misses_2hops INTEGER, remote_misses_3hops INTEGER,"
     " remote_misses_4hops INTEGER, migrations INTEGER, memory_cycles INTEGER,"
+    " invalidations INTEGER, interventions INTEGER, bandwidth_stall_cycles INTEGER,"
     " PRIMARY KEY (run_id, vcpu));"
+    "CREATE VIEW IF NOT EXISTS run_memory AS SELECT run_id, sum(l2_hits) AS l2_hits,"
+    " sum(local_misses) AS local_misses, sum(remote_misses_1hop + remote_misses_2hops"
+    " + remote_misses_3hops + remote_misses_4hops) AS remote_misses,"
+    " sum(invalidations) AS invalidations, sum(interventions) AS interventions,"
+    " sum(migrations) AS migrations, sum(bandwidth_stall_cycles) AS bandwidth_stall_cycles,"
+    " sum(memory_cycles) AS memory_cycles FROM vcpus GROUP BY run_id;"
     "COMMIT;";
 
 /* SQLite's message, and the system's when there is one: "disk I/O error"
@@ -221,9 +228,10 @@ static int write_rows(sqlite3 *db, const run_config *rc, const scene *s, const r
                                 I(st->local_misses), I(st->remote_misses[0]),
                                 I(st->remote_misses[1]), I(st->remote_misses[2]),
                                 I(st->remote_misses[3]), I(st->migrations),
-                                I(st->memory_cycles)};
-        if (exec_row(db, "INSERT INTO vcpus VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)", row, 16,
-                     err))
+                                I(st->memory_cycles), I(st->invalidations),
+                                I(st->interventions), I(st->bandwidth_stall_cycles)};
+        if (exec_row(db, "INSERT INTO vcpus VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+                     row, 19, err))
             return -1;
     }
     return 0;

@@ -78,7 +78,7 @@ static int load_costs(cfg_file *mf, run_config *rc, rc_err *err)
         rc->machine.op_cycles[i] = (uint64_t)c;
     }
     long lb, lc, mc, kc, l2, ways, hit, page;
-    double local_ns, factor, hop_ns, mig;
+    double local_ns, factor, hop_ns, mig, gbs, window_us;
     if (cfg_long(mf, "memory", "line_bytes", 1, 0, 1, 1 << 20, &lb, err) ||
         cfg_long(mf, "memory", "line_cycles", 1, 0, 0, 1000000, &lc, err) ||
         cfg_long(mf, "memory", "message_cycles", 1, 0, 0, 100000000L, &mc, err) ||
@@ -90,7 +90,9 @@ static int load_costs(cfg_file *mf, run_config *rc, rc_err *err)
         cfg_double(mf, "memory", "local_ns", 1, 0, 0, 1e6, &local_ns, err) ||
         cfg_double(mf, "memory", "remote_factor", 1, 0, 1, 100, &factor, err) ||
         cfg_double(mf, "memory", "hop_ns", 1, 0, 0, 1e6, &hop_ns, err) ||
-        cfg_double(mf, "memory", "migration_probability", 1, 0, 0, 1, &mig, err))
+        cfg_double(mf, "memory", "migration_probability", 1, 0, 0, 1, &mig, err) ||
+        cfg_double_open(mf, "memory", "node_bandwidth_gbs", 1, 0, 0, 1e6, &gbs, err) ||
+        cfg_double(mf, "memory", "bandwidth_window_us", 1, 0, 0, 1e6, &window_us, err))
         return -1;
     const char *pow2_keys[] = {"line_bytes", "l2_bytes", "l2_ways", "page_bytes"};
     const long pow2_vals[] = {lb, l2, ways, page};
@@ -114,6 +116,8 @@ static int load_costs(cfg_file *mf, run_config *rc, rc_err *err)
     mp->topo.remote_factor = factor;
     mp->topo.hop_ns = hop_ns;
     mp->migrate_probability = mig;
+    mp->node_bandwidth_gbs = gbs;
+    mp->bandwidth_window_us = window_us;
     return 0;
 }
 
@@ -465,6 +469,9 @@ int run_execute(const run_config *rc, scene *s, int native, const char *frames_d
             out->vcpu[v].local_misses = ms->local_misses;
             memcpy(out->vcpu[v].remote_misses, ms->remote_misses, sizeof ms->remote_misses);
             out->vcpu[v].migrations = ms->migrations;
+            out->vcpu[v].invalidations = ms->invalidations;
+            out->vcpu[v].interventions = ms->interventions;
+            out->vcpu[v].bandwidth_stall_cycles = ms->bandwidth_stall_cycles;
         }
         size_t n = (size_t)rc->width * rc->height * 3;
         out->last_frame = malloc(n * sizeof(float));
@@ -518,8 +525,11 @@ void run_print(const run_config *rc, const run_result *r, FILE *f)
     for (int e = 0; e < EV_COUNT; e++)
         fprintf(f, "%s%s %llu", e ? ", " : "", evict_names[e], (unsigned long long)r->evicted[e]);
     fprintf(f, ")%s\n", r->traced == r->held + r->in_flight + ev ? "" : "  MISMATCH");
-    uint64_t hits = 0, local = 0, remote = 0, migr = 0;
+    uint64_t hits = 0, local = 0, remote = 0, migr = 0, inval = 0, interv = 0, stall = 0;
     for (int v = 0; v < r->nvcpus; v++) {
+        inval += r->vcpu[v].invalidations;
+        interv += r->vcpu[v].interventions;
+        stall += r->vcpu[v].bandwidth_stall_cycles;
         hits += r->vcpu[v].l2_hits;
         local += r->vcpu[v].local_misses;
         for (int h = 0; h < 4; h++)
@@ -528,10 +538,13 @@ void run_print(const run_config *rc, const run_result *r, FILE *f)
     }
     if (!r->measured)
         fprintf(f, "memory: L2 hits %llu, local misses %llu, remote misses %llu (%.1f%% of "
-                   "misses), migrations %llu\n",
+                   "misses), migrations %llu\n"
+                   "coherence: invalidations %llu, dirty reads from other caches %llu; "
+                   "memory queueing %llu cycles\n",
                 (unsigned long long)hits, (unsigned long long)local, (unsigned long long)remote,
                 local + remote ? 100.0 * (double)remote / (double)(local + remote) : 0.0,
-                (unsigned long long)migr);
+                (unsigned long long)migr, (unsigned long long)inval,
+                (unsigned long long)interv, (unsigned long long)stall);
     fprintf(f, "%10s %10s %10s\n", "time_s", "rmse", "psnr_db");
     for (int i = 0; i < r->nframes; i++)
         fprintf(f, "%10.3f %10.5f %10.2f\n", r->frames[i].time, r->frames[i].rmse,

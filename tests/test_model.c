@@ -90,8 +90,15 @@ static void hops_and_latency(void **state)
 static mem_params origin16(int placement, int migration)
 {
     mem_params p = {{16, 4, 4, 300.0, 1.5, 50.0, 400e6}, 64, 8u << 20, 2, 128, 11, 16384,
-                    placement, migration, 1.0, 7};
+                    placement, migration, 1.0, 7, 0, 0};
     return p;
+}
+
+/* One access through the hooks, as sim/ would make it. */
+static uint64_t acc(sim_memory_model *h, int vcpu, uint64_t addr, int write, int home)
+{
+    sim_mem_op op = {addr, 8, write, -1, home, -1, 0, -1, 0};
+    return h->access(h->state, vcpu, &op);
 }
 
 /* Page homes for a known pattern: pages 0..5 of an allocation, with and
@@ -127,12 +134,13 @@ static void remote_latency_through_the_model(void **state)
     /* vCPU 0 is on CPU 0, node 0; node 3 shares its router, node 12 is two
      * hypercube dimensions away */
     assert_int_equal(h.node_of(h.state, 0), 0);
-    assert_int_equal(h.access(h.state, 0, 1 << 20, 8, 0, -1, 3), 180);
-    assert_int_equal(h.access(h.state, 0, 1 << 20, 8, 0, -1, 3), 11); /* now in L2 */
-    assert_int_equal(h.access(h.state, 0, 2 << 20, 8, 0, -1, 12), 220);
-    assert_int_equal(h.access(h.state, 0, 3 << 20, 8, 0, -1, 0), 120); /* local */
+    assert_int_equal(acc(&h, 0, 1 << 20, 0, 3), 180);
+    assert_int_equal(acc(&h, 0, 1 << 20, 0, 3), 11); /* now in L2 */
+    assert_int_equal(acc(&h, 0, 2 << 20, 0, 12), 220);
+    assert_int_equal(acc(&h, 0, 3 << 20, 0, 0), 120); /* local */
     /* 256 bytes from a line boundary + 64: three lines */
-    assert_int_equal(h.access(h.state, 0, (4 << 20) + 64, 256, 0, -1, 0), 3 * 120);
+    sim_mem_op three = {(4 << 20) + 64, 256, 0, -1, 0, -1, 0, -1, 0};
+    assert_int_equal(h.access(h.state, 0, &three), 3 * 120);
     const mem_stats *st = mem_model_stats(m, 0);
     assert_int_equal(st->l2_hits, 1);
     assert_int_equal(st->local_misses, 4);
@@ -148,11 +156,11 @@ static void migration_empties_the_cache(void **state)
     mem_params p = origin16(PLACE_ROUND_ROBIN, 1); /* probability 1 */
     mem_model *m = mem_model_new(&p, 2);
     sim_memory_model h = mem_model_hooks(m);
-    h.access(h.state, 1, 1 << 20, 8, 0, -1, 0);
-    assert_int_equal(h.access(h.state, 1, 1 << 20, 8, 0, -1, 0), 11);
+    acc(&h, 1, 1 << 20, 0, 0);
+    assert_int_equal(acc(&h, 1, 1 << 20, 0, 0), 11);
     h.syscall(h.state, 1);
     assert_int_equal(mem_model_stats(m, 1)->migrations, 1);
-    assert_true(h.access(h.state, 1, 1 << 20, 8, 0, -1, 0) > 11); /* a miss again */
+    assert_true(acc(&h, 1, 1 << 20, 0, 0) > 11); /* a miss again */
     p.migration = 0;
     mem_model_free(m);
     m = mem_model_new(&p, 2);
@@ -160,6 +168,94 @@ static void migration_empties_the_cache(void **state)
     h.syscall(h.state, 1);
     assert_int_equal(mem_model_stats(m, 1)->migrations, 0); /* migration = off */
     mem_model_free(m);
+}
+
+/* Data under a lock: vCPU 0 (node 0) and vCPU 4 (node 1) share a line
+ * homed on node 3 (all three on one router: 180 cycles a remote miss,
+ * 120 local, 11 an L2 hit). A write by 0 invalidates 4's copy; 4's next
+ * read comes from 0's cache in three legs: 180 to the home, then the
+ * network parts home -> 0 and 0 -> 4, 60 each: 300. */
+static void a_write_invalidates_a_sharer(void **state)
+{
+    (void)state;
+    mem_params p = origin16(PLACE_ROUND_ROBIN, 0);
+    mem_model *m = mem_model_new(&p, 8);
+    sim_memory_model h = mem_model_hooks(m);
+    sim_mem_op op = {1 << 20, 8, 0, -1, 3, -1, 1, -1, 0};
+    assert_int_equal(h.access(h.state, 0, &op), 180); /* 0 reads: from memory */
+    assert_int_equal(h.access(h.state, 4, &op), 180); /* 4 reads: both share it */
+    assert_int_equal(h.access(h.state, 0, &op), 11);
+    op.write = 1;
+    assert_int_equal(h.access(h.state, 0, &op), 180); /* made exclusive at the home */
+    assert_int_equal(mem_model_stats(m, 0)->invalidations, 1);
+    assert_int_equal(h.access(h.state, 0, &op), 11);  /* owner writes again: a hit */
+    assert_int_equal(mem_model_stats(m, 0)->invalidations, 1);
+    op.write = 0;
+    assert_int_equal(h.access(h.state, 4, &op), 300); /* dirty in 0's cache */
+    assert_int_equal(mem_model_stats(m, 4)->interventions, 1);
+    assert_int_equal(h.access(h.state, 4, &op), 11);
+    assert_int_equal(h.access(h.state, 0, &op), 11);  /* 0 kept a clean copy */
+    /* a message vCPU 0 wrote on node 0, read by 4: 180 to the home (node 0),
+     * nothing more to the owner (same node), 60 back to node 1 */
+    sim_mem_op msg = {2 << 20, 8, 0, 0, 0, 0, 0, -1, 0};
+    assert_int_equal(h.access(h.state, 4, &msg), 240);
+    assert_int_equal(mem_model_stats(m, 4)->interventions, 2);
+    mem_model_free(m);
+}
+
+/* The display's array: read by vCPU 1 (node 0), written by vCPU 4 (node
+ * 1), homed on node 0 by first touch. The write takes the line from the
+ * reader (a remote miss, one invalidation); once the reader has learned of
+ * the write its read comes from 4's cache: 120 + 60 + 60. */
+static void shared_array_written_by_another(void **state)
+{
+    (void)state;
+    mem_params p = origin16(PLACE_FIRST_TOUCH, 0);
+    mem_model *m = mem_model_new(&p, 8);
+    sim_memory_model h = mem_model_hooks(m);
+    sim_mem_op rd = {3 << 20, 8, 0, -1, -1, -1, 0, 1, 0};
+    assert_int_equal(h.access(h.state, 1, &rd), 120);
+    assert_int_equal(h.access(h.state, 1, &rd), 11);
+    sim_mem_op wr = rd;
+    wr.write = 1;
+    assert_int_equal(h.access(h.state, 4, &wr), 180);
+    assert_int_equal(mem_model_stats(m, 4)->invalidations, 1);
+    h.written_by(h.state, 1, 3 << 20, 8, 4, 1);
+    assert_int_equal(h.access(h.state, 1, &rd), 240);
+    assert_int_equal(mem_model_stats(m, 1)->interventions, 1);
+    assert_int_equal(h.access(h.state, 1, &rd), 11);
+    mem_model_free(m);
+}
+
+/* Queueing: 3.2 GB/s at 400 MHz is 8 bytes a cycle, 16 cycles a line; a
+ * window of 50 us is 20,000 cycles. 200 fetches in one window by one of 32
+ * vCPUs: with first touch all 32 load its node, rho = 32 x 200 x 16 /
+ * 20,000 = 5.1, capped at 0.95: 16 x 0.95 / (2 x 0.05) = 152 cycles a
+ * fetch in the next window. Spread over 16 nodes, rho = 0.32 and the wait
+ * 16 x 0.32 / 1.36 = 3.76, 4 cycles. A window without fetches: none. */
+static void bandwidth_queueing(void **state)
+{
+    (void)state;
+    const int placements[2] = {PLACE_FIRST_TOUCH, PLACE_ROUND_ROBIN};
+    const uint64_t expect[2] = {152, 4};
+    for (int k = 0; k < 2; k++) {
+        mem_params p = origin16(placements[k], 0);
+        p.node_bandwidth_gbs = 3.2;
+        p.bandwidth_window_us = 50;
+        mem_model *m = mem_model_new(&p, 32);
+        sim_memory_model h = mem_model_hooks(m);
+        sim_mem_op op = {0, 8, 0, -1, 0, -1, 0, -1, 0};
+        for (int i = 0; i < 200; i++) {
+            op.vaddr = (uint64_t)(i + 1) << 20, op.now = (uint64_t)i * 10;
+            assert_int_equal(h.access(h.state, 0, &op), 120); /* the first window: no wait yet */
+        }
+        op.vaddr = 900u << 20, op.now = 20000;
+        assert_int_equal(h.access(h.state, 0, &op), 120 + expect[k]);
+        assert_int_equal(mem_model_stats(m, 0)->bandwidth_stall_cycles, expect[k]);
+        op.vaddr = 901u << 20, op.now = 100000;
+        assert_int_equal(h.access(h.state, 0, &op), 120);
+        mem_model_free(m);
+    }
 }
 
 int main(void)
@@ -171,6 +267,9 @@ int main(void)
         cmocka_unit_test(placement_homes),
         cmocka_unit_test(remote_latency_through_the_model),
         cmocka_unit_test(migration_empties_the_cache),
+        cmocka_unit_test(a_write_invalidates_a_sharer),
+        cmocka_unit_test(shared_array_written_by_another),
+        cmocka_unit_test(bandwidth_queueing),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -165,6 +165,18 @@ static uint64_t remote_misses(const run_result *r)
     return n;
 }
 
+enum { STAT_STALL, STAT_INVALIDATIONS, STAT_INTERVENTIONS };
+
+static uint64_t total(const run_result *r, int what)
+{
+    uint64_t n = 0;
+    for (int v = 0; v < r->nvcpus; v++)
+        n += what == STAT_STALL           ? r->vcpu[v].bandwidth_stall_cycles
+             : what == STAT_INVALIDATIONS ? r->vcpu[v].invalidations
+                                          : r->vcpu[v].interventions;
+    return n;
+}
+
 /* The seed's memory argument (sections 4 and 5.1), qualitatively, with
  * the memory model: pinned placement has fewer remote misses than round
  * robin; a global tile list with first-touch pages has more remote misses
@@ -189,6 +201,13 @@ static void memory_findings(void **state)
            (unsigned long long)remote_misses(&stat_ft), (unsigned long long)remote_misses(&dyn_ft));
     assert_true(remote_misses(&pin) < remote_misses(&rr));
     assert_true(remote_misses(&dyn_ft) > remote_misses(&stat_ft));
+    /* every page on one node queues longer than pages spread over all */
+    printf("  memory queueing: first_touch %llu cycles, round_robin %llu\n",
+           (unsigned long long)total(&stat_ft, STAT_STALL), (unsigned long long)total(&rr, STAT_STALL));
+    assert_true(total(&stat_ft, STAT_STALL) > 2 * total(&rr, STAT_STALL));
+    /* the global list is shared under its lock: its writes invalidate */
+    assert_true(total(&dyn_ft, STAT_INVALIDATIONS) > total(&stat_ft, STAT_INVALIDATIONS));
+    assert_true(total(&stat_ft, STAT_INTERVENTIONS) > 0); /* messages, the display array */
     run_result_free(&rr);
     run_result_free(&pin);
     run_result_free(&stat_ft);
