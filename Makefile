@@ -43,7 +43,7 @@ LIB_OBJ  := $(filter-out $(BUILD)/obj/src/main.o,$(APP_OBJ))
 TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
 BENCHES  := $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(wildcard tests/bench/*.c))
 
-.PHONY: all deps run plots paper sweep images fuzz fuzz-build test test-plain test-asan test-tsan bench clean
+.PHONY: all deps run plots paper sweep validate images fuzz fuzz-build test test-plain test-asan test-tsan bench clean
 all: $(BUILD)/rcsim
 
 deps:
@@ -174,6 +174,17 @@ paper: $(BUILD)/rcsim
 	    $(BUILD)/rcsim sweep configs/experiments/$$e.ini --db $(DB) --set scale=$(SCALE) || exit 1; \
 	  done; \
 	fi
+	@$(MAKE) --no-print-directory plots DB=$(DB)
+
+# The honest check of the method: this host measured into
+# configs/machines/host.ini, the validate experiment simulated on it and
+# measured natively, the table of errors and plots/out/validate.png. Run
+# it on a quiet machine: native times are wall-clock times.
+validate: $(BUILD)/rcsim
+	$(BUILD)/rcsim calibrate
+	$(BUILD)/rcsim sweep configs/experiments/validate.ini --db $(DB) --native
+	$(BUILD)/rcsim sweep configs/experiments/validate.ini --db $(DB)
+	@sh plots/validate_table.sh $(DB)
 	@$(MAKE) --no-print-directory plots DB=$(DB)
 
 # Reference images of both scenes, fully ray traced.

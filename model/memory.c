@@ -50,6 +50,7 @@ struct mem_model {
                      * another vCPU wrote since this one last read them */
     bw_state *bw;   /* per vCPU */
     bw_params bwp;
+    uint64_t stream_cycles; /* a following line of a contiguous access; 0: none */
     directory dir;  /* lines accessed under locks */
 };
 
@@ -85,6 +86,7 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
     m->bwp = (bw_params){p->node_bandwidth_gbs * 1e9 / hz, p->line_bytes,
                          (uint64_t)llround(p->bandwidth_window_us * 1e-6 * hz), vcpus,
                          p->topo.nodes, p->placement == PLACE_FIRST_TOUCH};
+    m->stream_cycles = (uint64_t)llround(p->stream_ns * 1e-9 * hz);
     return m;
 }
 
@@ -121,8 +123,10 @@ int mem_home(const mem_model *m, uint64_t vaddr, int owner)
     return (int)((vaddr / m->p.page_bytes) % (uint64_t)nodes);
 }
 
-/* A line from node at's memory: latency by hops, plus the queue there. */
-static uint64_t fetch(mem_model *m, int vcpu, int here, int at, uint64_t now)
+/* A line from node at's memory: latency by hops, plus the queue there; a
+ * line after the first of one contiguous access streams behind it (see
+ * stream_ns in the machine config) when the machine prefetches. */
+static uint64_t fetch(mem_model *m, int vcpu, int here, int at, uint64_t now, int follows)
 {
     mem_stats *st = &m->st[vcpu];
     int hops = topo_hops(&m->p.topo, here, at);
@@ -132,6 +136,8 @@ static uint64_t fetch(mem_model *m, int vcpu, int here, int at, uint64_t now)
         st->remote_misses[hops > 4 ? 3 : hops - 1]++;
     uint64_t wait = bw_fetch(&m->bw[vcpu], &m->bwp, at, now);
     st->bandwidth_stall_cycles += wait;
+    if (follows && m->stream_cycles)
+        return m->stream_cycles + wait;
     return topo_miss_cycles(&m->p.topo, here, at) + wait;
 }
 
@@ -150,12 +156,13 @@ static uint64_t locked_line(mem_model *m, int vcpu, int here, uint64_t line, int
     if (r.kind == DIR_DIRTY)
         return intervention(m, vcpu, here, home, r.owner_node);
     if (r.kind == DIR_MISS)
-        return fetch(m, vcpu, here, home, op->now);
+        return fetch(m, vcpu, here, home, op->now, 0);
     m->st[vcpu].l2_hits++;
     return m->p.l2_hit_cycles;
 }
 
-static uint64_t one_line(mem_model *m, int vcpu, int here, uint64_t line, const sim_mem_op *op)
+static uint64_t one_line(mem_model *m, int vcpu, int here, uint64_t line, const sim_mem_op *op,
+                         int follows)
 {
     uint64_t addr = line << m->l2[vcpu].line_shift;
     int home = op->home >= 0 ? op->home : mem_home(m, addr, op->owner);
@@ -168,7 +175,7 @@ static uint64_t one_line(mem_model *m, int vcpu, int here, uint64_t line, const 
         m->st[vcpu].invalidations++;
         if (r.hit)
             m->st[vcpu].l2_hits++;
-        return fetch(m, vcpu, here, home, op->now);
+        return fetch(m, vcpu, here, home, op->now, follows);
     }
     if (r.hit) {
         m->st[vcpu].l2_hits++;
@@ -181,7 +188,7 @@ static uint64_t one_line(mem_model *m, int vcpu, int here, uint64_t line, const 
         linemap_put(&m->stale[vcpu], line, 0);
         return intervention(m, vcpu, here, home, (int)writer_node - 1);
     }
-    return fetch(m, vcpu, here, home, op->now);
+    return fetch(m, vcpu, here, home, op->now, follows);
 }
 
 static uint64_t access(void *state, int vcpu, const sim_mem_op *op)
@@ -191,7 +198,7 @@ static uint64_t access(void *state, int vcpu, const sim_mem_op *op)
     uint64_t shift = m->l2[vcpu].line_shift, cycles = 0;
     uint64_t first = op->vaddr >> shift, last = (op->vaddr + op->bytes - 1) >> shift;
     for (uint64_t line = first; line <= last; line++)
-        cycles += one_line(m, vcpu, here, line, op);
+        cycles += one_line(m, vcpu, here, line, op, line > first);
     return cycles;
 }
 

@@ -28,6 +28,8 @@ typedef struct {
     uint64_t seed;
     double node_bandwidth_gbs;   /* a node's memory bandwidth, 10^9 bytes/s */
     double bandwidth_window_us;  /* the window of the contention estimate; 0: none */
+    double stream_ns;            /* a miss line after the first of one contiguous
+                                  * access, when the CPU prefetches; 0: full latency */
 } mem_params;
 
 typedef struct {

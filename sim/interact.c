@@ -122,8 +122,9 @@ void sim_post(sim_mailbox *mb, const void *data, size_t bytes)
      * the stamp relies on the message being in the box already. */
     if (v) {
         v->st->messages_sent++;
-        v->st->memory_cycles += copy_cycles;
-        charge(v, v->m->cfg.message_cycles + copy_cycles);
+        charge(v, v->m->cfg.message_cycles);
+        if (copy_cycles)
+            charge_memory(v, copy_cycles);
     }
 }
 
@@ -144,8 +145,7 @@ void sim_access_msg(const sim_msg *m)
     } else {
         cycles = flat_cycles(v->m, m->bytes);
     }
-    v->st->memory_cycles += cycles;
-    charge(v, cycles);
+    charge_memory(v, cycles);
 }
 
 void sim_access_written_by(const void *addr, size_t bytes, const sim_msg *m)

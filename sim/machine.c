@@ -225,12 +225,22 @@ void sim_sleep_until(double t)
     v->idle_seconds += sim_wall(v->m) - now;
 }
 
+void charge_memory(vcpu *v, uint64_t cycles)
+{
+    v->st->memory_cycles += cycles;
+    if (v->region >= 0 && v->region < SIM_MAX_REGIONS)
+        v->st->region_memory_cycles[v->region] += cycles;
+    clock_advance(v, cycles);
+}
+
 void sim_compute(int op, uint64_t n)
 {
     vcpu *v = self;
     if (!v || op < 0 || op >= SIM_MAX_OPS)
         return;
     v->st->ops[op] += n;
+    if (v->region >= 0 && v->region < SIM_MAX_REGIONS)
+        v->st->region_ops[v->region][op] += n;
     if (v->m->simulated && n)
         clock_advance(v, v->m->cfg.op_cycles[op] * n);
 }
@@ -255,8 +265,7 @@ void sim_access(const void *addr, size_t bytes, int write)
     } else {
         cycles = flat_cycles(v->m, bytes); /* not sim_alloc'd, or no model */
     }
-    v->st->memory_cycles += cycles;
-    clock_advance(v, cycles);
+    charge_memory(v, cycles);
 }
 
 void sim_syscall(void)

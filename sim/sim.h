@@ -91,6 +91,10 @@ typedef struct {
     uint64_t invalidations;  /* copies in other caches this vCPU's writes removed */
     uint64_t interventions;  /* lines read from another cache, dirty there (3 legs) */
     uint64_t bandwidth_stall_cycles; /* queueing at node memories */
+    /* what each region was charged, for calibration: op counts and the
+     * cycles of memory accesses made inside it */
+    uint64_t region_ops[SIM_MAX_REGIONS][SIM_MAX_OPS];
+    uint64_t region_memory_cycles[SIM_MAX_REGIONS];
     double busy_seconds; /* time not spent waiting */
 } sim_vcpu_stats;
 

@@ -85,6 +85,9 @@ uint64_t order_seen_by_all(const sim_machine *m);
 /* Scheduling, under m->lock: hands free tokens to the vCPUs that may run. */
 void order_schedule(sim_machine *m);
 
+/* Advances v's clock by memory cycles, counted for v and its region. */
+void charge_memory(vcpu *v, uint64_t cycles);
+
 /* What sim_progress reports (machine.c); order_schedule sets the grant. */
 extern _Atomic uint64_t sim_runs_started, sim_last_grant;
 /* The calling vCPU gives up its token and sleeps until it is RUNNING

@@ -18,6 +18,8 @@ static const char *usage =
     "         one command per run not yet in FILE, each writing its own shard\n"
     "  merge OUT.db SHARD.db...\n"
     "         shards merged into OUT, runs deduplicated by config hash\n"
+    "  calibrate [--out FILE] [--config FILE]\n"
+    "         this host measured into a machine config (configs/machines/host.ini)\n"
     "  report [--db FILE] [--where SQL]\n"
     "         the runs in a results database (default results/results.db)\n";
 
@@ -34,6 +36,8 @@ int main(int argc, char **argv)
         return cmd_run(argc - 2, argv + 2);
     if (strcmp(argv[1], "sweep") == 0)
         return cmd_sweep(argc - 2, argv + 2);
+    if (strcmp(argv[1], "calibrate") == 0)
+        return cmd_calibrate(argc - 2, argv + 2);
     if (strcmp(argv[1], "merge") == 0)
         return cmd_merge(argc - 2, argv + 2);
     if (strcmp(argv[1], "report") == 0)

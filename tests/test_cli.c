@@ -237,6 +237,39 @@ static void run_bad_input(void **state)
     assert_non_null(strstr(err, "exact, quantum"));
 }
 
+/* `rcsim calibrate` writes a machine config a run can load, with the
+ * host's numbers in their places; a bad flag is exit 2. (How well it
+ * predicts is the validate experiment's question, not a test's: native
+ * times depend on the host's load.) */
+static void calibrate_writes_a_machine(void **state)
+{
+    (void)state;
+    char err[2048], out[300], set[320];
+    snprintf(out, sizeof out, "%s/host.ini", test_dir());
+    const char *args[] = {"calibrate", "--out", out, NULL};
+    int rc = run(err, sizeof err, args);
+    if (rc != 0)
+        fail_msg("exit %d: %s", rc, err);
+    assert_non_null(strstr(last_stdout, "predicted, pass 3"));
+    char *text = read_all(out);
+    assert_non_null(text);
+    assert_non_null(strstr(text, "name = host"));
+    assert_non_null(strstr(text, "nodes = 1"));
+    assert_non_null(strstr(text, "[costs]"));
+    free(text);
+    /* the validate experiment loads it and runs on it */
+    snprintf(set, sizeof set, "machine=%s", out);
+    const char *runargs[] = {"run", "configs/experiments/validate.ini", "--set", set, "--set",
+                             "duration=0.3", "--db", cli_db(), NULL};
+    rc = run(err, sizeof err, runargs);
+    if (rc != 0)
+        fail_msg("exit %d: %s", rc, err);
+    assert_non_null(strstr(last_stdout, "simulated on host"));
+    const char *bad[] = {"calibrate", "--bogus", NULL};
+    assert_int_equal(run(err, sizeof err, bad), 2);
+    assert_non_null(strstr(err, "--bogus"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -246,6 +279,7 @@ int main(void)
         cmocka_unit_test(bad_flags),
         cmocka_unit_test(run_native_prints_components),
         cmocka_unit_test(run_bad_input),
+        cmocka_unit_test(calibrate_writes_a_machine),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

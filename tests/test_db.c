@@ -306,11 +306,19 @@ static void every_plot_script_draws(void **state)
                  "method = serial_rc, parallel_rc, rtrt, frameless", NULL},
         {"accuracy", "method = parallel_rc\nduration = 0.4\ntile_size = 8\nvcpus = 2\n"
                      "sync = exact, quantum\nquantum = 1000, 100000", NULL},
+        {"sched", "method = parallel_rc\nduration = 0.4\ntile_size = 8\nvcpus = 4\n"
+                  "scheduling = static, dynamic\nplacement = first_touch, round_robin, pinned\n"
+                  "migration = off, on", NULL},
+        {"validate", "method = parallel_rc\nduration = 0.4\nvcpus = 1, 2\ntile_size = 8, 16", NULL},
     };
     for (size_t i = 0; i < sizeof exps / sizeof exps[0]; i++) {
         const char *cfg = experiment(exps[i].name, exps[i].extra, exps[i].more);
         const char *args[] = {"sweep", cfg, "--db", dbp, NULL};
         assert_int_equal(run_rcsim(args, -1), 0);
+        if (strcmp(exps[i].name, "validate") == 0) { /* measured as well as predicted */
+            const char *nat[] = {"sweep", cfg, "--db", dbp, "--native", NULL};
+            assert_int_equal(run_rcsim(nat, -1), 0);
+        }
     }
     char out[300], cmd[1000];
     snprintf(out, sizeof out, "%s/plots", test_dir());
@@ -318,7 +326,7 @@ static void every_plot_script_draws(void **state)
     assert_int_equal(system(cmd), 0);
     const char *pngs[] = {"quickstart_teapot_32_components", "quickstart_teapot_scheduling",
                           "quickstart_teapot_psnr", "fig6_tiles", "fig7_teapot_throughput",
-                          "accuracy"};
+                          "accuracy", "sched_remote_share", "validate"};
     for (size_t i = 0; i < sizeof pngs / sizeof pngs[0]; i++) {
         char p[400];
         snprintf(p, sizeof p, "%s/%s.png", out, pngs[i]);
