@@ -5,6 +5,10 @@
 #   make test     every test, plain and under ASan+UBSan (build/asan/), the threaded
 #                 ones under TSan too (build/tsan/)
 #   make bench    benchmark figures as "bench: NAME VALUE UNIT" lines
+#   make paper    the seed's experiments and their figures (SCALE=, JOBS=)
+#   make sweep    one experiment as jobs through GNU parallel (CONFIG=, JOBS=)
+#   make validate this host calibrated, simulated and measured
+#   make fuzz     libFuzzer on the input parsers (FUZZ_SECONDS=)
 #
 # Every target first installs the Debian packages it needs (as root), or
 # prints the exact apt-get line and stops with exit code 2.

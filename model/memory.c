@@ -50,7 +50,7 @@ struct mem_model {
                      * another vCPU wrote since this one last read them */
     bw_state *bw;   /* per vCPU */
     bw_params bwp;
-    uint64_t stream_cycles; /* a following line of a contiguous access; 0: none */
+    uint64_t outstanding; /* misses one contiguous access keeps in flight at once */
     directory dir;  /* lines accessed under locks */
 };
 
@@ -86,7 +86,7 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
     m->bwp = (bw_params){p->node_bandwidth_gbs * 1e9 / hz, p->line_bytes,
                          (uint64_t)llround(p->bandwidth_window_us * 1e-6 * hz), vcpus,
                          p->topo.nodes, p->placement == PLACE_FIRST_TOUCH};
-    m->stream_cycles = (uint64_t)llround(p->stream_ns * 1e-9 * hz);
+    m->outstanding = p->outstanding_misses > 1 ? (uint64_t)p->outstanding_misses : 1;
     return m;
 }
 
@@ -123,9 +123,16 @@ int mem_home(const mem_model *m, uint64_t vaddr, int owner)
     return (int)((vaddr / m->p.page_bytes) % (uint64_t)nodes);
 }
 
-/* A line from node at's memory: latency by hops, plus the queue there; a
- * line after the first of one contiguous access streams behind it (see
- * stream_ns in the machine config) when the machine prefetches. */
+static uint64_t overlapped(const mem_model *m, uint64_t latency, int follows)
+{
+    return follows ? (latency + m->outstanding - 1) / m->outstanding : latency;
+}
+
+/* A line from node at's memory: latency by hops, plus the queue there. A
+ * line after the first of one contiguous access overlaps with the misses
+ * before it: it adds 1/outstanding of its latency (the CPU keeps that many
+ * misses in flight, see outstanding_misses in the machine config). The
+ * queueing is not hidden. */
 static uint64_t fetch(mem_model *m, int vcpu, int here, int at, uint64_t now, int follows)
 {
     mem_stats *st = &m->st[vcpu];
@@ -136,27 +143,26 @@ static uint64_t fetch(mem_model *m, int vcpu, int here, int at, uint64_t now, in
         st->remote_misses[hops > 4 ? 3 : hops - 1]++;
     uint64_t wait = bw_fetch(&m->bw[vcpu], &m->bwp, at, now);
     st->bandwidth_stall_cycles += wait;
-    if (follows && m->stream_cycles)
-        return m->stream_cycles + wait;
-    return topo_miss_cycles(&m->p.topo, here, at) + wait;
+    return overlapped(m, topo_miss_cycles(&m->p.topo, here, at), follows) + wait;
 }
 
 /* A line held dirty in the cache of a vCPU on node owner_node. */
-static uint64_t intervention(mem_model *m, int vcpu, int here, int home, int owner_node)
+static uint64_t intervention(mem_model *m, int vcpu, int here, int home, int owner_node,
+                             int follows)
 {
     m->st[vcpu].interventions++;
-    return topo_dirty_cycles(&m->p.topo, here, home, owner_node);
+    return overlapped(m, topo_dirty_cycles(&m->p.topo, here, home, owner_node), follows);
 }
 
 static uint64_t locked_line(mem_model *m, int vcpu, int here, uint64_t line, int home,
-                            const sim_mem_op *op)
+                            const sim_mem_op *op, int follows)
 {
     dir_result r = directory_access(&m->dir, line, vcpu, here, op->write);
     m->st[vcpu].invalidations += (uint64_t)r.invalidated;
     if (r.kind == DIR_DIRTY)
-        return intervention(m, vcpu, here, home, r.owner_node);
+        return intervention(m, vcpu, here, home, r.owner_node, follows);
     if (r.kind == DIR_MISS)
-        return fetch(m, vcpu, here, home, op->now, 0);
+        return fetch(m, vcpu, here, home, op->now, follows);
     m->st[vcpu].l2_hits++;
     return m->p.l2_hit_cycles;
 }
@@ -167,7 +173,7 @@ static uint64_t one_line(mem_model *m, int vcpu, int here, uint64_t line, const 
     uint64_t addr = line << m->l2[vcpu].line_shift;
     int home = op->home >= 0 ? op->home : mem_home(m, addr, op->owner);
     if (op->locked)
-        return locked_line(m, vcpu, here, line, home, op);
+        return locked_line(m, vcpu, here, line, home, op, follows);
     cache_result r = cache_access(&m->l2[vcpu], addr, op->write);
     int shared_write = op->reader >= 0 && op->write && op->reader != vcpu;
     if (shared_write) {
@@ -182,11 +188,11 @@ static uint64_t one_line(mem_model *m, int vcpu, int here, uint64_t line, const 
         return m->p.l2_hit_cycles;
     }
     if (op->writer >= 0 && op->writer != vcpu)
-        return intervention(m, vcpu, here, home, op->home);
+        return intervention(m, vcpu, here, home, op->home, follows);
     uint64_t writer_node;
     if (linemap_get(&m->stale[vcpu], line, &writer_node) && writer_node) {
         linemap_put(&m->stale[vcpu], line, 0);
-        return intervention(m, vcpu, here, home, (int)writer_node - 1);
+        return intervention(m, vcpu, here, home, (int)writer_node - 1, follows);
     }
     return fetch(m, vcpu, here, home, op->now, follows);
 }

@@ -28,8 +28,8 @@ typedef struct {
     uint64_t seed;
     double node_bandwidth_gbs;   /* a node's memory bandwidth, 10^9 bytes/s */
     double bandwidth_window_us;  /* the window of the contention estimate; 0: none */
-    double stream_ns;            /* a miss line after the first of one contiguous
-                                  * access, when the CPU prefetches; 0: full latency */
+    int outstanding_misses;      /* misses a CPU keeps in flight within one
+                                  * contiguous access (1: each pays in full) */
 } mem_params;
 
 typedef struct {

@@ -19,6 +19,7 @@
  * nanosecond. */
 #include "calibrate.h"
 
+#include <errno.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdio.h>
@@ -163,7 +164,7 @@ int calibrate_write(const char *path, const host_memory *hm, const calib_costs *
     snprintf(tmp, sizeof tmp, "%s.tmp", path);
     FILE *f = fopen(tmp, "w");
     if (!f)
-        return rc_fail(err, "%s: cannot write: %s", tmp, "open failed");
+        return rc_fail(err, "%s: cannot write: %s", tmp, strerror(errno));
     struct utsname u;
     char host[300] = "unknown";
     if (uname(&u) == 0)
@@ -193,9 +194,11 @@ int calibrate_write(const char *path, const host_memory *hm, const calib_costs *
     fprintf(f, "node_bandwidth_gbs = %.2f    ; streaming read, best of 3 over 256 MB\n",
             hm->bandwidth_gbs);
     fprintf(f, "bandwidth_window_us = 50\n");
-    fprintf(f, "stream_ns = %.2f             ; a line at the streaming bandwidth: the host "
-               "prefetches\n",
-            (double)hm->line_bytes / hm->bandwidth_gbs);
+    /* as many misses in flight as cover the latency at the streaming rate */
+    double per_line_ns = (double)hm->line_bytes / hm->bandwidth_gbs;
+    fprintf(f, "outstanding_misses = %.0f      ; latency / line time at the streaming rate "
+               "(%.2f ns a line)\n",
+            fmax(1, round(hm->local_ns / per_line_ns)), per_line_ns);
     fprintf(f, "line_cycles = %.0f           ; memory not placed by the model: a local miss\n",
             round(hm->local_ns));
     fprintf(f, "message_cycles = %.0f        ; malloc + copy + free of a 256-byte buffer\n",

@@ -91,6 +91,27 @@ static int make_parent(const char *path, rc_err *err)
     return 0;
 }
 
+/* WAL mode and the schema. Two processes opening a new database at once
+ * can find it locked while the other sets it up, and switching the journal
+ * mode does not wait in the busy handler; so a busy or locked answer is
+ * retried, for up to 20 s. Regression test: test_db two_writers_at_once,
+ * which lost a whole sweep this way on a loaded machine. */
+static int set_up(sqlite3 *db)
+{
+    for (int attempt = 0; attempt < 200; attempt++) {
+        int rc = sqlite3_exec(db, "PRAGMA journal_mode=WAL;", NULL, NULL, NULL);
+        if (rc == SQLITE_OK)
+            rc = sqlite3_exec(db, schema, NULL, NULL, NULL);
+        if (rc == SQLITE_OK)
+            return 0;
+        if (rc != SQLITE_BUSY && rc != SQLITE_LOCKED)
+            return -1;
+        sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
+        usleep(100000);
+    }
+    return -1;
+}
+
 int db_open(const char *path, sqlite3 **db, rc_err *err)
 {
     *db = NULL;
@@ -105,12 +126,9 @@ int db_open(const char *path, sqlite3 **db, rc_err *err)
         return rc;
     }
     sqlite3_busy_timeout(*db, 10000);
-    char *msg = NULL;
-    if (sqlite3_exec(*db, "PRAGMA journal_mode=WAL;", NULL, NULL, &msg) != SQLITE_OK ||
-        sqlite3_exec(*db, schema, NULL, NULL, &msg) != SQLITE_OK) {
+    if (set_up(*db)) {
         rc_fail(err, "%s: cannot set up the results database: %s", path,
                 db_why(*db, why, sizeof why));
-        sqlite3_free(msg);
         sqlite3_close(*db);
         *db = NULL;
         return -1;

@@ -78,7 +78,8 @@ static int load_costs(cfg_file *mf, run_config *rc, rc_err *err)
         rc->machine.op_cycles[i] = (uint64_t)c;
     }
     long lb, lc, mc, kc, l2, ways, hit, page;
-    double local_ns, factor, hop_ns, mig, gbs, window_us, stream_ns;
+    double local_ns, factor, hop_ns, mig, gbs, window_us;
+    long outstanding;
     if (cfg_long(mf, "memory", "line_bytes", 1, 0, 1, 1 << 20, &lb, err) ||
         cfg_long(mf, "memory", "line_cycles", 1, 0, 0, 1000000, &lc, err) ||
         cfg_long(mf, "memory", "message_cycles", 1, 0, 0, 100000000L, &mc, err) ||
@@ -93,7 +94,7 @@ static int load_costs(cfg_file *mf, run_config *rc, rc_err *err)
         cfg_double(mf, "memory", "migration_probability", 1, 0, 0, 1, &mig, err) ||
         cfg_double_open(mf, "memory", "node_bandwidth_gbs", 1, 0, 0, 1e6, &gbs, err) ||
         cfg_double(mf, "memory", "bandwidth_window_us", 1, 0, 0, 1e6, &window_us, err) ||
-        cfg_double(mf, "memory", "stream_ns", 0, 0, 0, 1e6, &stream_ns, err))
+        cfg_long(mf, "memory", "outstanding_misses", 1, 0, 1, 1024, &outstanding, err))
         return -1;
     const char *pow2_keys[] = {"line_bytes", "l2_bytes", "l2_ways", "page_bytes"};
     const long pow2_vals[] = {lb, l2, ways, page};
@@ -119,7 +120,7 @@ static int load_costs(cfg_file *mf, run_config *rc, rc_err *err)
     mp->migrate_probability = mig;
     mp->node_bandwidth_gbs = gbs;
     mp->bandwidth_window_us = window_us;
-    mp->stream_ns = stream_ns;
+    mp->outstanding_misses = (int)outstanding;
     return 0;
 }
 

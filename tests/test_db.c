@@ -475,11 +475,22 @@ static void two_writers_at_once(void **state)
     const char *dbp = db_file("two.db");
     unlink(dbp);
     char cmd[2000];
+    /* both exit codes count (the first sweep once failed to open the new
+     * database while the second set it up, and the shell's wait hid it) */
+    char errs[300];
+    snprintf(errs, sizeof errs, "%s/two.err", test_dir());
     snprintf(cmd, sizeof cmd,
-             "%s sweep %s --db %s > /dev/null 2>&1 & %s sweep %s --db %s > /dev/null 2>&1; "
-             "wait $!; wait",
-             rcsim(), a, dbp, rcsim(), b, dbp);
-    assert_int_equal(system(cmd), 0);
+             "%s sweep %s --db %s > /dev/null 2> %s.a & pid=$!; "
+             "%s sweep %s --db %s > /dev/null 2> %s.b; b=$?; wait $pid; a=$?; "
+             "[ $a = 0 ] && [ $b = 0 ]",
+             rcsim(), a, dbp, errs, rcsim(), b, dbp, errs);
+    if (system(cmd) != 0) {
+        char pa[320], pb[320];
+        snprintf(pa, sizeof pa, "%s.a", errs);
+        snprintf(pb, sizeof pb, "%s.b", errs);
+        char *ea = read_all(pa), *eb = read_all(pb);
+        fail_msg("a sweep failed:\n%s\n%s", ea ? ea : "", eb ? eb : "");
+    }
     sqlite3 *db;
     assert_int_equal(sqlite3_open(dbp, &db), SQLITE_OK);
     assert_int_equal(query_long(db, "SELECT count(*) FROM runs"), 8);

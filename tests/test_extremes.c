@@ -179,10 +179,11 @@ static void one_pixel_tiles(void **state)
                  "key0 = 0.0  7 -5 4.5  0.2 0 1.4  35\nkey1 = 0.1  7 -5 4.5  0.2 0 1.4  35\n"
                  "key2 = 0.4  8.4 1 4  0.2 0 1.4  35\n",
                  scene, sizeof scene);
+    /* still until 0.1 s, then turning: both kinds of visit */
     run_case("pixels-1", scene, machine32,
-             "method = parallel_rc\nvcpus = 1\nsize = 16\ntile_size = 1\nduration = 0.25");
+             "method = parallel_rc\nvcpus = 1\nsize = 16\ntile_size = 1\nduration = 0.15");
     run_case("pixels-63", scene, machine64,
-             "method = parallel_rc\nvcpus = 63\nsize = 16\ntile_size = 1\nduration = 0.25");
+             "method = parallel_rc\nvcpus = 63\nsize = 16\ntile_size = 1\nduration = 0.15");
 }
 
 static void room_lit_from_behind_walls(void **state)

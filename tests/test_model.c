@@ -90,7 +90,7 @@ static void hops_and_latency(void **state)
 static mem_params origin16(int placement, int migration)
 {
     mem_params p = {{16, 4, 4, 300.0, 1.5, 50.0, 400e6}, 64, 8u << 20, 2, 128, 11, 16384,
-                    placement, migration, 1.0, 7, 0, 0, 0};
+                    placement, migration, 1.0, 7, 0, 0, 1};
     return p;
 }
 
@@ -258,20 +258,25 @@ static void bandwidth_queueing(void **state)
     }
 }
 
-/* A machine that prefetches: in one contiguous access, lines after the
- * first that miss stream behind it at stream_ns (10 ns = 4 cycles here)
- * instead of paying the latency again. */
-static void contiguous_lines_stream(void **state)
+/* Four misses in flight (the R10000's limit): in one contiguous access the
+ * lines after the first that miss add a quarter of their latency, 30
+ * cycles of 120; a dirty line of the display's array read after the first
+ * adds a quarter of its 240. */
+static void contiguous_lines_overlap(void **state)
 {
     (void)state;
     mem_params p = origin16(PLACE_FIRST_TOUCH, 0);
-    p.stream_ns = 10;
-    mem_model *m = mem_model_new(&p, 1);
+    p.outstanding_misses = 4;
+    mem_model *m = mem_model_new(&p, 8);
     sim_memory_model h = mem_model_hooks(m);
     sim_mem_op op = {1 << 20, 3 * 128, 0, -1, -1, -1, 0, -1, 0};
-    assert_int_equal(h.access(h.state, 0, &op), 120 + 2 * 4);
+    assert_int_equal(h.access(h.state, 0, &op), 120 + 2 * 30);
     assert_int_equal(h.access(h.state, 0, &op), 3 * 11); /* all three now hit */
     assert_int_equal(mem_model_stats(m, 0)->local_misses, 3);
+    /* vCPU 1 (node 0) reads two lines vCPU 4 (node 1) wrote */
+    h.written_by(h.state, 1, 5 << 20, 256, 4, 1);
+    sim_mem_op two = {5 << 20, 256, 0, -1, -1, -1, 0, -1, 0};
+    assert_int_equal(h.access(h.state, 1, &two), 240 + 60);
     mem_model_free(m);
 }
 
@@ -287,7 +292,7 @@ int main(void)
         cmocka_unit_test(a_write_invalidates_a_sharer),
         cmocka_unit_test(shared_array_written_by_another),
         cmocka_unit_test(bandwidth_queueing),
-        cmocka_unit_test(contiguous_lines_stream),
+        cmocka_unit_test(contiguous_lines_overlap),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -73,7 +73,7 @@ static int setup(void **state)
     /* 64 tiles of 16x16 for 63 renderers */
     snprintf(text, sizeof text,
              "[run]\nscene = %s\nmethod = parallel_rc\nvcpus = 63\nwidth = 128\n"
-             "height = 128\ntile_size = 16\nmachine = %s\nduration = 0.35\nquantum = 20000\n"
+             "height = 128\ntile_size = 16\nmachine = %s\nduration = 0.3\nquantum = 20000\n"
              "[display]\nframe_interval = 0.1\n",
              scene_path, machine);
     snprintf(config_path, sizeof config_path, "%s", write_text("stress.ini", text));
@@ -146,7 +146,7 @@ static void sixty_four_vcpus_repeat_exactly(void **state)
             run_result first;
             run(&first, sets, 3);
             assert_int_equal(first.nvcpus, 64);
-            assert_true(first.elapsed >= 0.35);
+            assert_true(first.elapsed >= 0.3);
             assert_true(first.events[C_ADD_POINTS] > 0 && first.frames_shown > 0);
             sets[2] = "host_threads=2";
             for (int k = 0; k < repeats; k++) {
