@@ -133,6 +133,9 @@ $(BUILD)/bench/%: tests/bench/%.c $(LIB_OBJ) | deps
 # once, the slowest first (tests/run_tests.sh keeps each one's output apart
 # and prints them in this order).
 TEST_JOBS ?= 2
+# The three builds compile on every core (the tests themselves run
+# TEST_JOBS at a time, whatever make's -j).
+NPROC := $(shell nproc 2>/dev/null || echo 2)
 SLOW_TESTS := test_simulated test_stress test_db test_scaleout test_extremes test_cli \
               test_hostile test_policies test_methods test_findings
 ORDERED_TESTS := $(addprefix $(BUILD)/tests/,$(SLOW_TESTS)) \
@@ -141,13 +144,13 @@ test-plain: $(BUILD)/rcsim $(TESTS)
 	@RCSIM=$(BUILD)/rcsim sh tests/run_tests.sh $(BUILD)/test-logs $(TEST_JOBS) $(ORDERED_TESTS)
 
 test-asan: deps
-	@$(MAKE) --no-print-directory BUILD=build/asan SAN=asan test-plain
+	@$(MAKE) --no-print-directory -j$(NPROC) BUILD=build/asan SAN=asan test-plain
 
 # ThreadSanitizer over the threaded parts: the engine, native runs of all
 # methods (render cache, display) and simulated runs. No suppressions.
 TSAN_TESTS := test_simulated test_methods test_engine test_rcache
 test-tsan: deps
-	@$(MAKE) --no-print-directory BUILD=build/tsan SAN=tsan build/tsan/rcsim \
+	@$(MAKE) --no-print-directory -j$(NPROC) BUILD=build/tsan SAN=tsan build/tsan/rcsim \
 	  $(addprefix build/tsan/tests/,$(TSAN_TESTS))
 	@RCSIM=build/tsan/rcsim RCSIM_TSAN_PASS=1 \
 	  TSAN_OPTIONS=halt_on_error=1:exitcode=66:suppressions=$(CURDIR)/tests/tsan.supp \
@@ -157,7 +160,7 @@ test-tsan: deps
 # Both builds always run; the target fails if either had a failure.
 test: deps
 	@status=0; \
-	$(MAKE) --no-print-directory test-plain || status=1; \
+	$(MAKE) --no-print-directory -j$(NPROC) test-plain || status=1; \
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  $(MAKE) --no-print-directory test-asan || status=1; \
 	$(MAKE) --no-print-directory test-tsan || status=1; \

@@ -19,6 +19,10 @@
 #else
 #define UNDER_SANITIZER 0
 #endif
+/* The plain pass's case, or the smaller one for the sanitizer passes:
+ * the same code paths, less of them (every assertion still runs in the
+ * plain pass at full size). */
+#define SAN_SMALL(plain, small) (UNDER_SANITIZER ? (small) : (plain))
 
 /* A fresh folder under /tmp, made once per test program. */
 static inline const char *test_dir(void)

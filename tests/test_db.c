@@ -190,8 +190,10 @@ static void killed_runs_leave_no_rows(void **state)
 {
     (void)state;
     /* frames at 0 and at the display's first tick after 0.3 s */
-    const char *cfg = experiment("killme", "method = parallel_rc\ntile_size = 8\nvcpus = 2\n"
-                                           "duration = 0.5",
+    const char *cfg = experiment("killme", SAN_SMALL("method = parallel_rc\ntile_size = 8\nvcpus = 2\n"
+                                                     "duration = 0.5",
+                                                     "method = parallel_rc\ntile_size = 8\nvcpus = 2\n"
+                                                     "duration = 0.35"),
                                  NULL);
     const char *dbp = db_file("kill.db");
     const long rows = 1 + 6 + 2 + 3;
@@ -335,6 +337,16 @@ static long file_size(const char *p)
 }
 
 /* Every plot script draws a non-empty PNG from a small database. */
+/* The sanitizer passes draw from shorter and fewer runs: the same plot
+ * scripts over the same kinds of rows. */
+#if UNDER_SANITIZER
+#define PLOT_SPAN "duration = 0.25\n"
+#define PLOT_QUICK_VCPUS "vcpus = 1, 2\n"
+#else
+#define PLOT_SPAN "duration = 0.4\n"
+#define PLOT_QUICK_VCPUS "vcpus = 1, 2, 4\n"
+#endif
+
 static void every_plot_script_draws(void **state)
 {
     (void)state;
@@ -343,17 +355,17 @@ static void every_plot_script_draws(void **state)
     struct {
         const char *name, *extra, *more;
     } exps[] = {
-        {"quickstart", "method = parallel_rc\nduration = 1.2\ntile_size = 8\n"
-                       "vcpus = 1, 2, 4\nscheduling = static, dynamic", NULL},
-        {"fig6", "method = parallel_rc\nduration = 0.4\nvcpus = 2\ntile_size = 4, 8, 16", NULL},
-        {"fig7", "duration = 0.4\ntile_size = 8\nvcpus = 2, 3\n"
+        {"quickstart", "method = parallel_rc\nduration = 1.2\ntile_size = 8\n" PLOT_QUICK_VCPUS
+                       "scheduling = static, dynamic", NULL},
+        {"fig6", "method = parallel_rc\n" PLOT_SPAN "vcpus = 2\ntile_size = 4, 8, 16", NULL},
+        {"fig7", PLOT_SPAN "tile_size = 8\nvcpus = 2, 3\n"
                  "method = serial_rc, parallel_rc, rtrt, frameless", NULL},
-        {"accuracy", "method = parallel_rc\nduration = 0.4\ntile_size = 8\nvcpus = 2\n"
+        {"accuracy", "method = parallel_rc\n" PLOT_SPAN "tile_size = 8\nvcpus = 2\n"
                      "sync = exact, quantum\nquantum = 1000, 100000", NULL},
-        {"sched", "method = parallel_rc\nduration = 0.4\ntile_size = 8\nvcpus = 4\n"
+        {"sched", "method = parallel_rc\n" PLOT_SPAN "tile_size = 8\nvcpus = 4\n"
                   "scheduling = static, dynamic\nplacement = first_touch, round_robin, pinned\n"
                   "migration = off, on", NULL},
-        {"validate", "method = parallel_rc\nduration = 0.4\nvcpus = 1, 2\ntile_size = 8, 16", NULL},
+        {"validate", "method = parallel_rc\n" PLOT_SPAN "vcpus = 1, 2\ntile_size = 8, 16", NULL},
     };
     for (size_t i = 0; i < sizeof exps / sizeof exps[0]; i++) {
         const char *cfg = experiment(exps[i].name, exps[i].extra, exps[i].more);

@@ -243,8 +243,10 @@ static void one_pixel_tiles(void **state)
     /* still until 0.1 s, then turning: both kinds of visit */
     run_case("pixels-1", scene, machine32,
              "method = parallel_rc\nvcpus = 1\nsize = 16\ntile_size = 1\nduration = 0.15");
+    /* the sanitizer passes: fewer renderers and pixels, the same visits */
     run_case("pixels-63", scene, machine64,
-             "method = parallel_rc\nvcpus = 63\nsize = 16\ntile_size = 1\nduration = 0.15");
+             SAN_SMALL("method = parallel_rc\nvcpus = 63\nsize = 16\ntile_size = 1\nduration = 0.15",
+                       "method = parallel_rc\nvcpus = 15\nsize = 10\ntile_size = 1\nduration = 0.12"));
 }
 
 static void room_lit_from_behind_walls(void **state)

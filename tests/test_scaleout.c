@@ -156,11 +156,13 @@ static int setup(void **state)
     if (!realpath("configs/scenes/teapot.ini", scene) ||
         !realpath("configs/machines/origin3800-32.ini", machine))
         return -1;
+    /* past the stop at 1 s in the plain pass; the still span alone in the
+     * sanitizer passes (what is compared, row for row, is the same) */
     snprintf(text, sizeof text,
              "[run]\nscene = %s\nmachine = %s\nsize = 32\nmethod = parallel_rc\n"
-             "tile_size = 8\nduration = 1.2\nvcpus = 1, 2, 3\nscheduling = static, dynamic\n"
+             "tile_size = 8\nduration = %s\nvcpus = 1, 2, 3\nscheduling = static, dynamic\n"
              "[display]\nframe_interval = 0.3\n",
-             scene, machine);
+             scene, machine, SAN_SMALL("1.2", "0.4"));
     snprintf(config, sizeof config, "%s", write_text("six.ini", text));
     snprintf(seq_db, sizeof seq_db, "%s", tmp_path("sequential.db"));
     if (sh("%s sweep %s --db %s > /dev/null", rcsim(), config, seq_db) != 0)

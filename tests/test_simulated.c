@@ -327,12 +327,17 @@ static void frameless_loses_coherence_and_display_keeps_its_rate(void **state)
 
 int main(void)
 {
+    /* paper_findings and memory_findings check the model's numbers over
+     * many runs, which the plain pass does; the sanitizer passes run the
+     * same code in the other cases (every method, placement, migration). */
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(deterministic_for_any_host_threads),
         cmocka_unit_test(idle_components_have_rate_zero),
+#if !UNDER_SANITIZER
         cmocka_unit_test(paper_findings),
-        cmocka_unit_test(display_that_falls_behind),
         cmocka_unit_test(memory_findings),
+#endif
+        cmocka_unit_test(display_that_falls_behind),
         cmocka_unit_test(frameless_loses_coherence_and_display_keeps_its_rate),
     };
     /* Under ThreadSanitizer (about 15x slower) only the threaded

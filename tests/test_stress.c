@@ -131,13 +131,13 @@ static void sixty_four_vcpus_repeat_exactly(void **state)
     (void)state;
     const char *scheds[] = {"scheduling=static", "scheduling=dynamic"};
     const char *syncs[] = {"sync=exact", "sync=quantum"};
-    /* the sanitizer builds are several times slower: one repeat, and the
-     * two cases that differ in both scheduling and sync */
+    /* the sanitizer builds are several times slower: one repeat of the
+     * case with the most freedom (a global tile list, quantum sync) */
     int repeats = UNDER_SANITIZER ? 1 : 3;
     char name[64];
     for (int s = 0; s < 2; s++)
         for (int y = 0; y < 2; y++) {
-            if (UNDER_SANITIZER && s != y)
+            if (UNDER_SANITIZER && (s != 1 || y != 1))
                 continue;
             snprintf(name, sizeof name, "%s %s", scheds[s], syncs[y]);
             current_case = name;
