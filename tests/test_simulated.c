@@ -160,7 +160,8 @@ static const char *machine_variant(const char *name, const char *from, const cha
  * second grow with the renderers about linearly, no more (16 against 4:
  * between 3x and 5x), while serial_rc's front end does not grow; the
  * display shows one frame a tick, 30 a second, at every renderer count. */
-static void paper_findings(void **state)
+/* unused in the sanitizer builds, see main */
+static __attribute__((unused)) void paper_findings(void **state)
 {
     (void)state;
     const char *small_l2 = machine_variant("l2small.ini", "l2_bytes = 8388608", "l2_bytes = 524288");
@@ -237,7 +238,7 @@ static uint64_t total(const run_result *r, int what)
  * robin; a global tile list with first-touch pages has more remote misses
  * than static tiles; add_points gets dearer per point as renderers grow
  * (neighbours on other nodes) while project_points stays flat. */
-static void memory_findings(void **state)
+static __attribute__((unused)) void memory_findings(void **state)
 {
     (void)state;
     run_result rr, pin, stat_ft, dyn_ft;
