@@ -197,7 +197,9 @@ static void killed_runs_leave_no_rows(void **state)
                                  NULL);
     const char *dbp = db_file("kill.db");
     const long rows = 1 + 6 + 2 + 3;
-    for (long k = 1; k <= rows; k++) {
+    /* every row boundary in the plain pass; the first, one inside and the
+     * next to last in the sanitizer passes */
+    for (long k = 1; k <= rows; k += SAN_SMALL(1, 5)) {
         unlink(dbp);
         char env[64];
         snprintf(env, sizeof env, "%ld", k);

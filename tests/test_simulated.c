@@ -97,8 +97,10 @@ static void deterministic_for_any_host_threads(void **state)
             for (int y = 0; y < 2 - light; y++) {
                 run_result a, b, c;
                 /* 0.15 s of camera motion: points cross tiles */
+                /* the sanitizer passes: 24x24, still 9 tiles for 5 renderers */
                 char *base[] = {(char *)methods[mth], (char *)scheds[s == 1], (char *)syncs[y],
-                                "host_threads=1", "vcpus=6", "width=40", "height=40",
+                                "host_threads=1", "vcpus=6", SAN_SMALL("width=40", "width=24"),
+                                SAN_SMALL("height=40", "height=24"),
                                 "tile_size=8", "duration=0.25", (char *)places[s],
                                 (char *)migs[s]};
                 run(&a, base, 11);
@@ -108,7 +110,7 @@ static void deterministic_for_any_host_threads(void **state)
                  * sanitizer builds, whose first already differs in timing) */
                 if (!UNDER_SANITIZER)
                     run(&c, base, 11);
-                assert_same(&a, &b, 40 * 40);
+                assert_same(&a, &b, SAN_SMALL(40 * 40, 24 * 24));
                 if (!UNDER_SANITIZER)
                     assert_same(&a, &c, 40 * 40);
                 assert_false(a.measured);

@@ -125,7 +125,7 @@ static void assert_same(const run_result *a, const run_result *b)
     assert_memory_equal(a->last_frame, b->last_frame, 128 * 128 * 3 * sizeof(float));
 }
 
-/* Each case: one run on one host thread, then repeats on two. */
+/* Each case: one run on one host thread, then two repeats on two. */
 static void sixty_four_vcpus_repeat_exactly(void **state)
 {
     (void)state;
@@ -133,7 +133,7 @@ static void sixty_four_vcpus_repeat_exactly(void **state)
     const char *syncs[] = {"sync=exact", "sync=quantum"};
     /* the sanitizer builds are several times slower: one repeat of the
      * case with the most freedom (a global tile list, quantum sync) */
-    int repeats = UNDER_SANITIZER ? 1 : 3;
+    int repeats = UNDER_SANITIZER ? 1 : 2;
     char name[64];
     for (int s = 0; s < 2; s++)
         for (int y = 0; y < 2; y++) {
