@@ -68,7 +68,7 @@ LIB_OBJ  := $(filter-out $(BUILD)/obj/src/cli/main.o,$(APP_OBJ))
 TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
 BENCHES  := $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(wildcard tests/bench/*.c))
 
-.PHONY: all deps run plots paper findings experiments sweep validate mutants images fuzz fuzz-build test test-plain test-asan test-tsan bench clean
+.PHONY: all deps run plots paper findings experiments sweep validate sensitivity mutants images fuzz fuzz-build test test-plain test-asan test-tsan bench clean
 all: $(BUILD)/rcsim
 
 deps:
@@ -250,6 +250,17 @@ validate: $(BUILD)/rcsim
 	$(BUILD)/rcsim sweep configs/experiments/validate.ini --db $(DB) --native
 	$(BUILD)/rcsim sweep configs/experiments/validate.ini --db $(DB)
 	@sh plots/validate_table.sh $(DB)
+	@$(MAKE) --no-print-directory plots DB=$(DB)
+
+# The sensitivity of the Origin's predictions: sensitivity.ini's runs again
+# with each ranged machine value at each end of its range (rcsim
+# sensitivity), the sensitivity table in DB, and the tornado plots. JOBS=N
+# on the command line runs N at a time; PARAMS=a,b picks the values.
+PARAMS ?=
+sensitivity: $(BUILD)/rcsim
+	$(BUILD)/rcsim sensitivity configs/experiments/sensitivity.ini --db $(DB) \
+	  --set scale=$(SCALE) $(if $(PARAMS),--params $(PARAMS)) \
+	  $(if $(filter command line,$(origin JOBS)),--jobs $(JOBS))
 	@$(MAKE) --no-print-directory plots DB=$(DB)
 
 # Reference images of both scenes, fully ray traced.

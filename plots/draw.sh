@@ -43,4 +43,10 @@ if has "experiment='validate' AND mode='native'" && has "experiment='validate' A
     draw validate validate "exp='validate'"
 fi
 if has "experiment='sched'"; then draw remote_share sched_remote_share "exp='sched'"; fi
+if [ "$(sqlite3 "$db" "SELECT count(*) FROM sqlite_master WHERE name = 'sensitivity'")" = 1 ]; then
+    for pair in $(sqlite3 "$db" "SELECT DISTINCT r.experiment || ':' || r.scene || ':' || r.vcpus FROM sensitivity s JOIN runs r ON r.id = s.run_id"); do
+        exp=${pair%%:*}; rest=${pair#*:}; scene=${rest%%:*}; vcpus=${rest#*:}
+        draw tornado "${exp}_${scene}_${vcpus}_tornado" "exp='$exp'; scene='$scene'; vcpus=$vcpus"
+    done
+fi
 exit $status

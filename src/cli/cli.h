@@ -43,6 +43,7 @@ int cmd_report(int argc, char **argv);
 int cmd_merge(int argc, char **argv);
 int cmd_calibrate(int argc, char **argv);
 int cmd_findings(int argc, char **argv);
+int cmd_sensitivity(int argc, char **argv);
 
 /* argv[0] as rcsim was started, for the commands a sweep emits. */
 extern const char *cli_program;

@@ -222,7 +222,6 @@ int cmd_sweep(int argc, char **argv)
     char **sets = calloc((size_t)argc + 1, sizeof *sets);
     rc_err err = {""};
     int status = 2;
-    sweep_plan plan = {0};
     run_config *rcs = NULL;
     if (!sets)
         return 1;
@@ -254,28 +253,20 @@ int cmd_sweep(int argc, char **argv)
         fprintf(stderr, "rcsim sweep: CONFIG is required\n%s", usage);
         goto out;
     }
-    if (sweep_expand(config, sets, nsets, &plan, &err)) {
+    /* Every run is checked before the first one starts: a bad value
+     * anywhere writes nothing. */
+    int npoints;
+    if (sweep_load_runs(config, sets, nsets, &rcs, &npoints, &err)) {
         fprintf(stderr, "rcsim sweep: %s\n", err.msg);
         goto out;
     }
-    /* Every run is checked before the first one starts: a bad value
-     * anywhere writes nothing. */
-    rcs = calloc((size_t)plan.npoints, sizeof *rcs);
-    if (!rcs)
-        goto out;
-    for (int p = 0; p < plan.npoints; p++)
-        if (run_config_load_sweep(config, plan.points[p].file_values, plan.points[p].nfile,
-                                  plan.points[p].sets, plan.points[p].nsets, &rcs[p], &err)) {
-            fprintf(stderr, "rcsim sweep: run %d of %d: %s\n", p + 1, plan.npoints, err.msg);
-            goto out;
-        }
     /* and every scene they name, before anything is written */
-    if (scenes_load(&scenes, rcs, plan.npoints, &err)) {
+    if (scenes_load(&scenes, rcs, npoints, &err)) {
         fprintf(stderr, "rcsim sweep: %s\n", err.msg);
         goto out;
     }
     if (emit) {
-        sweep_job_list jl = {config, sets, nsets, rcs, plan.npoints, native, db_path, shard_dir};
+        sweep_job_list jl = {config, sets, nsets, rcs, npoints, native, db_path, shard_dir};
         int pending;
         int bad = sweep_emit_jobs(&jl, stdout, &pending, &err);
         if (bad) {
@@ -284,7 +275,7 @@ int cmd_sweep(int argc, char **argv)
             goto out;
         }
         fprintf(stderr, "sweep: %s: %d runs, %d jobs emitted, %d already in %s\n", config,
-                plan.npoints, pending, plan.npoints - pending, db_path);
+                npoints, pending, npoints - pending, db_path);
         status = 0;
         goto out;
     }
@@ -294,9 +285,9 @@ int cmd_sweep(int argc, char **argv)
         status = 2;
         goto out;
     }
-    int first = 0, end = plan.npoints;
+    int first = 0, end = npoints;
     if (only) {
-        first = find_hash(rcs, plan.npoints, native, only);
+        first = find_hash(rcs, npoints, native, only);
         if (first < 0) {
             fprintf(stderr, "rcsim sweep: %s: no run has config hash %s (was the config or a "
                             "--set changed after the jobs were emitted?)\n", config, only);
@@ -328,7 +319,6 @@ int cmd_sweep(int argc, char **argv)
     status = t.failed || unfinished ? 1 : 0;
 out:
     scenes_free(&scenes);
-    sweep_plan_free(&plan);
     free(rcs);
     free(sets);
     return status;

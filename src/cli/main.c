@@ -23,7 +23,9 @@ static const char *usage =
     "  report [--db FILE] [--where SQL]\n"
     "         the runs in a results database (default results/results.db)\n"
     "  findings [--db FILE]\n"
-    "         each of the seed's findings checked from the runs in the database\n";
+    "         each of the seed's findings checked from the runs in the database\n"
+    "  sensitivity CONFIG [--params KEY,...] [--db FILE] [--jobs N | --emit-jobs ...]\n"
+    "         the runs again with each machine value at the ends of its range\n";
 
 static const struct {
     const char *name;
@@ -31,7 +33,7 @@ static const struct {
 } commands[] = {
     {"render", cmd_render}, {"run", cmd_run},       {"sweep", cmd_sweep},
     {"calibrate", cmd_calibrate}, {"merge", cmd_merge}, {"report", cmd_report},
-    {"findings", cmd_findings},
+    {"findings", cmd_findings}, {"sensitivity", cmd_sensitivity},
 };
 
 int main(int argc, char **argv)

@@ -39,6 +39,9 @@ typedef struct {
     double lo, hi;
 } machine_key;
 
+/* the most cycles one operation may cost */
+#define COST_MAX 1000000000L
+
 static const machine_key machine_keys[] = {
     {"machine", "cpus", 1, 2, SIM_MAX_VCPUS},
     {"machine", "nodes", 1, 1, SIM_MAX_VCPUS},
@@ -88,6 +91,27 @@ static int get_double(cfg_file *mf, const char *sec, const char *key, double *ou
     return cfg_double(mf, sec, key, 1, 0, k->lo, k->hi, out, err);
 }
 
+int machine_key_range(const char *section, const char *key, double *lo, double *hi,
+                      int *integer)
+{
+    if (strcmp(section, "costs") == 0) {
+        for (int i = 0; i < OP_COUNT; i++)
+            if (strcmp(op_names[i], key) == 0) {
+                *lo = 0, *hi = COST_MAX, *integer = 1;
+                return 0;
+            }
+        return -1;
+    }
+    for (size_t i = 0; i < sizeof machine_keys / sizeof machine_keys[0]; i++)
+        if (strcmp(machine_keys[i].section, section) == 0 &&
+            strcmp(machine_keys[i].key, key) == 0) {
+            *lo = machine_keys[i].lo, *hi = machine_keys[i].hi;
+            *integer = machine_keys[i].integer;
+            return 0;
+        }
+    return -1;
+}
+
 double machine_key_clamp(const char *section, const char *key, double v)
 {
     const machine_key *k = key_of(section, key);
@@ -99,7 +123,7 @@ static int load_costs(cfg_file *mf, run_machine *m, rc_err *err)
 {
     for (int i = 0; i < OP_COUNT; i++) {
         long c;
-        if (cfg_long(mf, "costs", op_names[i], 1, 0, 0, 1000000000L, &c, err))
+        if (cfg_long(mf, "costs", op_names[i], 1, 0, 0, COST_MAX, &c, err))
             return -1;
         m->sim.op_cycles[i] = (uint64_t)c;
     }

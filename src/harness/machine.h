@@ -22,6 +22,11 @@ void machine_free(run_machine *m);
 /* v brought within the range a machine file may give section.key (for
  * writers of machine files: calibrate). */
 double machine_key_clamp(const char *section, const char *key, double v);
+/* The range a machine file may give section.key ([costs] keys: whole
+ * cycles), and whether it must be whole; -1 for a key machine files do
+ * not have. */
+int machine_key_range(const char *section, const char *key, double *lo, double *hi,
+                      int *integer);
 
 const char *machine_name(const run_machine *m);
 int machine_cpus(const run_machine *m);

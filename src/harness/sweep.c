@@ -165,3 +165,32 @@ void sweep_plan_free(sweep_plan *plan)
     free(plan->points);
     memset(plan, 0, sizeof *plan);
 }
+
+int sweep_load_runs(const char *path, char *const *sets, int nsets, run_config **rcs, int *n,
+                    rc_err *err)
+{
+    sweep_plan plan = {0};
+    *rcs = NULL;
+    *n = 0;
+    if (sweep_expand(path, sets, nsets, &plan, err))
+        return -1;
+    run_config *r = calloc((size_t)plan.npoints, sizeof *r);
+    if (!r) {
+        sweep_plan_free(&plan);
+        return rc_fail(err, "out of memory");
+    }
+    for (int p = 0; p < plan.npoints; p++)
+        if (run_config_load_sweep(path, plan.points[p].file_values, plan.points[p].nfile,
+                                  plan.points[p].sets, plan.points[p].nsets, &r[p], err)) {
+            char why[sizeof err->msg];
+            snprintf(why, sizeof why, "%s", err->msg);
+            rc_fail(err, "run %d of %d: %s", p + 1, plan.npoints, why);
+            free(r);
+            sweep_plan_free(&plan);
+            return -1;
+        }
+    *rcs = r;
+    *n = plan.npoints;
+    sweep_plan_free(&plan);
+    return 0;
+}

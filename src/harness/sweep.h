@@ -24,4 +24,9 @@ typedef struct {
 int sweep_expand(const char *path, char *const *sets, int nsets, sweep_plan *plan, rc_err *err);
 void sweep_plan_free(sweep_plan *plan);
 
+/* The plan's runs loaded and checked, in plan order (*rcs malloc'ed, *n
+ * of them); on a bad value anywhere, -1 with the run's number in err. */
+int sweep_load_runs(const char *path, char *const *sets, int nsets, run_config **rcs, int *n,
+                    rc_err *err);
+
 #endif

@@ -1,0 +1,287 @@
+/* cmd_sensitivity.c - `rcsim sensitivity CONFIG [--params LIST] [--db
+ * FILE] ...`: the experiment's runs again with each ranged value of their
+ * machine file at the low and at the high end of its range, one at a
+ * time, through the sweep (so --jobs, --emit-jobs and Slurm work as for a
+ * sweep), and the sensitivity table that says which run had which. The
+ * variants are machine files beside the database, in sensitivity/. */
+#include <errno.h>
+#include <libgen.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "cli.h"
+#include "grow.h"
+#include "record.h"
+#include "sensitivity.h"
+#include "sweep.h"
+
+static const char *usage =
+    "usage: rcsim sensitivity CONFIG [--params KEY,KEY,...] [--set KEY=VALUE]... [--db FILE]\n"
+    "                         [--jobs N]\n"
+    "       rcsim sensitivity CONFIG [--params ...] [--set ...] [--db FILE] --emit-jobs\n"
+    "                         [--shard-dir DIR]\n"
+    "  (after emitted jobs have run and been merged, the same command without\n"
+    "   --emit-jobs finds every run done and writes the table)\n";
+
+/* One machine: the base file or a variant, and what it sets. */
+typedef struct {
+    const sens_param *p; /* NULL: the base machine */
+    const char *level;
+    double value;
+    char path[4096];
+} variant;
+
+/* The keys to vary: --params' list (each must have a range), or all. */
+static int pick_params(const sens_machine *m, const char *list, const char *machine,
+                       const sens_param ***out, int *n, rc_err *err)
+{
+    const sens_param **ps = rc_or_abort(calloc((size_t)m->nparams + 1, sizeof *ps));
+    int k = 0;
+    if (!list) {
+        for (int i = 0; i < m->nparams; i++)
+            ps[k++] = &m->params[i];
+    } else {
+        char *copy = rc_or_abort(strdup(list)), *save = NULL;
+        for (char *t = strtok_r(copy, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
+            const sens_param *p = sens_find(m, t);
+            if (!p) {
+                rc_fail(err, "--params: %s has no range in %s (the keys with one: see the "
+                             "'range LOW HIGH' comments there)",
+                        t, machine);
+                free(copy);
+                free(ps);
+                return -1;
+            }
+            int dup = 0;
+            for (int j = 0; j < k; j++)
+                dup |= ps[j] == p;
+            if (!dup && k < m->nparams)
+                ps[k++] = p;
+        }
+        free(copy);
+    }
+    if (k == 0) {
+        free(ps);
+        return rc_fail(err, "%s: no value has a range ('range LOW HIGH' in its comment)", machine);
+    }
+    *out = ps;
+    *n = k;
+    return 0;
+}
+
+/* The one machine file of the experiment's runs. */
+static int machine_of(const char *config, char *const *sets, int nsets, char *out, size_t n,
+                      rc_err *err)
+{
+    run_config *rcs;
+    int nrun;
+    if (sweep_load_runs(config, sets, nsets, &rcs, &nrun, err))
+        return -1;
+    int status = 0;
+    snprintf(out, n, "%s", nrun ? rcs[0].machine_path : "");
+    for (int p = 1; p < nrun && !status; p++)
+        if (strcmp(rcs[p].machine_path, out) != 0)
+            status = rc_fail(err, "%s: its runs use more than one machine file (%s, %s); the "
+                                  "analysis varies one",
+                             config, out, rcs[p].machine_path);
+    free(rcs);
+    return status;
+}
+
+/* The sets of a sweep over variant v: the user's, then machine=. */
+static char **sets_for(char *const *sets, int nsets, const variant *v, char *buf, size_t n)
+{
+    char **s = rc_or_abort(calloc((size_t)nsets + 2, sizeof *s));
+    for (int i = 0; i < nsets; i++)
+        s[i] = sets[i];
+    snprintf(buf, n, "machine=%s", v->path);
+    s[nsets] = buf;
+    return s;
+}
+
+/* Runs (or emits) one sweep: CONFIG with the user's sets and v's machine. */
+static int sweep_variant(const char *config, char *const *sets, int nsets, const variant *v,
+                         const char *db, int emit, const char *shard_dir, const char *jobs)
+{
+    char mset[4200];
+    char **s = sets_for(sets, nsets, v, mset, sizeof mset);
+    char *argv[64 + 16];
+    int argc = 0;
+    argv[argc++] = (char *)config; /* as main passes it: after the command's name */
+    for (int i = 0; i <= nsets && argc < 64; i++) {
+        argv[argc++] = "--set";
+        argv[argc++] = s[i];
+    }
+    argv[argc++] = "--db";
+    argv[argc++] = (char *)db;
+    if (emit) {
+        argv[argc++] = "--emit-jobs";
+        argv[argc++] = "--shard-dir";
+        argv[argc++] = (char *)shard_dir;
+    } else if (jobs) {
+        argv[argc++] = "--jobs";
+        argv[argc++] = (char *)jobs;
+    }
+    argv[argc] = NULL;
+    int rc = cmd_sweep(argc, argv);
+    free(s);
+    return rc;
+}
+
+/* Rows of the table for variant v: one per run of the experiment. */
+static int record_variant(sqlite3 *db, const char *config, char *const *sets, int nsets,
+                          const variant *v, const sens_param *p, int *rows, int *missing,
+                          rc_err *err)
+{
+    char mset[4200];
+    char **s = sets_for(sets, nsets, v, mset, sizeof mset);
+    run_config *rcs;
+    int n;
+    int status = sweep_load_runs(config, s, nsets + 1, &rcs, &n, err);
+    free(s);
+    if (status)
+        return -1;
+    double value = v->p ? v->value : p->base;
+    for (int i = 0; i < n && !status; i++) {
+        char hash[20];
+        record_run_hash(&rcs[i], 0, hash);
+        int r = sens_record(db, p->key, v->level, value, hash, err);
+        if (r < 0)
+            status = -1;
+        else if (r == 0)
+            (*rows)++;
+        else
+            (*missing)++;
+    }
+    free(rcs);
+    return status;
+}
+
+static int write_table(const char *db_path, const char *config, char *const *sets, int nsets,
+                       const variant *vs, int nv, const sens_param **ps, int np, rc_err *err)
+{
+    sqlite3 *db;
+    if (db_open(db_path, &db, err))
+        return -1;
+    int rows = 0, missing = 0, status = 0;
+    sqlite3_exec(db, "BEGIN IMMEDIATE", NULL, NULL, NULL);
+    for (int k = 0; k < np && !status; k++)
+        for (int i = 0; i < nv && !status; i++)
+            if (!vs[i].p || vs[i].p == ps[k])
+                status = record_variant(db, config, sets, nsets, &vs[i], ps[k], &rows, &missing,
+                                        err);
+    if (status || sqlite3_exec(db, "COMMIT", NULL, NULL, NULL) != SQLITE_OK) {
+        sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
+        db_close(db);
+        return status ? -1 : rc_fail(err, "%s: commit failed", db_path);
+    }
+    db_close(db);
+    printf("sensitivity: %d parameters at low, base and high: %d rows in the sensitivity table "
+           "of %s", np, rows, db_path);
+    if (missing)
+        printf(" (%d runs not in the database: run the same command again)", missing);
+    printf("\n");
+    return missing ? 1 : 0;
+}
+
+int cmd_sensitivity(int argc, char **argv)
+{
+    const char *config = NULL, *db_path = DB_DEFAULT_PATH, *params = NULL;
+    const char *shard_dir = "results/shards", *jobs = NULL;
+    int emit = 0, status = 2;
+    char **sets = rc_or_abort(calloc((size_t)argc + 1, sizeof *sets));
+    cli_list set = {sets, 0};
+    const cli_opt opts[] = {{"--set", CLI_LIST, &set},          {"--db", CLI_VALUE, &db_path},
+                            {"--params", CLI_VALUE, &params},   {"--emit-jobs", CLI_SWITCH, &emit},
+                            {"--shard-dir", CLI_VALUE, &shard_dir}, {"--jobs", CLI_VALUE, &jobs},
+                            {NULL, 0, NULL}};
+    rc_err err = {""};
+    sens_machine m = {0};
+    const sens_param **ps = NULL;
+    variant *vs = NULL;
+    int np = 0;
+    if (cli_parse("sensitivity", usage, argc, argv, opts, &config, 1))
+        goto out;
+    if (!config) {
+        fprintf(stderr, "rcsim sensitivity: CONFIG is required\n%s", usage);
+        goto out;
+    }
+    if (set.n > 24) {
+        fprintf(stderr, "rcsim sensitivity: at most 24 --set options\n");
+        goto out;
+    }
+    /* Every input is checked before a file is written. */
+    char machine[4096];
+    if (machine_of(config, sets, set.n, machine, sizeof machine, &err) ||
+        sens_machine_read(machine, &m, &err) ||
+        pick_params(&m, params, machine, &ps, &np, &err) || db_check_target(db_path, &err)) {
+        fprintf(stderr, "rcsim sensitivity: %s\n", err.msg);
+        goto out;
+    }
+    /* the variants live beside the database: DIR/sensitivity/NAME.KEY.LEVEL.ini */
+    char dbdir[4096], stem[256], mcopy[4096];
+    snprintf(dbdir, sizeof dbdir, "%s", db_path);
+    snprintf(mcopy, sizeof mcopy, "%s", machine);
+    snprintf(stem, sizeof stem, "%s", basename(mcopy));
+    char *dot = strrchr(stem, '.');
+    if (dot)
+        *dot = '\0';
+    char vdir[4200];
+    const char *parent = dirname(dbdir);
+    snprintf(vdir, sizeof vdir, "%s/sensitivity", parent);
+    /* the database's folder as db_open makes it (one level), then ours */
+    if ((mkdir(parent, 0755) != 0 && errno != EEXIST) ||
+        (mkdir(vdir, 0755) != 0 && errno != EEXIST)) {
+        fprintf(stderr, "rcsim sensitivity: cannot create %s: %s\n", vdir, strerror(errno));
+        status = 1;
+        goto out;
+    }
+    int nv = 1 + 2 * np;
+    vs = rc_or_abort(calloc((size_t)nv, sizeof *vs));
+    vs[0].level = "base";
+    snprintf(vs[0].path, sizeof vs[0].path, "%s", machine);
+    for (int k = 0; k < np; k++)
+        for (int e = 0; e < 2; e++) {
+            variant *v = &vs[1 + 2 * k + e];
+            v->p = ps[k];
+            v->level = e ? "high" : "low";
+            v->value = e ? ps[k]->high : ps[k]->low;
+            if (snprintf(v->path, sizeof v->path, "%s/%s.%s.%s.ini", vdir, stem, ps[k]->key,
+                         v->level) >= (int)sizeof v->path) {
+                fprintf(stderr, "rcsim sensitivity: %s: path too long\n", vdir);
+                status = 2;
+                goto out;
+            }
+            char *text = sens_variant_text(&m, ps[k], v->value);
+            int bad = sens_write_file(v->path, text, &err);
+            free(text);
+            if (bad) {
+                fprintf(stderr, "rcsim sensitivity: %s\n", err.msg);
+                status = 1;
+                goto out;
+            }
+        }
+    status = 0;
+    for (int i = 0; i < nv; i++) {
+        int rc = sweep_variant(config, sets, set.n, &vs[i], db_path, emit, shard_dir, jobs);
+        if (rc == 130 || rc == 2) {
+            status = rc;
+            goto out;
+        }
+        status |= rc != 0;
+    }
+    if (!emit) {
+        int t = write_table(db_path, config, sets, set.n, vs, nv, ps, np, &err);
+        if (t < 0)
+            fprintf(stderr, "rcsim sensitivity: %s\n", err.msg);
+        status |= t != 0;
+    }
+out:
+    free(vs);
+    free(ps);
+    sens_machine_free(&m);
+    free(sets);
+    return status;
+}

@@ -1,0 +1,203 @@
+/* sensitivity.c - machine-file ranges, one-at-a-time variants and the
+ * sensitivity table (see sensitivity.h). */
+#include "sensitivity.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "grow.h"
+#include "machine.h"
+#include "readfile.h"
+
+#define MACHINE_FILE_MAX (1 << 20)
+
+/* "range LOW HIGH" in a comment: 1 with both numbers, 0 without the word,
+ * -1 when the word is there but the numbers are not. */
+static int parse_range(const char *comment, double *lo, double *hi)
+{
+    const char *r = strstr(comment, "range ");
+    /* "range" followed by a number: prose that says "range" is not one */
+    if (!r || !(isdigit((unsigned char)r[6]) || r[6] == '-' || r[6] == '.'))
+        return 0;
+    char *end;
+    errno = 0;
+    *lo = strtod(r + 6, &end);
+    if (end == r + 6 || errno)
+        return -1;
+    const char *p = end;
+    *hi = strtod(p, &end);
+    if (end == p || errno || !isfinite(*lo) || !isfinite(*hi))
+        return -1;
+    return 1;
+}
+
+/* One line of the file: a [section] header updates section; a key with a
+ * ranged comment becomes a parameter. */
+static int read_line(const char *path, int lineno, char *line, char *section, size_t seclen,
+                     sens_machine *m, int *cap, rc_err *err)
+{
+    char *s = line;
+    while (*s == ' ' || *s == '\t')
+        s++;
+    if (*s == '[') {
+        char *close = strchr(s, ']');
+        if (close)
+            snprintf(section, seclen, "%.*s", (int)(close - s - 1), s + 1);
+        return 0;
+    }
+    char *eq = strchr(s, '='), *semi = strchr(s, ';');
+    if (*s == ';' || *s == '#' || !eq || !semi || semi < eq)
+        return 0;
+    double lo = 0, hi = 0;
+    int has = parse_range(semi, &lo, &hi);
+    char key[64];
+    size_t klen = (size_t)(eq - s);
+    while (klen && (s[klen - 1] == ' ' || s[klen - 1] == '\t'))
+        klen--;
+    snprintf(key, sizeof key, "%.*s", (int)(klen < 63 ? klen : 63), s);
+    if (has == 0)
+        return 0;
+    if (has < 0)
+        return rc_fail(err, "%s:%d: %s: 'range' needs two numbers, LOW HIGH", path, lineno, key);
+    char *end;
+    double v = strtod(eq + 1, &end);
+    if (end == eq + 1 || !isfinite(v))
+        return rc_fail(err, "%s:%d: %s: a ranged value must be a number", path, lineno, key);
+    if (!(lo <= v && v <= hi))
+        return rc_fail(err, "%s:%d: %s: the range %g %g does not hold the value %g", path,
+                       lineno, key, lo, hi, v);
+    /* both ends must be values the machine file could hold */
+    double klo, khi;
+    int whole;
+    if (machine_key_range(section, key, &klo, &khi, &whole))
+        return rc_fail(err, "%s:%d: %s: a range on a key machine files do not have", path,
+                       lineno, key);
+    if (lo < klo || hi > khi || (whole && (lo != floor(lo) || hi != floor(hi))))
+        return rc_fail(err, "%s:%d: %s: the range %g %g leaves what the key allows (%s%g to "
+                            "%g)",
+                       path, lineno, key, lo, hi, whole ? "whole numbers, " : "", klo, khi);
+    RC_GROW_OR_ABORT(m->params, m->nparams, *cap, 16);
+    sens_param *p = &m->params[m->nparams++];
+    memset(p, 0, sizeof *p);
+    snprintf(p->section, sizeof p->section, "%s", section);
+    snprintf(p->key, sizeof p->key, "%s", key);
+    p->line = lineno;
+    p->base = v, p->low = lo, p->high = hi;
+    return 0;
+}
+
+int sens_machine_read(const char *path, sens_machine *m, rc_err *err)
+{
+    memset(m, 0, sizeof *m);
+    size_t len;
+    if (read_file(path, MACHINE_FILE_MAX, "machine file", &m->text, &len, err))
+        return -1;
+    char *copy = rc_or_abort(strdup(m->text)), *save = NULL, section[32] = "";
+    int cap = 0, lineno = 0, status = 0;
+    /* strtok_r would skip empty lines and miscount: split by hand */
+    for (char *line = copy; line && !status; line = save) {
+        char *nl = strchr(line, '\n');
+        save = nl ? nl + 1 : NULL;
+        if (nl)
+            *nl = '\0';
+        lineno++;
+        status = read_line(path, lineno, line, section, sizeof section, m, &cap, err);
+    }
+    free(copy);
+    if (status)
+        sens_machine_free(m);
+    return status ? -1 : 0;
+}
+
+void sens_machine_free(sens_machine *m)
+{
+    free(m->text);
+    free(m->params);
+    memset(m, 0, sizeof *m);
+}
+
+const sens_param *sens_find(const sens_machine *m, const char *key)
+{
+    for (int i = 0; i < m->nparams; i++)
+        if (strcmp(m->params[i].key, key) == 0)
+            return &m->params[i];
+    return NULL;
+}
+
+char *sens_variant_text(const sens_machine *m, const sens_param *p, double value)
+{
+    /* the line's start, then its value between '=' and the next blank or ';' */
+    const char *line = m->text;
+    for (int k = 1; k < p->line; k++)
+        line = strchr(line, '\n') + 1;
+    const char *v = strchr(line, '=') + 1;
+    while (*v == ' ' || *v == '\t')
+        v++;
+    const char *vend = v;
+    while (*vend && *vend != ' ' && *vend != '\t' && *vend != ';' && *vend != '\n')
+        vend++;
+    char num[40];
+    snprintf(num, sizeof num, "%.17g", value);
+    size_t head = (size_t)(v - m->text), tail = strlen(vend);
+    char *out = rc_or_abort(malloc(head + strlen(num) + tail + 1));
+    memcpy(out, m->text, head);
+    strcpy(out + head, num);
+    strcpy(out + head + strlen(num), vend);
+    return out;
+}
+
+int sens_write_file(const char *path, const char *text, rc_err *err)
+{
+    char *old = NULL;
+    size_t len;
+    rc_err ignore;
+    if (read_file(path, MACHINE_FILE_MAX, "machine file", &old, &len, &ignore) == 0) {
+        int same = strcmp(old, text) == 0;
+        free(old);
+        if (same)
+            return 0;
+    }
+    char tmp[4096];
+    if (snprintf(tmp, sizeof tmp, "%s.tmp", path) >= (int)sizeof tmp)
+        return rc_fail(err, "%s: path too long", path);
+    FILE *f = fopen(tmp, "w");
+    if (!f)
+        return rc_fail(err, "%s: cannot write: %s", tmp, strerror(errno));
+    int bad = fputs(text, f) < 0;
+    if (fclose(f) != 0 || bad || rename(tmp, path) != 0) {
+        remove(tmp);
+        return rc_fail(err, "%s: cannot write", path);
+    }
+    return 0;
+}
+
+static const char *sens_schema =
+    "CREATE TABLE IF NOT EXISTS sensitivity ("
+    " parameter TEXT NOT NULL, level TEXT NOT NULL CHECK (level IN ('low', 'base', 'high')),"
+    " value REAL NOT NULL, run_id INTEGER NOT NULL REFERENCES runs(id),"
+    " PRIMARY KEY (parameter, level, run_id));";
+
+int sens_record(sqlite3 *db, const char *parameter, const char *level, double value,
+                const char *hash_hex, rc_err *err)
+{
+    if (sqlite3_exec(db, sens_schema, NULL, NULL, NULL) != SQLITE_OK)
+        return rc_fail(err, "sensitivity table: %s", sqlite3_errmsg(db));
+    sqlite3_stmt *st;
+    const char *sql = "INSERT OR REPLACE INTO sensitivity (parameter, level, value, run_id) "
+                      "SELECT ?1, ?2, ?3, id FROM runs WHERE config_hash = ?4";
+    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
+        return rc_fail(err, "sensitivity table: %s", sqlite3_errmsg(db));
+    sqlite3_bind_text(st, 1, parameter, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 2, level, -1, SQLITE_STATIC);
+    sqlite3_bind_double(st, 3, value);
+    sqlite3_bind_text(st, 4, hash_hex, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE)
+        return rc_fail(err, "sensitivity table: %s", sqlite3_errmsg(db));
+    return sqlite3_changes(db) ? 0 : 1;
+}

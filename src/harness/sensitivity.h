@@ -1,0 +1,53 @@
+/* sensitivity.h - how far a prediction moves within what is not known:
+ * the ranges a machine file gives its values, a machine file with one of
+ * them at an end of its range, and the sensitivity table that says which
+ * run had which.
+ *
+ * A range is written once, in the machine file's comment beside the value
+ * ("local_ns = 300 ; estimate, range 250 350: why"), where a reader of the
+ * file sees it; this module reads it from there. */
+#ifndef RC_SENSITIVITY_H
+#define RC_SENSITIVITY_H
+
+#include <sqlite3.h>
+
+#include "err.h"
+
+typedef struct {
+    char section[32];
+    char key[64];
+    int line;                /* 1-based line of the machine file */
+    double base, low, high;  /* the file's value and its range */
+} sens_param;
+
+typedef struct {
+    char *text;              /* the machine file as read */
+    sens_param *params;
+    int nparams;
+} sens_machine;
+
+/* Reads path and every key with a "range LOW HIGH" in its comment. A
+ * range that does not hold its value, or a LOW above HIGH, is an error
+ * naming the file, line and key. */
+int sens_machine_read(const char *path, sens_machine *m, rc_err *err);
+void sens_machine_free(sens_machine *m);
+
+/* The parameter named key, or NULL. */
+const sens_param *sens_find(const sens_machine *m, const char *key);
+
+/* The machine file's text with p's value replaced by value (the rest,
+ * comments included, as it was). Caller frees. */
+char *sens_variant_text(const sens_machine *m, const sens_param *p, double value);
+
+/* Writes text to path whole (a temporary file renamed into place), unless
+ * path already holds exactly that text. */
+int sens_write_file(const char *path, const char *text, rc_err *err);
+
+/* Records that the run with config hash hash_hex had parameter at level
+ * ("low", "base" or "high") with value, in the sensitivity table (made if
+ * missing). 0 on success, 1 when no such run is in the database, -1 on
+ * error. */
+int sens_record(sqlite3 *db, const char *parameter, const char *level, double value,
+                const char *hash_hex, rc_err *err);
+
+#endif

@@ -1,0 +1,233 @@
+/* test_sensitivity.c - the sensitivity analysis: ranges read from a
+ * machine file's comments (and refused with file, line and key when they
+ * cannot be), a variant that differs from its file in one value only, and
+ * `rcsim sensitivity` end to end: the runs at each end, the table that
+ * names them, a second call that runs nothing, --emit-jobs, and bad input
+ * that writes nothing. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <limits.h>
+#include <sqlite3.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "helpers.h"
+#include "sensitivity.h"
+
+static char machine32[PATH_MAX], teapot[PATH_MAX];
+
+static int setup(void **state)
+{
+    (void)state;
+    if (!realpath("configs/machines/origin3800-32.ini", machine32) ||
+        !realpath("configs/scenes/teapot.ini", teapot))
+        return -1;
+    return 0;
+}
+
+/* The shipped machine files: every estimate has a range around its value. */
+static void shipped_ranges(void **state)
+{
+    (void)state;
+    const char *files[] = {"configs/machines/origin3800-32.ini",
+                           "configs/machines/origin3800-64.ini"};
+    for (int f = 0; f < 2; f++) {
+        sens_machine m;
+        rc_err err;
+        if (sens_machine_read(files[f], &m, &err))
+            fail_msg("%s", err.msg);
+        /* the list, at least */
+        const char *need[] = {"local_ns",       "remote_factor",     "hop_ns",
+                              "l2_hit_cycles",  "message_cycles",    "lock_cycles",
+                              "node_bandwidth_gbs", "outstanding_misses", "primary_ray",
+                              "shadow_ray",     "newton_iter",       "point_transform",
+                              "ztest",          "migration_probability"};
+        for (size_t i = 0; i < sizeof need / sizeof need[0]; i++) {
+            const sens_param *p = sens_find(&m, need[i]);
+            if (!p)
+                fail_msg("%s: %s has no range", files[f], need[i]);
+            assert_true(p->low <= p->base && p->base <= p->high && p->low < p->high);
+        }
+        const sens_param *l = sens_find(&m, "local_ns");
+        assert_string_equal(l->section, "memory");
+        assert_true(l->base == 300 && l->low == 250 && l->high == 350);
+        assert_string_equal(sens_find(&m, "newton_iter")->section, "costs");
+        assert_null(sens_find(&m, "cpus")); /* from a source, no range */
+        sens_machine_free(&m);
+    }
+}
+
+/* A variant is the file with one value replaced, nothing else. */
+static void variant_changes_one_value(void **state)
+{
+    (void)state;
+    const char *path = write_text("m.ini", "[machine]\nname = m\n[memory]\n"
+                                           "local_ns = 300   ; estimate, range 250 350: why\n"
+                                           "hop_ns=50;range 25 100\n\n[costs]\nztest = 8 ; range 5 12\n");
+    sens_machine m;
+    rc_err err;
+    if (sens_machine_read(path, &m, &err))
+        fail_msg("%s", err.msg);
+    assert_int_equal(m.nparams, 3);
+    assert_int_equal(m.params[1].line, 5);
+    assert_int_equal(m.params[2].line, 8);
+    char *v = sens_variant_text(&m, sens_find(&m, "local_ns"), 250);
+    assert_string_equal(v, "[machine]\nname = m\n[memory]\n"
+                           "local_ns = 250   ; estimate, range 250 350: why\n"
+                           "hop_ns=50;range 25 100\n\n[costs]\nztest = 8 ; range 5 12\n");
+    free(v);
+    v = sens_variant_text(&m, sens_find(&m, "hop_ns"), 100);
+    assert_non_null(strstr(v, "\nhop_ns=100;range 25 100\n"));
+    free(v);
+    v = sens_variant_text(&m, sens_find(&m, "ztest"), 12);
+    assert_non_null(strstr(v, "\nztest = 12 ; range 5 12\n"));
+    free(v);
+    sens_machine_free(&m);
+}
+
+static void bad_ranges_name_line_and_key(void **state)
+{
+    (void)state;
+    struct {
+        const char *text, *said;
+    } cases[] = {
+        {"[memory]\nlocal_ns = 400 ; estimate, range 250 350\n", "m.ini:2: local_ns: the range 250 350 does not hold the value 400"},
+        {"[memory]\n\nlocal_ns = 300 ; range 250\n", "m.ini:3: local_ns: 'range' needs two numbers"},
+        {"[memory]\nhop_ns = 50 ; range 25 nope\n", "m.ini:2: hop_ns: 'range' needs two numbers"},
+        {"[memory]\nlocal_ns = fast ; range 250 350\n", "m.ini:2: local_ns: a ranged value must be a number"},
+        {"[memory]\nwarp = 1 ; range 0 2\n", "m.ini:2: warp: a range on a key machine files do not have"},
+        {"[memory]\nl2_ways = 2 ; range 1.5 4\n", "m.ini:2: l2_ways: the range 1.5 4 leaves what the key allows"},
+        {"[costs]\nztest = 8 ; range -1 12\n", "m.ini:2: ztest: the range -1 12 leaves what the key allows"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        const char *path = write_text("m.ini", cases[i].text);
+        sens_machine m;
+        rc_err err = {""};
+        assert_int_equal(sens_machine_read(path, &m, &err), -1);
+        if (!strstr(err.msg, cases[i].said))
+            fail_msg("case %zu: said '%s', expected '%s'", i, err.msg, cases[i].said);
+    }
+    /* prose that says "range" is not a range */
+    const char *path = write_text("m.ini", "[memory]\nlocal_ns = 300 ; within the key's range\n");
+    sens_machine m;
+    rc_err err;
+    assert_int_equal(sens_machine_read(path, &m, &err), 0);
+    assert_int_equal(m.nparams, 0);
+    sens_machine_free(&m);
+}
+
+static long query(sqlite3 *db, const char *sql)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
+        fail_msg("%s: %s", sql, sqlite3_errmsg(db));
+    long v = sqlite3_step(st) == SQLITE_ROW ? (long)sqlite3_column_int64(st, 0) : -1;
+    sqlite3_finalize(st);
+    return v;
+}
+
+static double query_double(sqlite3 *db, const char *sql)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
+        fail_msg("%s: %s", sql, sqlite3_errmsg(db));
+    double v = sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_double(st, 0) : -1;
+    sqlite3_finalize(st);
+    return v;
+}
+
+/* Two parameters over a two-run experiment: 2 base runs and 2 x 2 x 2
+ * variant runs; 2 x 3 x 2 rows, each level's value as the file says; a
+ * dearer miss or Newton step makes fewer samples a second. */
+static void end_to_end(void **state)
+{
+    (void)state;
+    char text[4 * PATH_MAX];
+    snprintf(text, sizeof text,
+             "[run]\nscene = %s\nmachine = %s\nmethod = parallel_rc\nvcpus = 2, 3\nsize = 32\n"
+             "tile_size = 8\nduration = 0.3\n[display]\nframe_interval = 1\n",
+             teapot, machine32);
+    const char *cfg = write_text("tiny.ini", text);
+    char db[PATH_MAX], shards[PATH_MAX];
+    snprintf(db, sizeof db, "%s/out/sens.db", test_dir());
+    snprintf(shards, sizeof shards, "%s/shards", test_dir());
+    /* bad input first: nothing is written, not even the folder */
+    rcsim_outcome o;
+    const char *bad[] = {"sensitivity", cfg, "--params", "local_ns,warp", "--db", db, NULL};
+    rcsim_exec(&o, NULL, 60, bad);
+    assert_int_equal(o.code, 2);
+    assert_non_null(strstr(o.err, "warp has no range in"));
+    char outdir[PATH_MAX];
+    snprintf(outdir, sizeof outdir, "%s/out", test_dir());
+    struct stat st;
+    assert_int_equal(stat(outdir, &st), -1);
+    /* the jobs, one per run not yet done: 2 + 2 x 2 x 2 */
+    const char *emit[] = {"sensitivity", cfg, "--params", "local_ns,newton_iter", "--db", db,
+                          "--emit-jobs", "--shard-dir", shards, NULL};
+    rcsim_exec(&o, NULL, 60, emit);
+    assert_int_equal(o.code, 0);
+    int lines = 0;
+    for (const char *p = o.out; (p = strchr(p, '\n')); p++)
+        lines++;
+    assert_int_equal(lines, 10);
+    assert_non_null(strstr(o.out, "origin3800-32.newton_iter.high.ini --only "));
+    /* then the runs themselves */
+    const char *args[] = {"sensitivity", cfg, "--params", "local_ns,newton_iter", "--db", db, NULL};
+    rcsim_exec(&o, NULL, 300, args);
+    if (o.code != 0)
+        fail_msg("exit %d: %s", o.code, o.err);
+    assert_non_null(strstr(o.out, "12 rows in the sensitivity table"));
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open_v2(db, &h, SQLITE_OPEN_READONLY, NULL), SQLITE_OK);
+    assert_int_equal(query(h, "SELECT count(*) FROM runs"), 10);
+    assert_int_equal(query(h, "SELECT count(*) FROM sensitivity"), 12);
+    assert_int_equal(query(h, "SELECT count(DISTINCT run_id) FROM sensitivity"), 10);
+    assert_true(query_double(h, "SELECT value FROM sensitivity WHERE parameter = 'local_ns' AND "
+                                "level = 'low' LIMIT 1") == 250);
+    assert_true(query_double(h, "SELECT value FROM sensitivity WHERE parameter = 'newton_iter' "
+                                "AND level = 'high' LIMIT 1") == 375);
+    /* the base runs are the experiment's own, shared by both parameters */
+    assert_int_equal(query(h, "SELECT count(*) FROM sensitivity WHERE level = 'base'"), 4);
+    assert_int_equal(query(h, "SELECT count(DISTINCT run_id) FROM sensitivity WHERE level = "
+                              "'base'"),
+                     2);
+    for (int v = 2; v <= 3; v++) {
+        char sql[512];
+        const char *keys[] = {"local_ns", "newton_iter"};
+        for (int k = 0; k < 2; k++) {
+            double y[3];
+            const char *levels[] = {"low", "base", "high"};
+            for (int l = 0; l < 3; l++) {
+                snprintf(sql, sizeof sql,
+                         "SELECT r.samples_per_s FROM sensitivity s JOIN runs r ON r.id = "
+                         "s.run_id WHERE s.parameter = '%s' AND s.level = '%s' AND r.vcpus = %d",
+                         keys[k], levels[l], v);
+                y[l] = query_double(h, sql);
+            }
+            assert_true(y[0] > y[1] && y[1] > y[2]);
+        }
+    }
+    sqlite3_close(h);
+    /* everything is done: a second call runs nothing, and writes the same table */
+    rcsim_exec(&o, NULL, 300, args);
+    assert_int_equal(o.code, 0);
+    assert_non_null(strstr(o.out, "12 rows in the sensitivity table"));
+    assert_null(strstr(o.out, " 1 run now"));
+    assert_null(strstr(o.out, " 2 run now"));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(shipped_ranges),
+        cmocka_unit_test(variant_changes_one_value),
+        cmocka_unit_test(bad_ranges_name_line_and_key),
+        cmocka_unit_test(end_to_end),
+    };
+    return cmocka_run_group_tests(tests, setup, NULL);
+}
