@@ -1,25 +1,33 @@
 # throughput_vs_vcpus.gp - the seed's Figures 7 and 8: new samples per
 # second (left) and points reprojected per second (right) against
-# processors, one line per value of a column (method or scheduling).
+# processors, one line per value of a column (method or scheduling); dashed:
+# ideal linear scaling from each line's fewest renderers.
 # Variables: db, out, name, exp, scene, col, vals.
 load "plots/common.gp"
 set terminal pngcairo size 1300,550 noenhanced font "Sans,11"
 set output sprintf("%s/%s.png", out, name)
-sel(v, y) = q(sprintf("SELECT vcpus, %s FROM runs WHERE experiment = '%s' AND scene = '%s' AND %s = '%s' AND %s > 0 ORDER BY vcpus", y, exp, scene, col, v, y))
+# the rate y of each run, and (third column) ideal linear scaling from the
+# run with the fewest renderers
+sel(v, y) = q(sprintf("WITH p AS (SELECT vcpus AS n, %s AS y FROM runs WHERE experiment = '%s' AND scene = '%s' AND %s = '%s' AND %s > 0) SELECT n, y, (SELECT y * 1.0 / n FROM p ORDER BY n LIMIT 1) * n FROM p ORDER BY n", y, exp, scene, col, v, y))
 set multiplot layout 1,2 title sprintf("%s: %s", exp, scene)
 set xlabel "renderers (processors)"
 set key top left
+load "plots/mark31.gp"
 set ylabel "new samples per second"
-plot for [v in vals] sel(v, "samples_per_s") using 1:2 with linespoints lw 2 title v
+plot for [i=1:words(vals)] sel(word(vals, i), "samples_per_s") using 1:2 with linespoints lw 2 lc i title word(vals, i), \
+     for [i=1:words(vals)] sel(word(vals, i), "samples_per_s") using 1:3 with lines dt 2 lc i notitle
 set ylabel "points reprojected per second"
-plot for [v in vals] sel(v, "points_per_s") using 1:2 with linespoints lw 2 title v
+plot for [i=1:words(vals)] sel(word(vals, i), "points_per_s") using 1:2 with linespoints lw 2 lc i title word(vals, i), \
+     for [i=1:words(vals)] sel(word(vals, i), "points_per_s") using 1:3 with lines dt 2 lc i notitle
 unset multiplot
 set terminal svg size 1300,550 noenhanced font "Sans,11"
 set output sprintf("%s/%s.svg", out, name)
 set multiplot layout 1,2 title sprintf("%s: %s", exp, scene)
 set ylabel "new samples per second"
-plot for [v in vals] sel(v, "samples_per_s") using 1:2 with linespoints lw 2 title v
+plot for [i=1:words(vals)] sel(word(vals, i), "samples_per_s") using 1:2 with linespoints lw 2 lc i title word(vals, i), \
+     for [i=1:words(vals)] sel(word(vals, i), "samples_per_s") using 1:3 with lines dt 2 lc i notitle
 set ylabel "points reprojected per second"
-plot for [v in vals] sel(v, "points_per_s") using 1:2 with linespoints lw 2 title v
+plot for [i=1:words(vals)] sel(word(vals, i), "points_per_s") using 1:2 with linespoints lw 2 lc i title word(vals, i), \
+     for [i=1:words(vals)] sel(word(vals, i), "points_per_s") using 1:3 with lines dt 2 lc i notitle
 unset multiplot
 set output

@@ -16,6 +16,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "dbq.h"
 #include "helpers.h"
 #include "rng.h"
 #include "sweep.h"
@@ -59,26 +60,6 @@ static const char *db_file(const char *name)
     return p;
 }
 
-static long query_long(sqlite3 *db, const char *sql)
-{
-    sqlite3_stmt *st;
-    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
-        fail_msg("%s: %s", sql, sqlite3_errmsg(db));
-    long v = sqlite3_step(st) == SQLITE_ROW ? (long)sqlite3_column_int64(st, 0) : -1;
-    sqlite3_finalize(st);
-    return v;
-}
-
-static double query_double(sqlite3 *db, const char *sql)
-{
-    sqlite3_stmt *st;
-    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
-        fail_msg("%s: %s", sql, sqlite3_errmsg(db));
-    double v = sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_double(st, 0) : NAN;
-    sqlite3_finalize(st);
-    return v;
-}
-
 static void round_trip(void **state)
 {
     (void)state;
@@ -98,34 +79,34 @@ static void round_trip(void **state)
     assert_true(id > 0);
     char sql[256];
     snprintf(sql, sizeof sql, "SELECT vcpus FROM runs WHERE id = %ld", id);
-    assert_int_equal(query_long(db, sql), 3);
+    assert_int_equal(dbq_long(db, sql), 3);
     snprintf(sql, sizeof sql, "SELECT samples_per_s FROM runs WHERE id = %ld", id);
-    assert_true(query_double(db, sql) == r.samples_per_s);
+    assert_true(dbq_double(db, sql) == r.samples_per_s);
     snprintf(sql, sizeof sql, "SELECT points_per_s FROM runs WHERE id = %ld", id);
-    assert_true(query_double(db, sql) == r.points_per_s);
+    assert_true(dbq_double(db, sql) == r.points_per_s);
     snprintf(sql, sizeof sql, "SELECT display_fps FROM runs WHERE id = %ld", id);
-    assert_true(query_double(db, sql) == r.display_fps);
+    assert_true(dbq_double(db, sql) == r.display_fps);
     snprintf(sql, sizeof sql, "SELECT virtual_seconds FROM runs WHERE id = %ld", id);
-    assert_true(query_double(db, sql) == r.elapsed);
+    assert_true(dbq_double(db, sql) == r.elapsed);
     snprintf(sql, sizeof sql, "SELECT points_traced FROM runs WHERE id = %ld", id);
-    assert_int_equal(query_long(db, sql), (long)r.traced);
+    assert_int_equal(dbq_long(db, sql), (long)r.traced);
     for (int c = 0; c < C_COUNT; c++) {
         snprintf(sql, sizeof sql,
                  "SELECT events FROM components WHERE run_id = %ld AND component = '%s'", id,
                  component_names[c]);
-        assert_int_equal(query_long(db, sql), (long)r.events[c]);
+        assert_int_equal(dbq_long(db, sql), (long)r.events[c]);
         snprintf(sql, sizeof sql,
                  "SELECT events_per_s_per_proc FROM components WHERE run_id = %ld AND "
                  "component = '%s'",
                  id, component_names[c]);
-        assert_true(query_double(db, sql) == r.rate[c]);
+        assert_true(dbq_double(db, sql) == r.rate[c]);
     }
     snprintf(sql, sizeof sql, "SELECT count(*) FROM frames WHERE run_id = %ld", id);
-    assert_int_equal(query_long(db, sql), r.nframes);
+    assert_int_equal(dbq_long(db, sql), r.nframes);
     snprintf(sql, sizeof sql, "SELECT psnr FROM frames WHERE run_id = %ld AND frame = 1", id);
-    assert_true(query_double(db, sql) == r.frames[1].psnr);
+    assert_true(dbq_double(db, sql) == r.frames[1].psnr);
     snprintf(sql, sizeof sql, "SELECT count(*) FROM vcpus WHERE run_id = %ld", id);
-    assert_int_equal(query_long(db, sql), 4);
+    assert_int_equal(dbq_long(db, sql), 4);
     snprintf(sql, sizeof sql, "SELECT config_text = ? FROM runs WHERE id = %ld", id);
     sqlite3_stmt *st;
     assert_int_equal(sqlite3_prepare_v2(db, sql, -1, &st, NULL), SQLITE_OK);
@@ -136,7 +117,7 @@ static void round_trip(void **state)
     /* the same hash is not written twice: a second writer's run is a skip */
     assert_int_equal(db_write_run(db, &rc, &s, &r, 0, text, "abc", &err), 0);
     snprintf(sql, sizeof sql, "SELECT count(*) FROM components");
-    assert_int_equal(query_long(db, sql), C_COUNT); /* the failed write left nothing */
+    assert_int_equal(dbq_long(db, sql), C_COUNT); /* the failed write left nothing */
     free(text);
     db_close(db);
     run_result_free(&r);
@@ -173,7 +154,7 @@ static int run_rcsim(const char *const *args, int kill_after_us)
 /* Rows in table for runs not in runs, or runs lacking their rows. */
 static long orphans(sqlite3 *db)
 {
-    return query_long(db, "SELECT (SELECT count(*) FROM components WHERE run_id NOT IN (SELECT "
+    return dbq_long(db, "SELECT (SELECT count(*) FROM components WHERE run_id NOT IN (SELECT "
                           "id FROM runs)) + (SELECT count(*) FROM frames WHERE run_id NOT IN "
                           "(SELECT id FROM runs)) + (SELECT count(*) FROM vcpus WHERE run_id NOT "
                           "IN (SELECT id FROM runs)) + (SELECT count(*) FROM runs r WHERE "
@@ -216,7 +197,7 @@ static void killed_runs_leave_no_rows(void **state)
         assert_int_equal(sqlite3_step(st), SQLITE_ROW);
         assert_string_equal((const char *)sqlite3_column_text(st, 0), "ok");
         sqlite3_finalize(st);
-        long n = query_long(db, "SELECT (SELECT count(*) FROM runs) + (SELECT count(*) FROM "
+        long n = dbq_long(db, "SELECT (SELECT count(*) FROM runs) + (SELECT count(*) FROM "
                                 "components) + (SELECT count(*) FROM frames) + (SELECT count(*) "
                                 "FROM vcpus)");
         if (n != 0)
@@ -230,16 +211,18 @@ static void killed_runs_leave_no_rows(void **state)
     unsetenv("RCSIM_TEST_DIE_AFTER_ROWS");
     sqlite3 *db;
     assert_int_equal(sqlite3_open(dbp, &db), SQLITE_OK);
-    assert_int_equal(query_long(db, "SELECT count(*) FROM runs"), 1);
-    assert_int_equal(query_long(db, "SELECT count(*) FROM components") +
-                         query_long(db, "SELECT count(*) FROM frames") +
-                         query_long(db, "SELECT count(*) FROM vcpus"),
+    assert_int_equal(dbq_long(db, "SELECT count(*) FROM runs"), 1);
+    assert_int_equal(dbq_long(db, "SELECT count(*) FROM components") +
+                         dbq_long(db, "SELECT count(*) FROM frames") +
+                         dbq_long(db, "SELECT count(*) FROM vcpus"),
                      rows - 1);
     assert_int_equal(orphans(db), 0);
     sqlite3_close(db);
     /* and kills at random moments of a sweep leave nothing loose */
-    const char *sweep_cfg = experiment("killsweep", "method = parallel_rc\ntile_size = 8\n"
-                                                    "vcpus = 2, 3, 4\nduration = 1.5",
+    const char *sweep_cfg = experiment("killsweep", SAN_SMALL("method = parallel_rc\ntile_size = 8\n"
+                                                              "vcpus = 2, 3, 4\nduration = 1.5",
+                                                              "method = parallel_rc\ntile_size = 8\n"
+                                                              "vcpus = 2, 3, 4\nduration = 0.6"),
                                        NULL);
     const char *sp = db_file("killsweep.db");
     unlink(sp);
@@ -250,7 +233,7 @@ static void killed_runs_leave_no_rows(void **state)
         if (access(sp, F_OK) != 0)
             continue;
         assert_int_equal(sqlite3_open(sp, &db), SQLITE_OK);
-        long tables = query_long(db, "SELECT count(*) FROM sqlite_master WHERE type = 'table'");
+        long tables = dbq_long(db, "SELECT count(*) FROM sqlite_master WHERE type = 'table'");
         assert_true(tables == 0 || tables == 4);
         if (tables == 4)
             assert_int_equal(orphans(db), 0);
@@ -259,8 +242,8 @@ static void killed_runs_leave_no_rows(void **state)
     const char *sa[] = {"sweep", sweep_cfg, "--db", sp, NULL};
     assert_int_equal(run_rcsim(sa, -1), 0);
     assert_int_equal(sqlite3_open(sp, &db), SQLITE_OK);
-    assert_int_equal(query_long(db, "SELECT count(*) FROM runs"), 3);
-    assert_int_equal(query_long(db, "SELECT count(DISTINCT config_hash) FROM runs"), 3);
+    assert_int_equal(dbq_long(db, "SELECT count(*) FROM runs"), 3);
+    assert_int_equal(dbq_long(db, "SELECT count(DISTINCT config_hash) FROM runs"), 3);
     assert_int_equal(orphans(db), 0);
     sqlite3_close(db);
 }
@@ -281,14 +264,14 @@ static void sweep_resumes(void **state)
     assert_int_equal(run_rcsim(args, -1), 0);
     sqlite3 *db;
     assert_int_equal(sqlite3_open(dbp, &db), SQLITE_OK);
-    long id2 = query_long(db, "SELECT id FROM runs WHERE vcpus = 2");
+    long id2 = dbq_long(db, "SELECT id FROM runs WHERE vcpus = 2");
     char sql[200];
     snprintf(sql, sizeof sql,
              "DELETE FROM components WHERE run_id = %ld; DELETE FROM frames WHERE run_id = "
              "%ld; DELETE FROM vcpus WHERE run_id = %ld; DELETE FROM runs WHERE id = %ld",
              id2, id2, id2, id2);
     assert_int_equal(sqlite3_exec(db, sql, NULL, NULL, NULL), SQLITE_OK);
-    long before = query_long(db, "SELECT max(id) FROM runs");
+    long before = dbq_long(db, "SELECT max(id) FROM runs");
     sqlite3_close(db);
     /* count what the second sweep does through its own words */
     char outp[300];
@@ -300,8 +283,8 @@ static void sweep_resumes(void **state)
     assert_non_null(strstr(out, "3 runs, 1 run now, 2 already done"));
     free(out);
     assert_int_equal(sqlite3_open(dbp, &db), SQLITE_OK);
-    assert_int_equal(query_long(db, "SELECT count(*) FROM runs"), 3);
-    assert_true(query_long(db, "SELECT id FROM runs WHERE vcpus = 2") > before);
+    assert_int_equal(dbq_long(db, "SELECT count(*) FROM runs"), 3);
+    assert_true(dbq_long(db, "SELECT id FROM runs WHERE vcpus = 2") > before);
     sqlite3_close(db);
 }
 
@@ -453,7 +436,7 @@ static void sigint_stops_after_the_current_run(void **state)
     assert_true(done >= 1 && done < 4);
     sqlite3 *db;
     assert_int_equal(sqlite3_open(dbp, &db), SQLITE_OK);
-    assert_int_equal(query_long(db, "SELECT count(*) FROM runs"), done);
+    assert_int_equal(dbq_long(db, "SELECT count(*) FROM runs"), done);
     sqlite3_close(db);
 }
 
@@ -525,7 +508,7 @@ static void full_disk_is_a_clear_error(void **state)
     assert_int_equal(sqlite3_step(st), SQLITE_ROW);
     int ok = strcmp((const char *)sqlite3_column_text(st, 0), "ok") == 0;
     sqlite3_finalize(st);
-    long runs = query_long(db, "SELECT count(*) FROM runs");
+    long runs = dbq_long(db, "SELECT count(*) FROM runs");
     sqlite3_close(db);
     snprintf(cmd, sizeof cmd, "umount %s", dir);
     system(cmd);
@@ -569,8 +552,8 @@ static void two_writers_at_once(void **state)
     }
     sqlite3 *db;
     assert_int_equal(sqlite3_open(dbp, &db), SQLITE_OK);
-    assert_int_equal(query_long(db, "SELECT count(*) FROM runs"), 8);
-    assert_int_equal(query_long(db, "SELECT count(*) FROM components"), 8 * 6);
+    assert_int_equal(dbq_long(db, "SELECT count(*) FROM runs"), 8);
+    assert_int_equal(dbq_long(db, "SELECT count(*) FROM components"), 8 * 6);
     sqlite3_close(db);
     free((void *)a);
 }

@@ -18,6 +18,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "dbq.h"
 #include "helpers.h"
 
 static char machine32[PATH_MAX], machine64[PATH_MAX];
@@ -53,16 +54,6 @@ static void teapot_scene(const char *name, const char *scene_extra, const char *
     snprintf(path, n, "%s", write_text(name, text));
 }
 
-static long query(sqlite3 *db, const char *sql)
-{
-    sqlite3_stmt *st;
-    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
-        fail_msg("%s: %s", sql, sqlite3_errmsg(db));
-    long v = sqlite3_step(st) == SQLITE_ROW ? (long)sqlite3_column_int64(st, 0) : -1;
-    sqlite3_finalize(st);
-    return v;
-}
-
 /* Runs the config made of scene, machine and run lines, with its frames
  * written as PNG, and checks the database it wrote. */
 static void run_case(const char *name, const char *scene, const char *machine,
@@ -89,19 +80,19 @@ static void run_case(const char *name, const char *scene, const char *machine,
     }
     sqlite3 *h;
     assert_int_equal(sqlite3_open_v2(db, &h, SQLITE_OPEN_READONLY, NULL), SQLITE_OK);
-    assert_int_equal(query(h, "SELECT count(*) FROM runs"), 1);
-    long nulls = query(h, "SELECT count(*) FROM runs WHERE virtual_seconds IS NULL OR "
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM runs"), 1);
+    long nulls = dbq_long(h, "SELECT count(*) FROM runs WHERE virtual_seconds IS NULL OR "
                           "samples_per_s IS NULL OR points_per_s IS NULL OR display_fps IS NULL "
                           "OR load_imbalance IS NULL OR duration IS NULL")
-               + query(h, "SELECT count(*) FROM components WHERE virtual_seconds IS NULL OR "
+               + dbq_long(h, "SELECT count(*) FROM components WHERE virtual_seconds IS NULL OR "
                           "events_per_s_per_proc IS NULL OR events IS NULL")
-               + query(h, "SELECT count(*) FROM frames WHERE virtual_time IS NULL OR rmse IS "
+               + dbq_long(h, "SELECT count(*) FROM frames WHERE virtual_time IS NULL OR rmse IS "
                           "NULL OR psnr IS NULL")
-               + query(h, "SELECT count(*) FROM vcpus WHERE busy_seconds IS NULL");
+               + dbq_long(h, "SELECT count(*) FROM vcpus WHERE busy_seconds IS NULL");
     if (nulls)
         fail_msg("case %s: %ld numbers were not finite", name, nulls);
-    assert_true(query(h, "SELECT count(*) FROM frames") >= 2);
-    assert_true(query(h, "SELECT count(*) FROM components") > 0);
+    assert_true(dbq_long(h, "SELECT count(*) FROM frames") >= 2);
+    assert_true(dbq_long(h, "SELECT count(*) FROM components") > 0);
     /* every recorded frame was written as a PNG */
     char png[PATH_MAX + 32];
     snprintf(png, sizeof png, "%s/frame_0000_t000.000.png", frames);

@@ -16,6 +16,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "dbq.h"
 #include "helpers.h"
 #include "sensitivity.h"
 
@@ -121,26 +122,6 @@ static void bad_ranges_name_line_and_key(void **state)
     sens_machine_free(&m);
 }
 
-static long query(sqlite3 *db, const char *sql)
-{
-    sqlite3_stmt *st;
-    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
-        fail_msg("%s: %s", sql, sqlite3_errmsg(db));
-    long v = sqlite3_step(st) == SQLITE_ROW ? (long)sqlite3_column_int64(st, 0) : -1;
-    sqlite3_finalize(st);
-    return v;
-}
-
-static double query_double(sqlite3 *db, const char *sql)
-{
-    sqlite3_stmt *st;
-    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
-        fail_msg("%s: %s", sql, sqlite3_errmsg(db));
-    double v = sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_double(st, 0) : -1;
-    sqlite3_finalize(st);
-    return v;
-}
-
 /* Two parameters over a two-run experiment: 2 base runs and 2 x 2 x 2
  * variant runs; 2 x 3 x 2 rows, each level's value as the file says; a
  * dearer miss or Newton step makes fewer samples a second. */
@@ -184,16 +165,16 @@ static void end_to_end(void **state)
     assert_non_null(strstr(o.out, "12 rows in the sensitivity table"));
     sqlite3 *h;
     assert_int_equal(sqlite3_open_v2(db, &h, SQLITE_OPEN_READONLY, NULL), SQLITE_OK);
-    assert_int_equal(query(h, "SELECT count(*) FROM runs"), 10);
-    assert_int_equal(query(h, "SELECT count(*) FROM sensitivity"), 12);
-    assert_int_equal(query(h, "SELECT count(DISTINCT run_id) FROM sensitivity"), 10);
-    assert_true(query_double(h, "SELECT value FROM sensitivity WHERE parameter = 'local_ns' AND "
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM runs"), 10);
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM sensitivity"), 12);
+    assert_int_equal(dbq_long(h, "SELECT count(DISTINCT run_id) FROM sensitivity"), 10);
+    assert_true(dbq_double(h, "SELECT value FROM sensitivity WHERE parameter = 'local_ns' AND "
                                 "level = 'low' LIMIT 1") == 250);
-    assert_true(query_double(h, "SELECT value FROM sensitivity WHERE parameter = 'newton_iter' "
+    assert_true(dbq_double(h, "SELECT value FROM sensitivity WHERE parameter = 'newton_iter' "
                                 "AND level = 'high' LIMIT 1") == 375);
     /* the base runs are the experiment's own, shared by both parameters */
-    assert_int_equal(query(h, "SELECT count(*) FROM sensitivity WHERE level = 'base'"), 4);
-    assert_int_equal(query(h, "SELECT count(DISTINCT run_id) FROM sensitivity WHERE level = "
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM sensitivity WHERE level = 'base'"), 4);
+    assert_int_equal(dbq_long(h, "SELECT count(DISTINCT run_id) FROM sensitivity WHERE level = "
                               "'base'"),
                      2);
     for (int v = 2; v <= 3; v++) {
@@ -207,7 +188,7 @@ static void end_to_end(void **state)
                          "SELECT r.samples_per_s FROM sensitivity s JOIN runs r ON r.id = "
                          "s.run_id WHERE s.parameter = '%s' AND s.level = '%s' AND r.vcpus = %d",
                          keys[k], levels[l], v);
-                y[l] = query_double(h, sql);
+                y[l] = dbq_double(h, sql);
             }
             assert_true(y[0] > y[1] && y[1] > y[2]);
         }

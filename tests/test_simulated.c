@@ -96,12 +96,14 @@ static void deterministic_for_any_host_threads(void **state)
                 continue; /* dynamic lists and placement matter for the tiled cache */
             for (int y = 0; y < 2 - light; y++) {
                 run_result a, b, c;
-                /* 0.15 s of camera motion: points cross tiles */
+                /* 0.15 s of camera motion (0.05 s in the sanitizer passes): points
+                 * cross tiles */
                 /* the sanitizer passes: 24x24, still 9 tiles for 5 renderers */
                 char *base[] = {(char *)methods[mth], (char *)scheds[s == 1], (char *)syncs[y],
                                 "host_threads=1", "vcpus=6", SAN_SMALL("width=40", "width=24"),
                                 SAN_SMALL("height=40", "height=24"),
-                                "tile_size=8", "duration=0.25", (char *)places[s],
+                                "tile_size=8", SAN_SMALL("duration=0.25", "duration=0.15"),
+                                (char *)places[s],
                                 (char *)migs[s]};
                 run(&a, base, 11);
                 base[3] = "host_threads=2";
