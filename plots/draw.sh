@@ -48,5 +48,9 @@ if [ "$(sqlite3 "$db" "SELECT count(*) FROM sqlite_master WHERE name = 'sensitiv
         exp=${pair%%:*}; rest=${pair#*:}; scene=${rest%%:*}; vcpus=${rest#*:}
         draw tornado "${exp}_${scene}_${vcpus}_tornado" "exp='$exp'; scene='$scene'; vcpus=$vcpus"
     done
+    for pair in $(sqlite3 "$db" "SELECT DISTINCT r.experiment || ':' || r.scene FROM sensitivity s JOIN runs r ON r.id = s.run_id"); do
+        exp=${pair%%:*}; scene=${pair#*:}
+        draw band "${exp}_${scene}_band" "exp='$exp'; scene='$scene'"
+    done
 fi
 exit $status

@@ -14,7 +14,7 @@ lo0(v) = v < 0 ? v : 0
 hi0(v) = v > 0 ? v : 0
 set style fill solid 0.8 noborder
 set xlabel "change from the base run (%)"
-set key bottom right
+set key inside bottom right
 set ytics scale 0 font ",8"
 set grid x
 unset grid

@@ -194,6 +194,30 @@ static void end_to_end(void **state)
         }
     }
     sqlite3_close(h);
+    /* the tornado plots (one per renderer count) and the band draw data */
+    char cmd[3 * PATH_MAX], png[2 * PATH_MAX];
+    snprintf(cmd, sizeof cmd, "sh plots/draw.sh %s %s/plots > /dev/null", db, test_dir());
+    assert_int_equal(system(cmd), 0);
+    const char *figs[] = {"tiny_teapot_2_tornado", "tiny_teapot_3_tornado", "tiny_teapot_band"};
+    for (int f = 0; f < 3; f++) {
+        snprintf(png, sizeof png, "%s/plots/%s.png", test_dir(), figs[f]);
+        int w, hh;
+        unsigned char *rgb = png_rgb(png, &w, &hh);
+        if (!rgb)
+            fail_msg("%s missing or not a PNG", png);
+        long colour = 0; /* the bars and lines are in colour, the axes grey */
+        for (long k = 0; k < (long)w * hh; k++) {
+            int mx = rgb[3 * k], mn = rgb[3 * k];
+            for (int c = 1; c < 3; c++) {
+                mx = rgb[3 * k + c] > mx ? rgb[3 * k + c] : mx;
+                mn = rgb[3 * k + c] < mn ? rgb[3 * k + c] : mn;
+            }
+            colour += mx - mn > 60;
+        }
+        free(rgb);
+        if (colour < 500)
+            fail_msg("%s: %ld coloured pixels: no data drawn", png, colour);
+    }
     /* everything is done: a second call runs nothing, and writes the same table */
     rcsim_exec(&o, NULL, 300, args);
     assert_int_equal(o.code, 0);
