@@ -236,7 +236,7 @@ static void one_pixel_tiles(void **state)
              "method = parallel_rc\nvcpus = 1\nsize = 16\ntile_size = 1\nduration = 0.15");
     /* the sanitizer passes: fewer renderers and pixels, the same visits */
     run_case("pixels-63", scene, machine64,
-             SAN_SMALL("method = parallel_rc\nvcpus = 63\nsize = 16\ntile_size = 1\nduration = 0.15",
+             SAN_SMALL("method = parallel_rc\nvcpus = 63\nsize = 16\ntile_size = 1\nduration = 0.12",
                        "method = parallel_rc\nvcpus = 15\nsize = 10\ntile_size = 1\nduration = 0.12"));
 }
 

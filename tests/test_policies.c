@@ -220,10 +220,13 @@ static void display_stops_tracing_while_moving(void **state)
 {
     (void)state;
     run_result a, b, c;
-    char *at_1[] = {"duration=1.0"}, *at_11[] = {"duration=1.1"}, *at_3[] = {"duration=3.0"};
-    run_sim(&a, "", at_1, 1);
-    run_sim(&b, "", at_11, 1);
-    run_sim(&c, "", at_3, 1);
+    /* 48x48 with 16x16 tiles; 32x32 with 16x16 in the sanitizer passes */
+    char *size_w = SAN_SMALL("width=48", "width=32"), *size_h = SAN_SMALL("height=48", "height=32");
+    char *at_1[] = {"duration=1.0", size_w, size_h}, *at_11[] = {"duration=1.1", size_w, size_h};
+    char *at_3[] = {"duration=3.0", size_w, size_h};
+    run_sim(&a, "", at_1, 3);
+    run_sim(&b, "", at_11, 3);
+    run_sim(&c, "", at_3, 3);
     printf("  traced %llu by 1.0 s, %llu by 1.1 s, %llu by 3.0 s\n",
            (unsigned long long)a.traced, (unsigned long long)b.traced,
            (unsigned long long)c.traced);
@@ -234,7 +237,7 @@ static void display_stops_tracing_while_moving(void **state)
     assert_int_equal(c.events[C_DEPTH_TEST], b.events[C_DEPTH_TEST]);
     /* trace_during_motion = on keeps tracing */
     run_result d;
-    run_sim(&d, "[render_cache]\ntrace_during_motion = on\n", at_3, 1);
+    run_sim(&d, "[render_cache]\ntrace_during_motion = on\n", at_3, 3);
     assert_true(d.traced > 2 * c.traced);
     run_result_free(&a);
     run_result_free(&b);
