@@ -143,6 +143,10 @@ static void end_to_end(void **state)
     rcsim_exec(&o, NULL, 60, bad);
     assert_int_equal(o.code, 2);
     assert_non_null(strstr(o.err, "warp has no range in"));
+    const char *bad_jobs[] = {"sensitivity", cfg, "--jobs", "0", "--db", db, NULL};
+    rcsim_exec(&o, NULL, 60, bad_jobs);
+    assert_int_equal(o.code, 2);
+    assert_non_null(strstr(o.err, "--jobs"));
     char outdir[PATH_MAX];
     snprintf(outdir, sizeof outdir, "%s/out", test_dir());
     struct stat st;

@@ -208,6 +208,11 @@ int cmd_sensitivity(int argc, char **argv)
         fprintf(stderr, "rcsim sensitivity: CONFIG is required\n%s", usage);
         goto out;
     }
+    long njobs;
+    if (jobs && cli_long("--jobs", jobs, 1, 64, &njobs, &err)) {
+        fprintf(stderr, "rcsim sensitivity: %s\n", err.msg);
+        goto out;
+    }
     if (set.n > 24) {
         fprintf(stderr, "rcsim sensitivity: at most 24 --set options\n");
         goto out;
