@@ -130,10 +130,11 @@ static int sweep_variant(const char *config, char *const *sets, int nsets, const
     return rc;
 }
 
-/* Rows of the table for variant v: one per run of the experiment. */
+/* Rows of the table for variant v, one per run of the experiment: under
+ * its own parameter, or, for the base machine, under every one of ps. */
 static int record_variant(sqlite3 *db, const char *config, char *const *sets, int nsets,
-                          const variant *v, const sens_param *p, int *rows, int *missing,
-                          rc_err *err)
+                          const variant *v, const sens_param **ps, int np, int *rows,
+                          int *missing, rc_err *err)
 {
     char mset[4200];
     char **s = sets_for(sets, nsets, v, mset, sizeof mset);
@@ -143,17 +144,21 @@ static int record_variant(sqlite3 *db, const char *config, char *const *sets, in
     free(s);
     if (status)
         return -1;
-    double value = v->p ? v->value : p->base;
     for (int i = 0; i < n && !status; i++) {
         char hash[20];
         record_run_hash(&rcs[i], 0, hash);
-        int r = sens_record(db, p->key, v->level, value, hash, err);
-        if (r < 0)
-            status = -1;
-        else if (r == 0)
-            (*rows)++;
-        else
-            (*missing)++;
+        for (int k = 0; k < np && !status; k++) {
+            const sens_param *p = v->p ? v->p : ps[k];
+            int r = sens_record(db, p->key, v->level, v->p ? v->value : p->base, hash, err);
+            if (r < 0)
+                status = -1;
+            else if (r == 0)
+                (*rows)++;
+            else
+                (*missing)++;
+            if (v->p)
+                break; /* a variant is its own parameter's alone */
+        }
     }
     free(rcs);
     return status;
@@ -165,13 +170,11 @@ static int write_table(const char *db_path, const char *config, char *const *set
     sqlite3 *db;
     if (db_open(db_path, &db, err))
         return -1;
-    int rows = 0, missing = 0, status = 0;
+    int rows = 0, missing = 0;
     sqlite3_exec(db, "BEGIN IMMEDIATE", NULL, NULL, NULL);
-    for (int k = 0; k < np && !status; k++)
-        for (int i = 0; i < nv && !status; i++)
-            if (!vs[i].p || vs[i].p == ps[k])
-                status = record_variant(db, config, sets, nsets, &vs[i], ps[k], &rows, &missing,
-                                        err);
+    int status = sens_table_create(db, err);
+    for (int i = 0; i < nv && !status; i++)
+        status = record_variant(db, config, sets, nsets, &vs[i], ps, np, &rows, &missing, err);
     if (status || sqlite3_exec(db, "COMMIT", NULL, NULL, NULL) != SQLITE_OK) {
         sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
         db_close(db);

@@ -13,10 +13,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* Config files are small; anything bigger is a mistake (a scene mesh or an
- * image passed where an INI file belongs). */
-#define CFG_MAX_BYTES (1 << 20)
-
 /* inih reads lines through this reader so that we know which line the
  * handler is looking at: the Debian build of inih does not pass line
  * numbers to handlers. */

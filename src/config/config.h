@@ -14,6 +14,9 @@
 /* The longest path rcsim takes (Linux's PATH_MAX); a longer one is
  * refused, never cut. */
 #define CFG_PATH_MAX 4096
+/* Config files are small; anything bigger is a mistake (a scene mesh or an
+ * image passed where an INI file belongs). */
+#define CFG_MAX_BYTES (1 << 20)
 
 typedef struct {
     char section[64];

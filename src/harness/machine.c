@@ -67,14 +67,21 @@ static const machine_key machine_keys[] = {
     {"memory", "outstanding_misses", 1, 1, 64},
 };
 
-static const machine_key *key_of(const char *section, const char *key)
+/* section.key's row, or NULL for a key machine files do not have. */
+static const machine_key *find_key(const char *section, const char *key)
 {
     for (size_t i = 0; i < sizeof machine_keys / sizeof machine_keys[0]; i++)
         if (strcmp(machine_keys[i].section, section) == 0 &&
             strcmp(machine_keys[i].key, key) == 0)
             return &machine_keys[i];
-    assert(0 && "not a machine key");
     return NULL;
+}
+
+static const machine_key *key_of(const char *section, const char *key)
+{
+    const machine_key *k = find_key(section, key);
+    assert(k && "not a machine key");
+    return k;
 }
 
 static int get_long(cfg_file *mf, const char *sec, const char *key, long *out, rc_err *err)
@@ -102,14 +109,11 @@ int machine_key_range(const char *section, const char *key, double *lo, double *
             }
         return -1;
     }
-    for (size_t i = 0; i < sizeof machine_keys / sizeof machine_keys[0]; i++)
-        if (strcmp(machine_keys[i].section, section) == 0 &&
-            strcmp(machine_keys[i].key, key) == 0) {
-            *lo = machine_keys[i].lo, *hi = machine_keys[i].hi;
-            *integer = machine_keys[i].integer;
-            return 0;
-        }
-    return -1;
+    const machine_key *k = find_key(section, key);
+    if (!k)
+        return -1;
+    *lo = k->lo, *hi = k->hi, *integer = k->integer;
+    return 0;
 }
 
 double machine_key_clamp(const char *section, const char *key, double v)

@@ -9,11 +9,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "config.h"
 #include "grow.h"
 #include "machine.h"
 #include "readfile.h"
-
-#define MACHINE_FILE_MAX (1 << 20)
 
 /* "range LOW HIGH" in a comment: 1 with both numbers, 0 without the word,
  * -1 when the word is there but the numbers are not. */
@@ -94,7 +93,7 @@ int sens_machine_read(const char *path, sens_machine *m, rc_err *err)
 {
     memset(m, 0, sizeof *m);
     size_t len;
-    if (read_file(path, MACHINE_FILE_MAX, "machine file", &m->text, &len, err))
+    if (read_file(path, CFG_MAX_BYTES, "machine file", &m->text, &len, err))
         return -1;
     char *copy = rc_or_abort(strdup(m->text)), *save = NULL, section[32] = "";
     int cap = 0, lineno = 0, status = 0;
@@ -155,7 +154,7 @@ int sens_write_file(const char *path, const char *text, rc_err *err)
     char *old = NULL;
     size_t len;
     rc_err ignore;
-    if (read_file(path, MACHINE_FILE_MAX, "machine file", &old, &len, &ignore) == 0) {
+    if (read_file(path, CFG_MAX_BYTES, "machine file", &old, &len, &ignore) == 0) {
         int same = strcmp(old, text) == 0;
         free(old);
         if (same)
@@ -181,11 +180,16 @@ static const char *sens_schema =
     " value REAL NOT NULL, run_id INTEGER NOT NULL REFERENCES runs(id),"
     " PRIMARY KEY (parameter, level, run_id));";
 
-int sens_record(sqlite3 *db, const char *parameter, const char *level, double value,
-                const char *hash_hex, rc_err *err)
+int sens_table_create(sqlite3 *db, rc_err *err)
 {
     if (sqlite3_exec(db, sens_schema, NULL, NULL, NULL) != SQLITE_OK)
         return rc_fail(err, "sensitivity table: %s", sqlite3_errmsg(db));
+    return 0;
+}
+
+int sens_record(sqlite3 *db, const char *parameter, const char *level, double value,
+                const char *hash_hex, rc_err *err)
+{
     sqlite3_stmt *st;
     const char *sql = "INSERT OR REPLACE INTO sensitivity (parameter, level, value, run_id) "
                       "SELECT ?1, ?2, ?3, id FROM runs WHERE config_hash = ?4";

@@ -43,10 +43,12 @@ char *sens_variant_text(const sens_machine *m, const sens_param *p, double value
  * path already holds exactly that text. */
 int sens_write_file(const char *path, const char *text, rc_err *err);
 
+/* The sensitivity table, made if missing. */
+int sens_table_create(sqlite3 *db, rc_err *err);
+
 /* Records that the run with config hash hash_hex had parameter at level
- * ("low", "base" or "high") with value, in the sensitivity table (made if
- * missing). 0 on success, 1 when no such run is in the database, -1 on
- * error. */
+ * ("low", "base" or "high") with value, in the sensitivity table. 0 on
+ * success, 1 when no such run is in the database, -1 on error. */
 int sens_record(sqlite3 *db, const char *parameter, const char *level, double value,
                 const char *hash_hex, rc_err *err);
 
