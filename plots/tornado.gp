@@ -19,23 +19,20 @@ set ytics scale 0 font ",8"
 set grid x
 unset grid
 set grid xtics
+# the four panels: a metric as SQL, and its title
+array metric[4] = [m_samples, m_points, m_add, m_remote]
+array title[4] = ["new samples per second", "points reprojected per second", \
+                  "add_points events/s per processor", "remote share of misses"]
 do for [fmt in "png svg"] {
     if (fmt eq "png") { set terminal pngcairo size 1400,1000 noenhanced font "Sans,10" }
     else { set terminal svg size 1400,1000 noenhanced font "Sans,10" }
     set output sprintf("%s/%s.%s", out, name, fmt)
     set multiplot layout 2,2 title sprintf("sensitivity: %s, %d renderers (blue: the low end of each range, red: the high end)", scene, vcpus)
-    set title "new samples per second"
-    plot eff(m_samples) using (0):1:(lo0($3)):(hi0($3)):($1-0.4):($1):ytic(2) with boxxyerror lc rgb "#3060c0" title "low", \
-         "" using (0):1:(lo0($4)):(hi0($4)):($1):($1+0.4) with boxxyerror lc rgb "#c03030" title "high"
-    set title "points reprojected per second"
-    plot eff(m_points) using (0):1:(lo0($3)):(hi0($3)):($1-0.4):($1):ytic(2) with boxxyerror lc rgb "#3060c0" title "low", \
-         "" using (0):1:(lo0($4)):(hi0($4)):($1):($1+0.4) with boxxyerror lc rgb "#c03030" title "high"
-    set title "add_points events/s per processor"
-    plot eff(m_add) using (0):1:(lo0($3)):(hi0($3)):($1-0.4):($1):ytic(2) with boxxyerror lc rgb "#3060c0" title "low", \
-         "" using (0):1:(lo0($4)):(hi0($4)):($1):($1+0.4) with boxxyerror lc rgb "#c03030" title "high"
-    set title "remote share of misses"
-    plot eff(m_remote) using (0):1:(lo0($3)):(hi0($3)):($1-0.4):($1):ytic(2) with boxxyerror lc rgb "#3060c0" title "low", \
-         "" using (0):1:(lo0($4)):(hi0($4)):($1):($1+0.4) with boxxyerror lc rgb "#c03030" title "high"
+    do for [i=1:4] {
+        set title title[i]
+        plot eff(metric[i]) using (0):1:(lo0($3)):(hi0($3)):($1-0.4):($1):ytic(2) with boxxyerror lc rgb "#3060c0" title "low", \
+             "" using (0):1:(lo0($4)):(hi0($4)):($1):($1+0.4) with boxxyerror lc rgb "#c03030" title "high"
+    }
     unset multiplot
 }
 set output

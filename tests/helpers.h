@@ -160,6 +160,22 @@ static inline long lit_count(const unsigned char *rgb, int w, int h, const unsig
     return n;
 }
 
+/* Pixels of an RGB8 figure in colour (channels more than 60 apart): the
+ * data of a plot, whose axes and labels are black and grey. */
+static inline long colour_count(const unsigned char *rgb, int w, int h)
+{
+    long n = 0;
+    for (long k = 0; k < (long)w * h; k++) {
+        int mx = rgb[3 * k], mn = rgb[3 * k];
+        for (int c = 1; c < 3; c++) {
+            mx = rgb[3 * k + c] > mx ? rgb[3 * k + c] : mx;
+            mn = rgb[3 * k + c] < mn ? rgb[3 * k + c] : mn;
+        }
+        n += mx - mn > 60;
+    }
+    return n;
+}
+
 /* The binary under test: $RCSIM, or build/rcsim. */
 static inline const char *rcsim_path(void)
 {

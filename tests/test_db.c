@@ -375,17 +375,8 @@ static void every_plot_script_draws(void **state)
         unsigned char *rgb = png_rgb(p, &w, &h);
         if (!rgb)
             fail_msg("%s missing or not a PNG", p);
-        /* axes and labels are black and grey; the data are drawn in
-         * colour: a figure without data has (almost) no coloured pixel */
-        long colour = 0;
-        for (long k = 0; k < (long)w * h; k++) {
-            int mx = rgb[3 * k], mn = rgb[3 * k];
-            for (int c = 1; c < 3; c++) {
-                mx = rgb[3 * k + c] > mx ? rgb[3 * k + c] : mx;
-                mn = rgb[3 * k + c] < mn ? rgb[3 * k + c] : mn;
-            }
-            colour += mx - mn > 60;
-        }
+        /* a figure without data has (almost) no coloured pixel */
+        long colour = colour_count(rgb, w, h);
         free(rgb);
         if (w < 400 || h < 300 || colour < 200)
             fail_msg("%s: %dx%d with %ld coloured pixels: no data drawn", p, w, h, colour);

@@ -209,15 +209,7 @@ static void end_to_end(void **state)
         unsigned char *rgb = png_rgb(png, &w, &hh);
         if (!rgb)
             fail_msg("%s missing or not a PNG", png);
-        long colour = 0; /* the bars and lines are in colour, the axes grey */
-        for (long k = 0; k < (long)w * hh; k++) {
-            int mx = rgb[3 * k], mn = rgb[3 * k];
-            for (int c = 1; c < 3; c++) {
-                mx = rgb[3 * k + c] > mx ? rgb[3 * k + c] : mx;
-                mn = rgb[3 * k + c] < mn ? rgb[3 * k + c] : mn;
-            }
-            colour += mx - mn > 60;
-        }
+        long colour = colour_count(rgb, w, hh); /* bars and lines, not the axes */
         free(rgb);
         if (colour < 500)
             fail_msg("%s: %ld coloured pixels: no data drawn", png, colour);
