@@ -242,14 +242,13 @@ experiments: $(BUILD)/rcsim
 	fi
 
 # The honest check of the method: this host measured into
-# configs/machines/host.ini, the validate experiment simulated on it and
-# measured natively, the table of errors and plots/out/validate.png. Run
-# it on a quiet machine: native times are wall-clock times.
+# configs/machines/host.ini, the validate experiment's 22 cases measured
+# natively (3 repetitions each) and simulated on it, the validation table
+# with its summary, and plots/out/validate.png. About 3 minutes; run it on
+# a quiet machine.
 validate: $(BUILD)/rcsim
 	$(BUILD)/rcsim calibrate
-	$(BUILD)/rcsim sweep configs/experiments/validate.ini --db $(DB) --native
-	$(BUILD)/rcsim sweep configs/experiments/validate.ini --db $(DB)
-	@sh plots/validate_table.sh $(DB)
+	$(BUILD)/rcsim validate --db $(DB)
 	@$(MAKE) --no-print-directory plots DB=$(DB)
 
 # The sensitivity of the Origin's predictions: sensitivity.ini's runs again

@@ -25,9 +25,14 @@ uint64_t topo_miss_cycles(const topology *t, int from, int home)
  * owner, and the owner replies to the requester directly. Each forward leg
  * costs its network part, the clean latency between the two nodes less the
  * memory access. Within one node that is a local miss; across nodes about
- * 1.5x to 2x a clean remote miss (an estimate; see the machine config). */
+ * 1.5x to 2x a clean remote miss (an estimate; see the machine config).
+ * Where the machine says what a hand-off between two caches of one node
+ * costs (intervention_ns: the host's cores, measured by rcsim calibrate),
+ * a line dirty on the requester's own node costs that instead. */
 uint64_t topo_dirty_cycles(const topology *t, int from, int home, int owner)
 {
+    if (t->intervention_ns > 0 && owner == from && home == from)
+        return (uint64_t)llround(t->intervention_ns * 1e-9 * t->clock_hz);
     uint64_t local = topo_miss_cycles(t, from, from);
     uint64_t net_home_owner = topo_miss_cycles(t, home, owner) - local;
     uint64_t net_owner_from = topo_miss_cycles(t, owner, from) - local;

@@ -13,6 +13,8 @@ typedef struct {
     double remote_factor; /* nearest remote node : local */
     double hop_ns;        /* each router hop past the first */
     double clock_hz;
+    double intervention_ns; /* a line dirty in another cache of the same
+                             * node; 0: as a local miss */
 } topology;
 
 int topo_node_of_cpu(const topology *t, int cpu);

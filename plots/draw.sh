@@ -39,8 +39,8 @@ if has "experiment='quickstart'"; then
 fi
 if has "experiment='fig6'"; then draw rates_vs_tile fig6_tiles "exp='fig6'"; fi
 if has "experiment='accuracy' AND sync='quantum'"; then draw accuracy accuracy "exp='accuracy'"; fi
-if has "experiment='validate' AND mode='native'" && has "experiment='validate' AND mode='simulated'"; then
-    draw validate validate "exp='validate'"
+if [ "$(sqlite3 "$db" "SELECT count(*) FROM sqlite_master WHERE name = 'validation'")" = 1 ]; then
+    draw validate validate ""
 fi
 if has "experiment='sched'"; then draw remote_share sched_remote_share "exp='sched'"; fi
 if [ "$(sqlite3 "$db" "SELECT count(*) FROM sqlite_master WHERE name = 'sensitivity'")" = 1 ]; then

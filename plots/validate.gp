@@ -1,16 +1,21 @@
-# validate.gp - predicted against measured: each component's events per
-# second per processor in a simulated run of the host (host.ini) against
-# the same run measured natively, one point per component and case; on
-# the diagonal the prediction is exact. The latest run of each case and
-# mode counts. Variables: db, out, name, exp.
+# validate.gp - the validation table drawn: each component's predicted
+# events per second per processor (simulated on host.ini) against the
+# measured mean of its native repetitions, with the spread (half the range
+# over the repetitions) as horizontal error bars; one point per case and
+# component, the calibration case hollow. On the diagonal the prediction is
+# exact; the dotted lines are 35% off. Variables: db, out, name.
 load "plots/common.gp"
 comps = "clear_tile add_points project_points depth_test trace_rays display_tile"
-latest(mode) = sprintf("SELECT max(id) FROM runs WHERE experiment = '%s' AND mode = '%s' GROUP BY vcpus, tile_size", exp, mode)
-sel(c) = q(sprintf("SELECT n.events_per_s_per_proc, s.events_per_s_per_proc FROM runs rn JOIN runs rs ON rs.vcpus = rn.vcpus AND rs.tile_size = rn.tile_size JOIN components n ON n.run_id = rn.id AND n.component = '%s' JOIN components s ON s.run_id = rs.id AND s.component = '%s' WHERE rn.id IN (%s) AND rs.id IN (%s) AND n.events > 0 AND s.events > 0", c, c, latest('native'), latest('simulated')))
-set title sprintf("%s: simulated host against measured host", exp)
-set xlabel "measured (--native) events per second per processor"
+sel(c, kind) = q(sprintf("SELECT measured, predicted, measured_spread FROM validation WHERE component = '%s' AND kind = '%s'", c, kind))
+set title "validate: the simulated host against the host measured (rcsim validate)"
+set xlabel "measured (native, mean of repetitions) events per second per processor"
 set ylabel "predicted (simulated) events per second per processor"
 set logscale xy
-plot for [c in comps] sel(c) using 1:2 with points pt 7 ps 1.5 title c, \
-     x with lines lc rgb "gray" dt 2 title "prediction = measurement"
+plot for [i=1:words(comps)] sel(word(comps, i), 'prediction') using 1:2:($1 - $3):($1 + $3) \
+         with xerrorbars pt 7 ps 1.2 lc i title word(comps, i), \
+     for [i=1:words(comps)] sel(word(comps, i), 'calibration') using 1:2 \
+         with points pt 6 ps 2 lc i notitle, \
+     x with lines lc rgb "gray" dt 2 title "prediction = measurement", \
+     1.35 * x with lines lc rgb "gray" dt 3 title "35% off", \
+     x / 1.35 with lines lc rgb "gray" dt 3 notitle
 load "plots/finish.gp"

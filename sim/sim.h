@@ -6,7 +6,8 @@
  * with another vCPU (mailboxes, boards, locks). The same application code
  * runs under two backends:
  *
- *   native     real host threads, wall-clock time; the calls only count.
+ *   native     real host threads; a region counts its thread's CPU time,
+ *              a run the wall clock; the calls only count.
  *   simulated  virtual clocks, charged by the cost table and a memory model
  *              (model/ provides the Origin's).
  *
@@ -81,7 +82,8 @@ typedef struct {
 /* Per-vCPU and per-region totals of a finished run. */
 typedef struct {
     uint64_t events[SIM_MAX_REGIONS];
-    double seconds[SIM_MAX_REGIONS]; /* time spent inside the region */
+    double seconds[SIM_MAX_REGIONS]; /* time spent inside the region
+                                      * (natively the thread's CPU time) */
     uint64_t invocations[SIM_MAX_REGIONS];
     uint64_t ops[SIM_MAX_OPS];
     uint64_t bytes_read, bytes_written;
@@ -93,13 +95,16 @@ typedef struct {
     uint64_t region_ops[SIM_MAX_REGIONS][SIM_MAX_OPS];
     uint64_t region_memory_cycles[SIM_MAX_REGIONS];
     double busy_seconds; /* time not spent waiting */
+    /* natively: times the host took the thread's core away (getrusage's
+     * ru_nivcsw); simulated: 0 */
+    uint64_t involuntary_switches;
 } sim_vcpu_stats;
 
 typedef struct {
     int vcpus;
     double elapsed;     /* seconds of the run's clock: the last vCPU's end */
     double host_seconds;
-    int measured;       /* 1: seconds are host wall-clock (native) */
+    int measured;       /* 1: measured on the host (native) */
     uint64_t end_cycles; /* simulated: the last vCPU's clock */
     sim_vcpu_stats *per_vcpu;
     char error[256];    /* why sim_run failed */

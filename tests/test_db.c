@@ -354,12 +354,12 @@ static void every_plot_script_draws(void **state)
     };
     for (size_t i = 0; i < sizeof exps / sizeof exps[0]; i++) {
         const char *cfg = experiment(exps[i].name, exps[i].extra, exps[i].more);
-        const char *args[] = {"sweep", cfg, "--db", dbp, NULL};
+        /* validate: measured as well as predicted, and the table drawn */
+        int v = strcmp(exps[i].name, "validate") == 0;
+        const char *args[] = {v ? "validate" : "sweep", cfg, "--db", dbp, "--repeats", "1", NULL};
+        if (!v)
+            args[4] = NULL;
         assert_int_equal(run_rcsim(args, -1), 0);
-        if (strcmp(exps[i].name, "validate") == 0) { /* measured as well as predicted */
-            const char *nat[] = {"sweep", cfg, "--db", dbp, "--native", NULL};
-            assert_int_equal(run_rcsim(nat, -1), 0);
-        }
     }
     char out[300], cmd[1000];
     snprintf(out, sizeof out, "%s/plots", test_dir());

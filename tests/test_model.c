@@ -73,7 +73,7 @@ static void bad_geometry(void **state)
 static void hops_and_latency(void **state)
 {
     (void)state;
-    topology t = {16, 4, 4, 300.0, 1.5, 50.0, 400e6};
+    topology t = {16, 4, 4, 300.0, 1.5, 50.0, 400e6, 0};
     assert_int_equal(topo_node_of_cpu(&t, 0), 0);
     assert_int_equal(topo_node_of_cpu(&t, 7), 1);
     assert_int_equal(topo_hops(&t, 2, 2), 0);
@@ -87,9 +87,30 @@ static void hops_and_latency(void **state)
     assert_int_equal(topo_miss_cycles(&t, 0, 12), 220);
 }
 
+/* A line dirty in another cache: within a node a local miss (120 cycles),
+ * unless the machine gives the hand-off between two caches of one node
+ * (intervention_ns, what calibrate measures between the host's cores);
+ * across nodes the three legs either way. */
+static void intervention_within_a_node(void **state)
+{
+    (void)state;
+    topology t = {16, 4, 4, 300.0, 1.5, 50.0, 400e6, 0};
+    assert_int_equal(topo_dirty_cycles(&t, 5, 5, 5), 120);
+    /* requester and home on node 0 (a local miss, 120), owner on node 12:
+     * 220 - 120 = 100 cycles of network from the home to the owner and
+     * 100 back to the requester */
+    uint64_t across = topo_dirty_cycles(&t, 0, 0, 12);
+    assert_int_equal(across, 120 + 100 + 100);
+    t.intervention_ns = 250; /* 100 cycles at 400 MHz */
+    assert_int_equal(topo_dirty_cycles(&t, 5, 5, 5), 100);
+    assert_int_equal(topo_dirty_cycles(&t, 0, 0, 12), across);
+    /* the requester's own node is the home, but the owner is elsewhere */
+    assert_int_not_equal(topo_dirty_cycles(&t, 5, 5, 12), 100);
+}
+
 static mem_params origin16(int placement, int migration)
 {
-    mem_params p = {{16, 4, 4, 300.0, 1.5, 50.0, 400e6}, 64, 8u << 20, 2, 128, 11, 16384,
+    mem_params p = {{16, 4, 4, 300.0, 1.5, 50.0, 400e6, 0}, 64, 8u << 20, 2, 128, 11, 16384,
                     placement, migration, 1.0, 7, 0, 0, 1};
     return p;
 }
@@ -322,6 +343,7 @@ int main(void)
         cmocka_unit_test(lru_stream),
         cmocka_unit_test(bad_geometry),
         cmocka_unit_test(hops_and_latency),
+        cmocka_unit_test(intervention_within_a_node),
         cmocka_unit_test(placement_homes),
         cmocka_unit_test(remote_latency_through_the_model),
         cmocka_unit_test(migration_empties_the_cache),

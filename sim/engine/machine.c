@@ -5,9 +5,11 @@
  * grows only by what the cost table charges for what the vCPU reports
  * (sim_compute, sim_access, interactions) and by sleeping: never from the
  * host's clock, so a run is the same on any host and at any host_threads. */
+#define _GNU_SOURCE /* RUSAGE_THREAD */
 #include "sim_internal.h"
 
 #include <assert.h>
+#include <sys/resource.h>
 
 #include <math.h>
 #include <stdarg.h>
@@ -25,6 +27,38 @@ double sim_wall(const sim_machine *m)
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
     return (double)(t.tv_sec - m->t0.tv_sec) + 1e-9 * (double)(t.tv_nsec - m->t0.tv_nsec);
+}
+
+/* The calling thread's CPU time. Natively a region counts this, not wall
+ * time: a thread the host deschedules (2 renderers and the display on 2
+ * cores) would otherwise be charged for time no model predicts. */
+static double thread_cpu_seconds(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* What reading the thread clock adds to a region: the median gap between
+ * two readings in a row, which is one reading's cost from its sample to
+ * the next one's. It is no small thing: a system call, 0.1 to 2 us (1.4 us
+ * on the 2-core VM the README quotes), against a clear_tile region of an
+ * 8x8 tile that takes well under that. Each region takes it off. */
+static double thread_clock_cost(void)
+{
+    enum { N = 31 };
+    double gap[N];
+    for (int i = 0; i < N; i++) {
+        double a = thread_cpu_seconds();
+        gap[i] = thread_cpu_seconds() - a;
+    }
+    for (int i = 1; i < N; i++) /* insertion sort: 31 values */
+        for (int j = i; j > 0 && gap[j] < gap[j - 1]; j--) {
+            double t = gap[j];
+            gap[j] = gap[j - 1];
+            gap[j - 1] = t;
+        }
+    return gap[N / 2];
 }
 
 static sim_machine *machine_new(const sim_config *cfg, int simulated)
@@ -90,6 +124,9 @@ static void finish(vcpu *v)
         pthread_mutex_unlock(&m->lock);
     } else {
         v->st->busy_seconds = sim_wall(m) - v->idle_seconds;
+        struct rusage ru;
+        if (getrusage(RUSAGE_THREAD, &ru) == 0)
+            v->st->involuntary_switches = (uint64_t)ru.ru_nivcsw;
     }
 }
 
@@ -103,7 +140,8 @@ static void *vcpu_main(void *p)
         while (v->state != V_RUNNING && !m->failed)
             pthread_cond_wait(&v->cv, &m->lock);
         pthread_mutex_unlock(&m->lock);
-    }
+    } else
+        v->clock_cost = thread_clock_cost();
     if (!m->failed && setjmp(v->abort_to) == 0)
         m->fn(v->id, m->arg);
     if (!m->failed || !m->simulated)
@@ -319,7 +357,7 @@ void sim_region_begin(int region)
     if (v->m->simulated)
         v->region_c0 = atomic_load(&v->clock);
     else
-        v->region_s0 = sim_wall(v->m);
+        v->region_s0 = thread_cpu_seconds();
 }
 
 void sim_region_end(int region, uint64_t events)
@@ -337,7 +375,7 @@ void sim_region_end(int region, uint64_t events)
         v->st->seconds[region] +=
             (double)(atomic_load(&v->clock) - v->region_c0) / v->m->cfg.clock_hz;
     } else
-        v->st->seconds[region] += sim_wall(v->m) - v->region_s0;
+        v->st->seconds[region] += fmax(0, thread_cpu_seconds() - v->region_s0 - v->clock_cost);
     v->st->events[region] += events;
     v->st->invocations[region]++;
     v->region = -1;

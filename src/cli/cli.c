@@ -2,6 +2,7 @@
 #include "cli.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <stdio.h>
 #include <string.h>
 #include <unistd.h>
@@ -95,4 +96,27 @@ int cli_output_path(const char *flag, const char *path, rc_err *err)
     if (access(dir, W_OK) != 0)
         return rc_fail(err, "%s %s: cannot write in %s: %s", flag, path, dir, strerror(errno));
     return 0;
+}
+
+/* The default experiment: configs/experiments/validate.ini from where
+ * rcsim runs, or, outside the repository, beside the binary
+ * (build/rcsim, so two folders up). */
+const char *cli_validate_config(char *buf, size_t n)
+{
+    const char *rel = "configs/experiments/validate.ini";
+    if (access(rel, R_OK) == 0)
+        return rel;
+    char exe[PATH_MAX];
+    ssize_t len = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (len <= 0)
+        return rel;
+    exe[len] = '\0';
+    for (int up = 0; up < 2; up++) {
+        char *slash = strrchr(exe, '/');
+        if (!slash)
+            return rel;
+        *slash = '\0';
+    }
+    snprintf(buf, n, "%s/%s", exe, rel);
+    return buf;
 }

@@ -36,6 +36,11 @@ int cli_double(const char *flag, const char *value, double lo, double hi, double
 int cli_output_path(const char *flag, const char *path, rc_err *err);
 
 /* Commands; each returns the process exit code (0, 1 or 2). */
+/* The validate experiment, configs/experiments/validate.ini, from where
+ * rcsim runs or, outside the repository, beside the binary (buf holds
+ * the path then). */
+const char *cli_validate_config(char *buf, size_t n);
+
 int cmd_render(int argc, char **argv);
 int cmd_run(int argc, char **argv);
 int cmd_sweep(int argc, char **argv);
@@ -44,6 +49,7 @@ int cmd_merge(int argc, char **argv);
 int cmd_calibrate(int argc, char **argv);
 int cmd_findings(int argc, char **argv);
 int cmd_sensitivity(int argc, char **argv);
+int cmd_validate(int argc, char **argv);
 
 /* argv[0] as rcsim was started, for the commands a sweep emits. */
 extern const char *cli_program;

@@ -70,33 +70,10 @@ static void print_rates(const char *what, const run_result *r)
     printf("\n");
 }
 
-/* The default experiment: configs/experiments/validate.ini from where
- * rcsim runs, or, outside the repository, beside the binary
- * (build/rcsim, so two folders up). */
-static const char *default_config(char *buf, size_t n)
-{
-    const char *rel = "configs/experiments/validate.ini";
-    if (access(rel, R_OK) == 0)
-        return rel;
-    char exe[PATH_MAX];
-    ssize_t len = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    if (len <= 0)
-        return rel;
-    exe[len] = '\0';
-    for (int up = 0; up < 2; up++) {
-        char *slash = strrchr(exe, '/');
-        if (!slash)
-            return rel;
-        *slash = '\0';
-    }
-    snprintf(buf, n, "%s/%s", exe, rel);
-    return buf;
-}
-
 int cmd_calibrate(int argc, char **argv)
 {
     char found[PATH_MAX + 64];
-    const char *out = NULL, *config = default_config(found, sizeof found);
+    const char *out = NULL, *config = cli_validate_config(found, sizeof found);
     const cli_opt opts[] = {{"--out", CLI_VALUE, &out}, {"--config", CLI_VALUE, &config},
                             {NULL, 0, NULL}};
     if (cli_parse("calibrate", usage, argc, argv, opts, NULL, 0))
@@ -116,9 +93,10 @@ int cmd_calibrate(int argc, char **argv)
         return 1;
     }
     printf("calibrate: beyond L2 %.1f ns (DRAM %.1f ns), L2 hit %.2f ns (%ld KB, %ld-way, %ld B lines), %.2f GB/s, "
-           "lock %.1f ns, message %.1f ns\n",
+           "lock %.1f ns, message %.1f ns, a line between cores %.1f ns, a message from the other "
+           "core %.1f ns\n",
            hm.local_ns, hm.dram_ns, hm.l2_hit_ns, hm.l2_bytes >> 10, hm.l2_ways, hm.line_bytes,
-           hm.bandwidth_gbs, hm.lock_ns, hm.message_ns);
+           hm.bandwidth_gbs, hm.lock_ns, hm.message_ns, hm.handoff_ns, hm.cross_message_ns);
     if (calibrate_write(out, &hm, &cc, op_names, OP_COUNT, &err)) {
         fprintf(stderr, "rcsim calibrate: %s\n", err.msg);
         return 1;

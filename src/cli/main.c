@@ -25,7 +25,9 @@ static const char *usage =
     "  findings [--db FILE]\n"
     "         each of the seed's findings checked from the runs in the database\n"
     "  sensitivity CONFIG [--params KEY,...] [--db FILE] [--jobs N | --emit-jobs ...]\n"
-    "         the runs again with each machine value at the ends of its range\n";
+    "         the runs again with each machine value at the ends of its range\n"
+    "  validate [CONFIG] [--db FILE] [--repeats N]\n"
+    "         the validate experiment natively and simulated, and the table of errors\n";
 
 static const struct {
     const char *name;
@@ -34,6 +36,7 @@ static const struct {
     {"render", cmd_render}, {"run", cmd_run},       {"sweep", cmd_sweep},
     {"calibrate", cmd_calibrate}, {"merge", cmd_merge}, {"report", cmd_report},
     {"findings", cmd_findings}, {"sensitivity", cmd_sensitivity},
+    {"validate", cmd_validate},
 };
 
 int main(int argc, char **argv)

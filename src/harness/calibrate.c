@@ -8,7 +8,12 @@
  * Memory: latency by chasing pointers through a random cycle much larger
  * than the caches, the L2 hit time the same way inside half the L2, the
  * L2's geometry from the C library, streaming read bandwidth, and the host
- * costs of a lock and of a message hand-off. One node, so no remote terms.
+ * costs of a lock and of a message hand-off. One node, so no remote terms;
+ * but its cores hand lines to each other, and that is measured too: a line
+ * bounced between two cores pinned apart (ping-pong), and a message that
+ * the other core has just written. The model charges a line dirty in
+ * another vCPU's cache (exchanged points, the display's pixel array) the
+ * hand-off (intervention_ns).
  *
  * Operation costs: a native run of the calibration case measures each
  * component's seconds per event; a simulated run of the same case with the
@@ -17,11 +22,14 @@
  * are scaled so that prediction meets measurement; twice, since memory and
  * waiting do not scale. The clock is nominal: 1000 MHz, so a cycle is a
  * nanosecond. */
+#define _GNU_SOURCE /* pthread_setaffinity_np */
 #include "calibrate.h"
 
 #include <errno.h>
 #include <math.h>
 #include <pthread.h>
+#include <sched.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -126,6 +134,76 @@ static double message_ns(void)
     return (now_s() - t0) * 1e9 / (double)n;
 }
 
+/* Two threads on CPUs 0 and 1 take turns on one line: each waits for the
+ * other's number and answers with the next. The reader also times reading
+ * a 256-byte buffer the other has just written, every round. */
+typedef struct {
+    _Alignas(64) _Atomic long turn;
+    _Alignas(64) unsigned char msg[256];
+    long rounds;
+    double msg_ns;
+} pingpong;
+
+static int pin_to(int cpu)
+{
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(cpu, &set);
+    return pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+}
+
+static void *pingpong_answer(void *arg)
+{
+    pingpong *pp = arg;
+    if (pin_to(1) != 0)
+        return NULL;
+    for (long i = 0; i < pp->rounds; i++) {
+        while (atomic_load_explicit(&pp->turn, memory_order_acquire) != 2 * i + 1)
+            ;
+        memset(pp->msg, (int)(i & 0xff), sizeof pp->msg);
+        atomic_store_explicit(&pp->turn, 2 * i + 2, memory_order_release);
+    }
+    return NULL;
+}
+
+/* Half the round trip of one line between two cores, in ns; *msg_ns: the
+ * read of the other core's fresh 256 bytes (the round trip's own line
+ * aside). -1 with one core, or where threads cannot be pinned. */
+static double handoff_ns(double *msg_ns)
+{
+    *msg_ns = -1;
+    if (sysconf(_SC_NPROCESSORS_ONLN) < 2)
+        return -1;
+    static pingpong pp;
+    atomic_store(&pp.turn, 0);
+    pp.rounds = 200000;
+    pthread_t t;
+    cpu_set_t old;
+    pthread_getaffinity_np(pthread_self(), sizeof old, &old);
+    if (pin_to(0) != 0 || pthread_create(&t, NULL, pingpong_answer, &pp) != 0)
+        return -1;
+    double t0 = now_s(), reading = 0;
+    unsigned sum = 0;
+    for (long i = 0; i < pp.rounds; i++) {
+        atomic_store_explicit(&pp.turn, 2 * i + 1, memory_order_release);
+        while (atomic_load_explicit(&pp.turn, memory_order_acquire) != 2 * i + 2)
+            ;
+        if (i % 16 == 0) { /* timing every round would time the clock */
+            double r0 = now_s();
+            for (size_t b = 0; b < sizeof pp.msg; b += 8)
+                sum += pp.msg[b];
+            reading += now_s() - r0;
+        }
+    }
+    double total = now_s() - t0;
+    pthread_join(t, NULL);
+    pthread_setaffinity_np(pthread_self(), sizeof old, &old);
+    volatile unsigned sink = sum;
+    (void)sink;
+    *msg_ns = reading * 1e9 / (double)(pp.rounds / 16);
+    return (total - reading) * 1e9 / (double)pp.rounds / 2;
+}
+
 static long pow2_below(long v)
 {
     long p = 1;
@@ -156,6 +234,7 @@ int calibrate_memory(host_memory *hm)
     hm->bandwidth_gbs = read_gbs((size_t)256 << 20);
     hm->lock_ns = lock_ns();
     hm->message_ns = message_ns();
+    hm->handoff_ns = handoff_ns(&hm->cross_message_ns);
     return hm->local_ns > 0 && hm->dram_ns > 0 && hm->l2_hit_ns > 0 && hm->bandwidth_gbs > 0 && hm->message_ns > 0
                ? 0
                : -1;
@@ -213,8 +292,14 @@ int calibrate_write(const char *path, const host_memory *hm, const calib_costs *
             clamped("line_cycles", round(hm->local_ns)));
     fprintf(f, "message_cycles = %.0f        ; malloc + copy + free of a 256-byte buffer\n",
             clamped("message_cycles", fmax(1, round(hm->message_ns))));
-    fprintf(f, "lock_cycles = %.0f           ; an uncontended mutex lock and unlock\n\n",
+    fprintf(f, "lock_cycles = %.0f           ; an uncontended mutex lock and unlock\n",
             clamped("lock_cycles", fmax(1, round(hm->lock_ns))));
+    if (hm->handoff_ns > 0)
+        fprintf(f, "intervention_ns = %.1f      ; a line between two cores: half a ping-pong "
+                   "round trip (a 256-byte message the other core wrote: %.1f ns to read)\n\n",
+                clamped("intervention_ns", hm->handoff_ns), hm->cross_message_ns);
+    else
+        fprintf(f, "; one core: no line passes between cores (intervention_ns left out)\n\n");
     fprintf(f, "[costs]\n; Fitted to a native run of the calibration case (see rcsim "
                "calibrate):\n; each component's ops scaled until its predicted seconds per "
                "event met\n; the measured ones.\n");

@@ -11,6 +11,10 @@ typedef struct {
     long l2_bytes, l2_ways, line_bytes, page_bytes;
     int l2_from_libc; /* 0: the C library did not report the cache; guessed */
     double local_ns, dram_ns, l2_hit_ns, bandwidth_gbs, lock_ns, message_ns;
+    /* between two cores (0 when there is one core): a line handed from one
+     * to the other (half a ping-pong round trip), and a 256-byte message
+     * the other core has just written, read */
+    double handoff_ns, cross_message_ns;
 } host_memory;
 
 typedef struct {

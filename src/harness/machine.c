@@ -37,34 +37,38 @@ typedef struct {
     const char *section, *key;
     int integer;
     double lo, hi;
+    int optional; /* 1: a file may leave it out, and it is 0 then */
 } machine_key;
 
 /* the most cycles one operation may cost */
 #define COST_MAX 1000000000L
 
 static const machine_key machine_keys[] = {
-    {"machine", "cpus", 1, 2, SIM_MAX_VCPUS},
-    {"machine", "nodes", 1, 1, SIM_MAX_VCPUS},
-    {"machine", "cpus_per_node", 1, 1, 64},
-    {"machine", "nodes_per_router", 1, 1, 64},
-    {"machine", "clock_mhz", 0, 1, 1e5},
-    {"memory", "line_bytes", 1, 8, 4096},
-    {"memory", "line_cycles", 1, 0, 1e6},
-    {"memory", "message_cycles", 1, 0, 1e8},
-    {"memory", "lock_cycles", 1, 0, 1e8},
-    {"memory", "l2_bytes", 1, 1024, 4294967296.0},
-    {"memory", "l2_ways", 1, 1, 64},
-    {"memory", "l2_hit_cycles", 1, 1, 1000},
-    {"memory", "page_bytes", 1, 512, 1073741824.0},
-    {"memory", "local_ns", 0, 1, 1e5},
-    {"memory", "remote_factor", 0, 1, 100},
-    {"memory", "hop_ns", 0, 0, 1e5},
-    {"memory", "migration_probability", 0, 0, 1},
-    {"memory", "node_bandwidth_gbs", 0, 0.001, 1e5},
-    {"memory", "bandwidth_window_us", 0, 0, 1e5},
+    {"machine", "cpus", 1, 2, SIM_MAX_VCPUS, 0},
+    {"machine", "nodes", 1, 1, SIM_MAX_VCPUS, 0},
+    {"machine", "cpus_per_node", 1, 1, 64, 0},
+    {"machine", "nodes_per_router", 1, 1, 64, 0},
+    {"machine", "clock_mhz", 0, 1, 1e5, 0},
+    {"memory", "line_bytes", 1, 8, 4096, 0},
+    {"memory", "line_cycles", 1, 0, 1e6, 0},
+    {"memory", "message_cycles", 1, 0, 1e8, 0},
+    {"memory", "lock_cycles", 1, 0, 1e8, 0},
+    {"memory", "l2_bytes", 1, 1024, 4294967296.0, 0},
+    {"memory", "l2_ways", 1, 1, 64, 0},
+    {"memory", "l2_hit_cycles", 1, 1, 1000, 0},
+    {"memory", "page_bytes", 1, 512, 1073741824.0, 0},
+    {"memory", "local_ns", 0, 1, 1e5, 0},
+    {"memory", "remote_factor", 0, 1, 100, 0},
+    {"memory", "hop_ns", 0, 0, 1e5, 0},
+    {"memory", "migration_probability", 0, 0, 1, 0},
+    {"memory", "node_bandwidth_gbs", 0, 0.001, 1e5, 0},
+    {"memory", "bandwidth_window_us", 0, 0, 1e5, 0},
     /* the R12000 keeps 4 misses in flight (MIPS R12000 manual); 64 bounds
      * what a host may measure */
-    {"memory", "outstanding_misses", 1, 1, 64},
+    {"memory", "outstanding_misses", 1, 1, 64, 0},
+    /* a line dirty in another CPU's cache on the same node; 0 (or left
+     * out): as a local miss, which is what the Origin files assume */
+    {"memory", "intervention_ns", 0, 0, 1e5, 1},
 };
 
 /* section.key's row, or NULL for a key machine files do not have. */
@@ -95,7 +99,7 @@ static int get_double(cfg_file *mf, const char *sec, const char *key, double *ou
 {
     const machine_key *k = key_of(sec, key);
     assert(!k->integer);
-    return cfg_double(mf, sec, key, 1, 0, k->lo, k->hi, out, err);
+    return cfg_double(mf, sec, key, !k->optional, 0, k->lo, k->hi, out, err);
 }
 
 int machine_key_range(const char *section, const char *key, double *lo, double *hi,
@@ -137,7 +141,7 @@ static int load_costs(cfg_file *mf, run_machine *m, rc_err *err)
 static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
 {
     long lb, lc, mc, kc, l2, ways, hit, page;
-    double local_ns, factor, hop_ns, mig, gbs, window_us;
+    double local_ns, factor, hop_ns, mig, gbs, window_us, intervention_ns;
     long outstanding;
     /* Physical ranges: a machine that no hardware could be is refused
      * here, with the key, rather than crashing or spinning later. */
@@ -155,6 +159,7 @@ static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
         get_double(mf, "memory", "migration_probability", &mig, err) ||
         get_double(mf, "memory", "node_bandwidth_gbs", &gbs, err) ||
         get_double(mf, "memory", "bandwidth_window_us", &window_us, err) ||
+        get_double(mf, "memory", "intervention_ns", &intervention_ns, err) ||
         get_long(mf, "memory", "outstanding_misses", &outstanding, err))
         return -1;
     const char *pow2_keys[] = {"line_bytes", "l2_bytes", "l2_ways", "page_bytes"};
@@ -185,6 +190,7 @@ static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
     mp->topo.local_ns = local_ns;
     mp->topo.remote_factor = factor;
     mp->topo.hop_ns = hop_ns;
+    mp->topo.intervention_ns = intervention_ns;
     mp->migrate_probability = mig;
     mp->node_bandwidth_gbs = gbs;
     mp->bandwidth_window_us = window_us;

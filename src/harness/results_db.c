@@ -37,7 +37,7 @@ static const char *schema =
     " evicted_age INTEGER, evicted_behind INTEGER, evicted_offscreen INTEGER,"
     " evicted_occluded INTEGER, evicted_replaced INTEGER, evicted_capacity INTEGER,"
     " status TEXT NOT NULL, config_text TEXT, rcsim_version TEXT, host TEXT,"
-    " created_at TEXT);"
+    " created_at TEXT, path_start REAL, repetition INTEGER);"
     "CREATE TABLE IF NOT EXISTS components ("
     " run_id INTEGER NOT NULL REFERENCES runs(id), component TEXT NOT NULL,"
     " events INTEGER, virtual_seconds REAL, events_per_s_per_proc REAL,"
@@ -52,7 +52,7 @@ static const char *schema =
     " remote_misses_1hop INTEGER, remote_misses_2hops INTEGER, remote_misses_3hops INTEGER,"
     " remote_misses_4hops INTEGER, migrations INTEGER, memory_cycles INTEGER,"
     " invalidations INTEGER, interventions INTEGER, bandwidth_stall_cycles INTEGER,"
-    " PRIMARY KEY (run_id, vcpu));"
+    " involuntary_switches INTEGER, PRIMARY KEY (run_id, vcpu));"
     "CREATE VIEW IF NOT EXISTS run_memory AS SELECT run_id, sum(l2_hits) AS l2_hits,"
     " sum(local_misses) AS local_misses, sum(remote_misses_1hop + remote_misses_2hops"
     " + remote_misses_3hops + remote_misses_4hops) AS remote_misses,"
@@ -95,6 +95,38 @@ static int make_parent(const char *path, rc_err *err)
     return 0;
 }
 
+/* Columns added after the first schema, for a database an older rcsim
+ * made: CREATE TABLE IF NOT EXISTS leaves its tables as they were. They
+ * close their tables in the schema too, so that a new database and an
+ * updated one have the same columns in the same order (merge needs it). */
+static const char *const added_columns[][3] = {{"runs", "path_start", "REAL"},
+                                               {"runs", "repetition", "INTEGER"},
+                                               {"vcpus", "involuntary_switches", "INTEGER"}};
+
+static int add_new_columns(sqlite3 *db)
+{
+    for (size_t i = 0; i < sizeof added_columns / sizeof added_columns[0]; i++) {
+        char *q = sqlite3_mprintf("SELECT count(*) FROM pragma_table_info('%q') WHERE name = '%q'",
+                                  added_columns[i][0], added_columns[i][1]);
+        sqlite3_stmt *st = NULL;
+        int rc = q ? sqlite3_prepare_v2(db, q, -1, &st, NULL) : SQLITE_NOMEM;
+        sqlite3_free(q);
+        int have = rc == SQLITE_OK && sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_int(st, 0) : -1;
+        int fin = sqlite3_finalize(st);
+        if (have < 0)
+            return rc != SQLITE_OK ? rc : fin != SQLITE_OK ? fin : SQLITE_ERROR;
+        if (have)
+            continue;
+        char *alter = sqlite3_mprintf("ALTER TABLE %s ADD COLUMN %s %s", added_columns[i][0],
+                                      added_columns[i][1], added_columns[i][2]);
+        rc = alter ? sqlite3_exec(db, alter, NULL, NULL, NULL) : SQLITE_NOMEM;
+        sqlite3_free(alter);
+        if (rc != SQLITE_OK)
+            return rc;
+    }
+    return SQLITE_OK;
+}
+
 /* WAL mode and the schema. Two processes opening a new database at once
  * can find it locked while the other sets it up, and switching the journal
  * mode does not wait in the busy handler; so a busy or locked answer is
@@ -106,6 +138,8 @@ static int set_up(sqlite3 *db)
         int rc = sqlite3_exec(db, "PRAGMA journal_mode=WAL;", NULL, NULL, NULL);
         if (rc == SQLITE_OK)
             rc = sqlite3_exec(db, schema, NULL, NULL, NULL);
+        if (rc == SQLITE_OK)
+            rc = add_new_columns(db);
         if (rc == SQLITE_OK)
             return 0;
         if (rc != SQLITE_BUSY && rc != SQLITE_LOCKED)
@@ -391,11 +425,11 @@ static int write_run(sqlite3 *db, const run_config *rc, const scene *s, const ru
  * statistics by their names. */
 static int write_vcpus(sqlite3 *db, long id, const run_result *r, rc_err *err)
 {
-    enum { SIM_COLUMNS = 9, MAX_COLUMNS = SIM_COLUMNS + MACHINE_STAT_MAX };
+    enum { SIM_COLUMNS = 10, MAX_COLUMNS = SIM_COLUMNS + MACHINE_STAT_MAX };
     int nstats = r->nmachine_stats;
     assert(nstats <= MACHINE_STAT_MAX);
     char sql[1024] = "INSERT INTO vcpus (run_id, vcpu, role, busy_seconds, messages_sent,"
-                     " lock_acquires, bytes_read, bytes_written, memory_cycles";
+                     " lock_acquires, bytes_read, bytes_written, memory_cycles, involuntary_switches";
     for (int i = 0; i < nstats; i++)
         snprintf(sql + strlen(sql), sizeof sql - strlen(sql), ", %s", machine_stat_name(i));
     snprintf(sql + strlen(sql), sizeof sql - strlen(sql), ") VALUES (?");
@@ -407,7 +441,8 @@ static int write_vcpus(sqlite3 *db, long id, const run_result *r, rc_err *err)
         db_value row[MAX_COLUMNS] = {I(id), I(v), T(v == r->nvcpus - 1 ? "display" : "renderer"),
                                      D(st->busy_seconds), I(st->messages_sent),
                                      I(st->lock_acquires), I(st->bytes_read),
-                                     I(st->bytes_written), I(st->memory_cycles)};
+                                     I(st->bytes_written), I(st->memory_cycles),
+                                     I(st->involuntary_switches)};
         for (int i = 0; i < nstats; i++)
             row[SIM_COLUMNS + i] = (db_value)I(r->machine_stats[(size_t)v * (size_t)nstats + (size_t)i]);
         if (exec_row(db, sql, row, SIM_COLUMNS + nstats, err))

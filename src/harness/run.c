@@ -29,7 +29,7 @@ static int frame_errors(const run_config *rc, const scene *s, const method_run *
     size_t npix = (size_t)rc->width * rc->height;
     for (int i = 0; i < mr->nframes; i++) {
         const recorded_frame *f = &mr->frames[i];
-        camera c = camera_at(&s->path, f->time, rc->width, rc->height);
+        camera c = camera_at(mr->path, f->time, rc->width, rc->height);
         if (!have || !camera_equal(&c, &last)) {
             render_image(s, &c, &ref, render_host_cores(), NULL);
             last = c;
@@ -138,7 +138,8 @@ int run_execute(const run_config *rc, scene *s, int native, const char *frames_d
         return -1;
     method_run mr;
     memset(&mr, 0, sizeof mr);
-    mr.path = &s->path;
+    const camera_path path = camera_path_from(&s->path, rc->path_start);
+    mr.path = &path;
     mr.method = rc->method;
     mr.scheduling = rc->scheduling;
     mr.renderers = rc->vcpus;
@@ -162,7 +163,7 @@ int run_execute(const run_config *rc, scene *s, int native, const char *frames_d
         return rc_fail(err, "out of memory setting up the run");
     }
     /* The camera the renderers see before the display's first frame. */
-    camera_state st = {.cam = camera_at(&s->path, 0, rc->width, rc->height), .time = 0, .moving = 0};
+    camera_state st = {.cam = camera_at(&path, 0, rc->width, rc->height), .time = 0, .moving = 0};
     sim_board_write(mr.sh.camera_board, &st);
     sim_config sc;
     machine_sim_config(machine, &sc);
@@ -254,7 +255,7 @@ void run_print(const run_config *rc, const run_result *r, FILE *f)
             rc->vcpus, scheduling_names[rc->scheduling]);
     run_config_print(rc, f);
     if (r->measured)
-        fprintf(f, "timing: native, measured host wall-clock (not deterministic)\n");
+        fprintf(f, "timing: native, measured on the host: wall-clock run, thread CPU time per component (not deterministic)\n");
     else
         fprintf(f, "timing: simulated on %s, %s sync, virtual seconds (deterministic); host "
                    "%.3f s\n",

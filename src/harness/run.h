@@ -23,6 +23,8 @@ typedef struct {
     long quantum;
     long seed;
     double duration;
+    double path_start; /* seconds into the scene's camera path at time 0 */
+    int repetition;    /* a native measurement's number: the same run again */
     int host_threads;
     rc_params rc;
     double display_fps, frame_interval, frameless_update;

@@ -31,7 +31,9 @@ static const char *const hole_modes[3] = {"color", "keep", NULL};
  * (the scene and machine files, as read). */
 enum { RK_INT, RK_LONG, RK_DOUBLE, RK_DOUBLE_OPEN, RK_CHOICE, RK_PATH, RK_VEC3 };
 enum { RK_OPTIONAL, RK_REQUIRED, RK_UNLESS_SIZE };
-enum { RK_NO_TEXT, RK_TEXT, RK_TEXT_IF_QUANTUM, RK_COLUMN_ONLY };
+/* RK_TEXT_IF_SET: in the text only away from its default, for a key added
+ * after runs were recorded, so that those runs keep their identity. */
+enum { RK_NO_TEXT, RK_TEXT, RK_TEXT_IF_QUANTUM, RK_TEXT_IF_SET, RK_COLUMN_ONLY };
 
 typedef struct {
     const char *section, *key;
@@ -60,6 +62,10 @@ static const run_key run_keys[] = {
     {"run", "seed", RK_LONG, RK_OPTIONAL, 1, 0, 2147483647.0, NULL, AT(seed), RK_TEXT, 1},
     {"run", "machine", RK_PATH, RK_REQUIRED, 0, 0, 0, NULL, AT(machine_path), RK_NO_TEXT, 0},
     {"run", "duration", RK_DOUBLE_OPEN, RK_REQUIRED, 0, 0, 1e6, NULL, AT(duration), RK_TEXT, 1},
+    {"run", "path_start", RK_DOUBLE, RK_OPTIONAL, 0, 0, 1e6, NULL, AT(path_start), RK_TEXT_IF_SET,
+     1},
+    {"run", "repetition", RK_INT, RK_OPTIONAL, 0, 0, 1000, NULL, AT(repetition), RK_TEXT_IF_SET,
+     1},
     /* the quantum means nothing in exact sync: the same run whatever it is */
     {"run", "quantum", RK_LONG, RK_OPTIONAL, 10000, 1, 1e12, NULL, AT(quantum),
      RK_TEXT_IF_QUANTUM, 1},
@@ -282,7 +288,9 @@ int run_config_load_sweep(const char *path, char *const *file_values, int nfile,
     if (cfg_load(path, &cf, err))
         return -1;
     first_values(&cf);
-    int bad = 0;
+    /* [sweep] is the sweep's (sweep.h), not a run's: consumed here unread */
+    const char *zip;
+    int bad = cfg_string(&cf, "sweep", "zip", 0, "", &zip, err);
     for (int i = 0; i < nfile && !bad; i++)
         bad = apply_file_value(&cf, file_values[i], err);
     for (int i = 0; i < nsets && !bad; i++)
@@ -371,6 +379,11 @@ static void key_value(const run_key *k, const run_config *rc, int exact, char *o
 /* Whether the run's identity includes key k (the summary prints the same). */
 static int key_in_text(const run_key *k, const run_config *rc)
 {
+    if (k->text == RK_TEXT_IF_SET) {
+        const char *at = (const char *)rc + k->at;
+        assert(k->type == RK_DOUBLE || k->type == RK_INT);
+        return k->type == RK_INT ? *(const int *)at != (int)k->def : *(const double *)at != k->def;
+    }
     return k->text == RK_TEXT || (k->text == RK_TEXT_IF_QUANTUM && rc->sync == 1);
 }
 

@@ -11,6 +11,7 @@ typedef struct {
     char **values;
     int nvalues;
     int from_file;
+    int dim; /* axes of one [sweep] zip share a dimension; others have their own */
 } axis;
 
 /* Splits "a, b, c" into trimmed values. */
@@ -56,6 +57,7 @@ static void add_axis(axis **axes, int *n, const char *key, const char *values, i
     snprintf(a[*n].key, sizeof a[*n].key, "%s", key);
     a[*n].nvalues = split_values(values, &a[*n].values);
     a[*n].from_file = from_file;
+    a[*n].dim = -1;
     (*n)++;
 }
 
@@ -69,6 +71,36 @@ static void axes_free(axis *axes, int naxes)
     free(axes);
 }
 
+/* [sweep] zip = section.key, ...: those lists are read side by side, one
+ * run per position, instead of crossed (a designed set of cases, such as
+ * the validate experiment's). They must list the same number of values. */
+static int zip_axes(cfg_file *cf, axis *axes, int naxes, rc_err *err)
+{
+    const cfg_entry *z = cfg_peek(cf, "sweep", "zip");
+    if (!z)
+        return 0;
+    char **keys;
+    int nkeys = split_values(z->value, &keys), bad = 0, first = -1;
+    for (int i = 0; i < nkeys && !bad; i++) {
+        int k = 0;
+        while (k < naxes && strcmp(axes[k].key, keys[i]) != 0)
+            k++;
+        if (k == naxes)
+            bad = cfg_bad(cf, z, err, "'%s' lists no values in this file", keys[i]);
+        else if (axes[k].dim >= 0)
+            bad = cfg_bad(cf, z, err, "'%s' is named twice", keys[i]);
+        else if (first >= 0 && axes[k].nvalues != axes[first].nvalues)
+            bad = cfg_bad(cf, z, err, "'%s' lists %d values, '%s' %d: zipped lists must be as long",
+                          keys[i], axes[k].nvalues, axes[first].key, axes[first].nvalues);
+        else
+            axes[k].dim = first = first < 0 ? k : first;
+    }
+    for (int i = 0; i < nkeys; i++)
+        free(keys[i]);
+    free(keys);
+    return bad;
+}
+
 int sweep_expand(const char *path, char *const *sets, int nsets, sweep_plan *plan, rc_err *err)
 {
     memset(plan, 0, sizeof *plan);
@@ -78,12 +110,17 @@ int sweep_expand(const char *path, char *const *sets, int nsets, sweep_plan *pla
     axis *axes = NULL;
     int naxes = 0;
     for (int i = 0; i < cf.count; i++)
-        if (strchr(cf.entries[i].value, ',')) {
+        if (strchr(cf.entries[i].value, ',') && strcmp(cf.entries[i].section, "sweep") != 0) {
             char key[160];
             snprintf(key, sizeof key, "%s.%s", cf.entries[i].section, cf.entries[i].key);
             add_axis(&axes, &naxes, key, cf.entries[i].value, 1);
         }
+    int zbad = zip_axes(&cf, axes, naxes, err);
     cfg_free(&cf);
+    if (zbad) {
+        axes_free(axes, naxes);
+        return -1;
+    }
     /* --set keys are bare or section.key; run_config_load resolves them,
      * so axes from --set keep the user's spelling */
     for (int i = 0; i < nsets; i++) {
@@ -111,9 +148,22 @@ int sweep_expand(const char *path, char *const *sets, int nsets, sweep_plan *pla
         axes_free(axes, naxes);
         return rc_fail(err, "%s: more than 256 keys list values", path);
     }
-    long total = 1;
+    /* the dimensions: each zip group once (its label is its first axis's
+     * index in the file), every other axis alone */
+    int dim_of[256], dim_n[256], ndims = 0;
     for (int k = 0; k < naxes; k++) {
-        total *= axes[k].nvalues;
+        int d = 0;
+        while (d < k && !(axes[k].dim >= 0 && axes[d].dim == axes[k].dim))
+            d++;
+        if (d == k) {
+            dim_n[ndims] = axes[k].nvalues;
+            dim_of[k] = ndims++;
+        } else
+            dim_of[k] = dim_of[d];
+    }
+    long total = 1;
+    for (int d = 0; d < ndims; d++) {
+        total *= dim_n[d];
         if (total > 1000000) {
             axes_free(axes, naxes);
             return rc_fail(err, "%s: the sweep has more than a million runs", path);
@@ -130,12 +180,12 @@ int sweep_expand(const char *path, char *const *sets, int nsets, sweep_plan *pla
             abort();
         int idx_of[256];
         long rest = p;
-        for (int k = naxes - 1; k >= 0; k--) {
-            idx_of[k] = (int)(rest % axes[k].nvalues);
-            rest /= axes[k].nvalues;
+        for (int d = ndims - 1; d >= 0; d--) {
+            idx_of[d] = (int)(rest % dim_n[d]);
+            rest /= dim_n[d];
         }
         for (int k = 0; k < naxes; k++) {
-            const char *val = axes[k].values[idx_of[k]];
+            const char *val = axes[k].values[idx_of[dim_of[k]]];
             size_t n = strlen(axes[k].key) + strlen(val) + 2;
             char *kv = malloc(n);
             if (!kv)

@@ -20,7 +20,9 @@ typedef struct {
 
 /* Every combination of the listed values of path's keys and of --set
  * values (a --set value may list values too), in a fixed order: keys in
- * file order, then the --set keys; the last key varies fastest. */
+ * file order, then the --set keys; the last key varies fastest. The keys
+ * a [sweep] zip names vary together, as one (a --set of one of them takes
+ * it out of the zip). */
 int sweep_expand(const char *path, char *const *sets, int nsets, sweep_plan *plan, rc_err *err);
 void sweep_plan_free(sweep_plan *plan);
 

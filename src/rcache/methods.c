@@ -8,7 +8,7 @@
 #include <string.h>
 
 #include "rng.h"
-#include "sched.h"
+#include "tile_sched.h"
 #include "grow.h"
 
 const char *const method_names[M_COUNT + 1] = {"serial_rc", "parallel_rc", "rtrt", "frameless",
@@ -157,19 +157,19 @@ static void tiled_renderer(method_run *mr, int r)
     uint64_t k = 0;
     while (sim_running()) {
         if (mr->scheduling == S_STATIC) {
-            if (sched_static_count(&mr->sched, r) == 0) {
+            if (tsched_static_count(&mr->sched, r) == 0) {
                 sim_sleep_until(mr->duration); /* more renderers than tiles */
                 break;
             }
-            work_tile(mr, sched_static_tile(&mr->sched, r, k++), &db);
+            work_tile(mr, tsched_static_tile(&mr->sched, r, k++), &db);
         } else {
-            int tile = sched_dynamic_take(&mr->sched);
+            int tile = tsched_dynamic_take(&mr->sched);
             if (tile < 0) {
                 sim_sleep_until(sim_now() + IDLE_WAIT);
                 continue;
             }
             work_tile(mr, tile, &db);
-            sched_dynamic_return(&mr->sched, tile);
+            tsched_dynamic_return(&mr->sched, tile);
         }
     }
     display_buffer_flush(&db);
@@ -457,13 +457,13 @@ int method_init(method_run *mr)
      * robin, as memory without an owner. */
     mr->frame = sim_alloc(npix * 3 * sizeof(float), -1);
     sim_share(mr->frame, mr->renderers);
-    if (!mr->frame || sched_init(&mr->sched, mr->sh.ntiles, mr->renderers, mr->sh.p.seed))
+    if (!mr->frame || tsched_init(&mr->sched, mr->sh.ntiles, mr->renderers, mr->sh.p.seed))
         return -1;
     /* Static tiles have a known owner: dplace can put them on its node. */
     if (mr->scheduling == S_STATIC)
         for (int r = 0; r < mr->renderers; r++)
-            for (int k = 0; k < sched_static_count(&mr->sched, r); k++)
-                rc_tile_place(&mr->sh.tiles[sched_static_tile(&mr->sched, r, (uint64_t)k)], r);
+            for (int k = 0; k < tsched_static_count(&mr->sched, r); k++)
+                rc_tile_place(&mr->sh.tiles[tsched_static_tile(&mr->sched, r, (uint64_t)k)], r);
     if (mr->method == M_FRAMELESS) {
         mr->pixel_order = malloc(npix * sizeof *mr->pixel_order);
         if (!mr->pixel_order)
@@ -496,7 +496,7 @@ int method_init(method_run *mr)
 void method_free(method_run *mr)
 {
     sim_release(mr->frame);
-    sched_free(&mr->sched);
+    tsched_free(&mr->sched);
     free(mr->pixel_order);
     free(mr->prev_writer);
     free(mr->prev_gap);

@@ -5,7 +5,7 @@
 #define RC_METHODS_H
 
 #include "rcache.h"
-#include "sched.h"
+#include "tile_sched.h"
 
 enum { M_SERIAL_RC, M_PARALLEL_RC, M_RTRT, M_FRAMELESS, M_COUNT };
 extern const char *const method_names[M_COUNT + 1];

@@ -40,6 +40,14 @@ camera camera_look(vec3 pos, vec3 look, vec3 up_hint, double fov, double near, i
     return c;
 }
 
+camera_path camera_path_from(const camera_path *p, double t0)
+{
+    camera_path q = *p;
+    for (int i = 0; i < q.nkeys; i++)
+        q.keys[i].time -= t0;
+    return q;
+}
+
 camera camera_at(const camera_path *p, double t, int width, int height)
 {
     double s;

@@ -36,6 +36,10 @@ typedef struct {
 camera camera_look(vec3 pos, vec3 look, vec3 up, double fov, double near, int width,
                    int height);
 
+/* The path begun t0 seconds in: every key t0 earlier, so that time 0 of
+ * the copy shows what time t0 of p does (a run that starts mid-path). */
+camera_path camera_path_from(const camera_path *p, double t0);
+
 /* The camera at time t (clamped to the path's span). */
 camera camera_at(const camera_path *path, double t, int width, int height);
 

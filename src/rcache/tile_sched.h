@@ -1,7 +1,7 @@
-/* sched.h - static and dynamic tile scheduling. The scheduler keeps its
+/* tile_sched.h - static and dynamic tile scheduling. The scheduler keeps its
  * own state; the methods only ask it for tiles. */
-#ifndef RC_SCHED_H
-#define RC_SCHED_H
+#ifndef RC_TILE_SCHED_H
+#define RC_TILE_SCHED_H
 
 #include <stdint.h>
 
@@ -18,14 +18,14 @@ typedef struct {
     uint64_t list_clock;
 } tile_sched;
 
-int sched_init(tile_sched *ts, int ntiles, int renderers, uint64_t seed);
-void sched_free(tile_sched *ts);
+int tsched_init(tile_sched *ts, int ntiles, int renderers, uint64_t seed);
+void tsched_free(tile_sched *ts);
 /* Static: how many tiles renderer r owns, and its k-th visit's tile. */
-int sched_static_count(const tile_sched *ts, int renderer);
-int sched_static_tile(const tile_sched *ts, int renderer, uint64_t k);
+int tsched_static_count(const tile_sched *ts, int renderer);
+int tsched_static_tile(const tile_sched *ts, int renderer, uint64_t k);
 /* Dynamic: the free tile that waited longest (-1 if all are taken), and
  * giving it back. */
-int sched_dynamic_take(tile_sched *ts);
-void sched_dynamic_return(tile_sched *ts, int tile);
+int tsched_dynamic_take(tile_sched *ts);
+void tsched_dynamic_return(tile_sched *ts, int tile);
 
 #endif

@@ -1,15 +1,15 @@
-/* sched.c - tile scheduling: static (a seeded random permutation of the
+/* tile_sched.c - tile scheduling: static (a seeded random permutation of the
  * tiles dealt over the renderers, the seed's choice for NUMA locality) and
  * dynamic (a global list; a renderer that needs work takes the tile with
  * the highest priority, here the one waiting longest). */
-#include "sched.h"
+#include "tile_sched.h"
 
 #include <assert.h>
 #include <stdlib.h>
 
 #include "rng.h"
 
-int sched_init(tile_sched *ts, int ntiles, int renderers, uint64_t seed)
+int tsched_init(tile_sched *ts, int ntiles, int renderers, uint64_t seed)
 {
     assert(ntiles > 0 && renderers > 0);
     ts->ntiles = ntiles;
@@ -28,7 +28,7 @@ int sched_init(tile_sched *ts, int ntiles, int renderers, uint64_t seed)
     return 0;
 }
 
-void sched_free(tile_sched *ts)
+void tsched_free(tile_sched *ts)
 {
     free(ts->order);
     sim_release(ts->busy);
@@ -36,20 +36,20 @@ void sched_free(tile_sched *ts)
     sim_lock_free(ts->list_lock);
 }
 
-int sched_static_count(const tile_sched *ts, int renderer)
+int tsched_static_count(const tile_sched *ts, int renderer)
 {
     int n = ts->ntiles, r = ts->renderers;
     return renderer < n ? (n - renderer + r - 1) / r : 0;
 }
 
-int sched_static_tile(const tile_sched *ts, int renderer, uint64_t k)
+int tsched_static_tile(const tile_sched *ts, int renderer, uint64_t k)
 {
-    int count = sched_static_count(ts, renderer);
+    int count = tsched_static_count(ts, renderer);
     assert(count > 0);
     return ts->order[renderer + (int)(k % (uint64_t)count) * ts->renderers];
 }
 
-int sched_dynamic_take(tile_sched *ts)
+int tsched_dynamic_take(tile_sched *ts)
 {
     sim_lock_acquire(ts->list_lock);
     int best = -1;
@@ -73,7 +73,7 @@ int sched_dynamic_take(tile_sched *ts)
     return best;
 }
 
-void sched_dynamic_return(tile_sched *ts, int tile)
+void tsched_dynamic_return(tile_sched *ts, int tile)
 {
     assert(tile >= 0 && tile < ts->ntiles && ts->busy[tile]);
     sim_lock_acquire(ts->list_lock);

@@ -1,0 +1,269 @@
+/* validation.c - the validation table (see validation.h). */
+#include "validation.h"
+
+#include <assert.h>
+#include <math.h>
+#include <string.h>
+
+#include "methods.h"
+#include "rcache.h"
+#include "record.h"
+
+static const char *val_schema =
+    "DROP TABLE IF EXISTS validation;"
+    "CREATE TABLE validation (case_id INTEGER NOT NULL, kind TEXT NOT NULL, scene TEXT,"
+    " width INTEGER, height INTEGER, renderers INTEGER, tile_size INTEGER, scheduling TEXT,"
+    " path_start REAL, component TEXT NOT NULL, measured REAL, measured_spread REAL,"
+    " predicted REAL, rel_error REAL, repeats INTEGER, involuntary_switches REAL,"
+    " display_shares_core INTEGER, sim_host_seconds REAL, native_host_seconds REAL,"
+    " PRIMARY KEY (case_id, component));";
+
+/* One run as the table needs it. */
+typedef struct {
+    int found;
+    double host_seconds, switches;
+    double rate[C_COUNT]; /* events per second per processor; 0: no events */
+    char scene[64];
+} val_run;
+
+static int step_one(sqlite3 *db, const char *sql, const char *hash, long id,
+                    int (*take)(sqlite3_stmt *, void *), void *arg, rc_err *err)
+{
+    sqlite3_stmt *st = NULL;
+    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
+        return rc_fail(err, "validation: %s", sqlite3_errmsg(db));
+    if (hash)
+        sqlite3_bind_text(st, 1, hash, -1, SQLITE_STATIC);
+    else
+        sqlite3_bind_int64(st, 1, id);
+    int rc, status = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW)
+        status |= take(st, arg);
+    if (rc != SQLITE_DONE)
+        status = rc_fail(err, "validation: %s", sqlite3_errmsg(db));
+    sqlite3_finalize(st);
+    return status;
+}
+
+static int take_run(sqlite3_stmt *st, void *arg)
+{
+    val_run *r = arg;
+    r->found = (int)sqlite3_column_int64(st, 0);
+    r->host_seconds = sqlite3_column_double(st, 1);
+    const unsigned char *name = sqlite3_column_text(st, 2);
+    snprintf(r->scene, sizeof r->scene, "%s", name ? (const char *)name : "");
+    return 0;
+}
+
+static int take_component(sqlite3_stmt *st, void *arg)
+{
+    val_run *r = arg;
+    const unsigned char *name = sqlite3_column_text(st, 0);
+    for (int c = 0; c < C_COUNT && name; c++)
+        if (strcmp((const char *)name, component_names[c]) == 0 && sqlite3_column_int64(st, 1) > 0)
+            r->rate[c] = sqlite3_column_double(st, 2);
+    return 0;
+}
+
+static int take_switches(sqlite3_stmt *st, void *arg)
+{
+    ((val_run *)arg)->switches = sqlite3_column_double(st, 0);
+    return 0;
+}
+
+/* The run with rc's identity (native or not), if the database has it. */
+static int load_run(sqlite3 *db, const run_config *rc, int native, val_run *r, rc_err *err)
+{
+    memset(r, 0, sizeof *r);
+    char hash[20];
+    record_run_hash(rc, native, hash);
+    if (step_one(db, "SELECT id, host_seconds, scene FROM runs WHERE config_hash = ? AND status = 'done'",
+                 hash, 0, take_run, r, err))
+        return -1;
+    if (!r->found)
+        return 0;
+    long id = r->found;
+    return step_one(db, "SELECT component, events, events_per_s_per_proc FROM components WHERE run_id = ?",
+                    NULL, id, take_component, r, err) ||
+                   step_one(db, "SELECT coalesce(sum(involuntary_switches), 0) FROM vcpus WHERE run_id = ?",
+                            NULL, id, take_switches, r, err)
+               ? -1
+               : 0;
+}
+
+/* A case: its simulated run and its native repetitions, summarised. */
+typedef struct {
+    val_run sim;
+    int reps;                       /* native repetitions found */
+    double mean[C_COUNT], lo[C_COUNT], hi[C_COUNT];
+    int nrate[C_COUNT];             /* repetitions with events */
+    double native_host, switches;   /* means over the repetitions */
+} val_case;
+
+static int load_case(sqlite3 *db, const run_config *rc, int repeats, val_case *vc, rc_err *err)
+{
+    memset(vc, 0, sizeof *vc);
+    if (load_run(db, rc, 0, &vc->sim, err))
+        return -1;
+    run_config rep = *rc;
+    for (int k = 1; k <= repeats; k++) {
+        rep.repetition = k;
+        val_run n;
+        if (load_run(db, &rep, 1, &n, err))
+            return -1;
+        if (!n.found)
+            continue;
+        vc->reps++;
+        vc->native_host += n.host_seconds;
+        vc->switches += n.switches;
+        for (int c = 0; c < C_COUNT; c++) {
+            if (!(n.rate[c] > 0))
+                continue;
+            if (!vc->nrate[c] || n.rate[c] < vc->lo[c])
+                vc->lo[c] = n.rate[c];
+            if (!vc->nrate[c] || n.rate[c] > vc->hi[c])
+                vc->hi[c] = n.rate[c];
+            vc->mean[c] += n.rate[c];
+            vc->nrate[c]++;
+        }
+    }
+    if (vc->reps) {
+        vc->native_host /= vc->reps;
+        vc->switches /= vc->reps;
+    }
+    for (int c = 0; c < C_COUNT; c++)
+        if (vc->nrate[c])
+            vc->mean[c] /= vc->nrate[c];
+    return 0;
+}
+
+/* The per-component error of a case, or NAN where either side had no
+ * events (nothing is traced while the camera moves). */
+static double case_error(const val_case *vc, int c)
+{
+    if (!vc->sim.found || !vc->nrate[c] || !(vc->sim.rate[c] > 0))
+        return NAN;
+    return vc->sim.rate[c] / vc->mean[c] - 1;
+}
+
+static int insert_rows(sqlite3 *db, int id, const char *kind, const run_config *rc,
+                       const val_case *vc, int host_cores, rc_err *err)
+{
+    sqlite3_stmt *st = NULL;
+    if (sqlite3_prepare_v2(db,
+                           "INSERT INTO validation VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+                           -1, &st, NULL) != SQLITE_OK)
+        return rc_fail(err, "validation: %s", sqlite3_errmsg(db));
+    int status = 0;
+    for (int c = 0; c < C_COUNT && !status; c++) {
+        double e = case_error(vc, c);
+        if (isnan(e))
+            continue;
+        int k = 1;
+        sqlite3_reset(st);
+        sqlite3_bind_int(st, k++, id);
+        sqlite3_bind_text(st, k++, kind, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, k++, vc->sim.scene, -1, SQLITE_STATIC);
+        sqlite3_bind_int(st, k++, rc->width);
+        sqlite3_bind_int(st, k++, rc->height);
+        sqlite3_bind_int(st, k++, rc->vcpus);
+        sqlite3_bind_int(st, k++, rc->tile_size);
+        sqlite3_bind_text(st, k++, scheduling_names[rc->scheduling], -1, SQLITE_STATIC);
+        sqlite3_bind_double(st, k++, rc->path_start);
+        sqlite3_bind_text(st, k++, component_names[c], -1, SQLITE_STATIC);
+        sqlite3_bind_double(st, k++, vc->mean[c]);
+        sqlite3_bind_double(st, k++, (vc->hi[c] - vc->lo[c]) / 2);
+        sqlite3_bind_double(st, k++, vc->sim.rate[c]);
+        sqlite3_bind_double(st, k++, e);
+        sqlite3_bind_int(st, k++, vc->nrate[c]);
+        sqlite3_bind_double(st, k++, vc->switches);
+        sqlite3_bind_int(st, k++, rc->vcpus + 1 > host_cores);
+        sqlite3_bind_double(st, k++, vc->sim.host_seconds);
+        sqlite3_bind_double(st, k++, vc->native_host);
+        assert(k == 20);
+        if (sqlite3_step(st) != SQLITE_DONE)
+            status = rc_fail(err, "validation: %s", sqlite3_errmsg(db));
+    }
+    sqlite3_finalize(st);
+    return status;
+}
+
+static void print_case(FILE *out, int id, const char *kind, const run_config *rc,
+                       const val_case *vc, int host_cores)
+{
+    fprintf(out, "%4d %-11s %-7s %4d %4d %d %-7s %5.2g", id, kind, vc->sim.scene, rc->width,
+            rc->tile_size, rc->vcpus, scheduling_names[rc->scheduling], rc->path_start);
+    for (int c = 0; c < C_COUNT; c++) {
+        double e = case_error(vc, c);
+        if (isnan(e))
+            fprintf(out, " %14s", "-");
+        else
+            fprintf(out, " %+8.0f%%(%2.0f)", 100 * e,
+                    vc->mean[c] > 0 ? 100 * (vc->hi[c] - vc->lo[c]) / 2 / vc->mean[c] : 0);
+    }
+    fprintf(out, " %6.2f %6.2f %5.0f%s\n", vc->sim.host_seconds, vc->native_host, vc->switches,
+            rc->vcpus + 1 > host_cores ? " shared" : "");
+}
+
+static void print_summary(FILE *out, const double *sum, const double *worst, const int *worst_case,
+                          const int *count)
+{
+    fprintf(out, "\nover the prediction cases: mean |error|, worst |error| (case)\n");
+    for (int c = 0; c < C_COUNT; c++)
+        if (count[c])
+            fprintf(out, "  %-15s %3d cases  mean %5.1f%%  worst %6.1f%% (case %d)\n",
+                    component_names[c], count[c], 100 * sum[c] / count[c], 100 * worst[c],
+                    worst_case[c]);
+}
+
+int val_table_write(sqlite3 *db, const run_config *cases, int n, int repeats, int host_cores,
+                    FILE *out, rc_err *err)
+{
+    if (sqlite3_exec(db, "BEGIN IMMEDIATE", NULL, NULL, NULL) != SQLITE_OK ||
+        sqlite3_exec(db, val_schema, NULL, NULL, NULL) != SQLITE_OK) {
+        rc_fail(err, "validation: %s", sqlite3_errmsg(db));
+        sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
+        return -1;
+    }
+    fprintf(out, "case kind        scene   size tile r sched   start");
+    for (int c = 0; c < C_COUNT; c++)
+        fprintf(out, " %14.14s", component_names[c]);
+    fprintf(out, "  sim_s native_s switches\n");
+    double sum[C_COUNT] = {0}, worst[C_COUNT] = {0};
+    int count[C_COUNT] = {0}, worst_case[C_COUNT] = {0}, missing = 0, status = 0;
+    for (int i = 0; i < n && !status; i++) {
+        val_case vc;
+        const char *kind = i == 0 ? "calibration" : "prediction";
+        if (load_case(db, &cases[i], repeats, &vc, err))
+            status = -1;
+        else if (!vc.sim.found || vc.reps < repeats) {
+            fprintf(out, "%4d missing: %s simulated run, %d of %d native repetitions\n", i + 1,
+                    vc.sim.found ? "the" : "no", vc.reps, repeats);
+            missing++;
+        } else {
+            print_case(out, i + 1, kind, &cases[i], &vc, host_cores);
+            status = insert_rows(db, i + 1, kind, &cases[i], &vc, host_cores, err);
+            for (int c = 0; c < C_COUNT && i > 0; c++) {
+                double e = fabs(case_error(&vc, c));
+                if (isnan(e))
+                    continue;
+                sum[c] += e;
+                count[c]++;
+                if (e > worst[c]) {
+                    worst[c] = e;
+                    worst_case[c] = i + 1;
+                }
+            }
+        }
+    }
+    if (status || sqlite3_exec(db, "COMMIT", NULL, NULL, NULL) != SQLITE_OK) {
+        if (!status)
+            rc_fail(err, "validation: %s", sqlite3_errmsg(db));
+        sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
+        return -1;
+    }
+    fprintf(out, "(error: predicted / measured - 1, per component; in brackets the native "
+                 "spread, half the range over the repetitions, in %%)\n");
+    print_summary(out, sum, worst, worst_case, count);
+    return missing ? 1 : 0;
+}

@@ -1,0 +1,26 @@
+/* validation.h - the validation table: every case of the validate
+ * experiment measured natively (several repetitions) against its
+ * simulated prediction on the calibrated host machine, per component.
+ *
+ * A case is one run of the experiment. Its native repetitions and its
+ * simulated run are found by config hash (record.h), so the table holds
+ * exactly the runs of the machine file as it is now: a new calibration is
+ * a new machine file, and its runs are new runs. */
+#ifndef RC_VALIDATION_H
+#define RC_VALIDATION_H
+
+#include <sqlite3.h>
+#include <stdio.h>
+
+#include "run.h"
+
+/* Replaces the validation table with the rows of cases[0..n) (the first is
+ * the calibration case, the rest predictions), each measured over
+ * repetitions 1..repeats. host_cores says which cases left the display a
+ * core of its own. Prints the per-case errors and the per-component
+ * summary to out. Returns 0, 1 when a case's runs are missing (the rest is
+ * written), -1 on error (nothing written). */
+int val_table_write(sqlite3 *db, const run_config *cases, int n, int repeats, int host_cores,
+                    FILE *out, rc_err *err);
+
+#endif

@@ -1,0 +1,230 @@
+/* test_validate.c - the validation machinery: a [sweep] zip (lists read
+ * side by side, refused with file, line and key when they cannot be),
+ * path_start (a run that begins mid-path), keys added later that leave
+ * earlier runs' identity alone, and `rcsim validate` end to end: native
+ * repetitions and the simulated run found by hash, the table's rows
+ * computed from them, and a second call that runs nothing. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <limits.h>
+#include <math.h>
+#include <sqlite3.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "camera.h"
+#include "dbq.h"
+#include "helpers.h"
+#include "run.h"
+#include "sweep.h"
+
+static char machine[PATH_MAX], teapot[PATH_MAX];
+
+static int setup(void **state)
+{
+    (void)state;
+    if (!realpath("configs/machines/host.ini", machine) || !fast_teapot())
+        return -1;
+    snprintf(teapot, sizeof teapot, "%s", fast_teapot());
+    return 0;
+}
+
+static const char *config_with(const char *name, const char *sweep, const char *lists)
+{
+    static char text[3 * PATH_MAX];
+    snprintf(text, sizeof text,
+             "%s[run]\nscene = %s\nmachine = %s\nmethod = parallel_rc\n%s"
+             "duration = 0.05\n[display]\nframe_interval = 0.05\n",
+             sweep, teapot, machine, lists);
+    return write_text(name, text);
+}
+
+/* Zipped lists pair up: three cases, not nine, crossed with the rest. */
+static void zip_pairs_lists(void **state)
+{
+    (void)state;
+    const char *path = config_with("zip.ini", "[sweep]\nzip = run.width, run.tile_size\n",
+                                   "width = 16, 32, 48\nheight = 16\ntile_size = 8, 16, 16\n"
+                                   "vcpus = 1, 2\n");
+    run_config *rcs;
+    int n;
+    rc_err err;
+    if (sweep_load_runs(path, NULL, 0, &rcs, &n, &err))
+        fail_msg("%s", err.msg);
+    assert_int_equal(n, 6);
+    const int want_w[] = {16, 16, 32, 32, 48, 48}, want_t[] = {8, 8, 16, 16, 16, 16};
+    for (int i = 0; i < n; i++) {
+        assert_int_equal(rcs[i].width, want_w[i]);
+        assert_int_equal(rcs[i].tile_size, want_t[i]);
+        assert_int_equal(rcs[i].vcpus, 1 + i % 2);
+    }
+    free(rcs);
+    /* a --set of a zipped key takes it out of the zip: 3 widths x 2 tiles */
+    char *sets[] = {"tile_size=4,8"};
+    if (sweep_load_runs(path, sets, 1, &rcs, &n, &err))
+        fail_msg("%s", err.msg);
+    assert_int_equal(n, 3 * 2 * 2);
+    free(rcs);
+}
+
+static void zip_refused(void **state)
+{
+    (void)state;
+    struct {
+        const char *sweep, *lists, *says;
+    } bad[] = {
+        {"[sweep]\nzip = run.width, run.tile_size\n", "width = 16, 32\nheight = 16\ntile_size = 8, 8, 8\n",
+         "zipped lists must be as long"},
+        {"[sweep]\nzip = run.width, run.vcpus\n", "width = 16, 32\nheight = 16\nvcpus = 1\n",
+         "'run.vcpus' lists no values"},
+        {"[sweep]\nzip = run.width, run.width\n", "width = 16, 32\nheight = 16\n", "named twice"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        char lists[256];
+        snprintf(lists, sizeof lists, "%s%s", bad[i].lists,
+                 strstr(bad[i].lists, "vcpus") ? "" : "vcpus = 1\n");
+        const char *path = config_with("zipbad.ini", bad[i].sweep, lists);
+        run_config *rcs = NULL;
+        int n;
+        rc_err err = {""};
+        assert_int_equal(sweep_load_runs(path, NULL, 0, &rcs, &n, &err), -1);
+        if (!strstr(err.msg, bad[i].says) || !strstr(err.msg, "zipbad.ini:2:") ||
+            !strstr(err.msg, "[sweep] zip"))
+            fail_msg("case %zu: %s", i, err.msg);
+        free(rcs);
+    }
+}
+
+/* A path begun at t0 shows at t what the path shows at t0 + t. */
+static void path_start_shifts_the_path(void **state)
+{
+    (void)state;
+    run_config rc;
+    rc_err err;
+    char *sets[] = {"vcpus=1", "width=16", "height=16", "tile_size=8"};
+    if (run_config_load(config_with("one.ini", "", ""), sets, 4, &rc, &err))
+        fail_msg("%s", err.msg);
+    scene s;
+    if (scene_load(rc.scene_path, &s, &err))
+        fail_msg("%s", err.msg);
+    const double t0 = 0.15; /* inside the fast path's turn */
+    camera_path p = camera_path_from(&s.path, t0);
+    for (double t = 0; t < 0.4; t += 0.05) {
+        camera a = camera_at(&p, t, 16, 16), b = camera_at(&s.path, t0 + t, 16, 16);
+        assert_true(fabs(a.pos.x - b.pos.x) < 1e-9 && fabs(a.pos.y - b.pos.y) < 1e-9 &&
+                    fabs(a.fwd.z - b.fwd.z) < 1e-9);
+    }
+    assert_true(camera_moving(&p, 0.01) && !camera_moving(&s.path, 0.01));
+    scene_free(&s);
+}
+
+/* path_start and repetition enter a run's identity only when set, so the
+ * runs recorded before they existed keep their hashes. */
+static void new_keys_keep_old_identities(void **state)
+{
+    (void)state;
+    const char *path = config_with("id.ini", "", "vcpus = 1\nwidth = 16\nheight = 16\ntile_size = 8\n");
+    run_config a, b, c;
+    rc_err err;
+    char *zero[] = {"path_start=0", "repetition=0"}, *set[] = {"path_start=1", "repetition=2"};
+    if (run_config_load(path, NULL, 0, &a, &err) || run_config_load(path, zero, 2, &b, &err) ||
+        run_config_load(path, set, 2, &c, &err))
+        fail_msg("%s", err.msg);
+    char *ta = run_config_text(&a, 1), *tb = run_config_text(&b, 1), *tc = run_config_text(&c, 1);
+    assert_string_equal(ta, tb);
+    assert_null(strstr(ta, "path_start"));
+    assert_null(strstr(ta, "repetition"));
+    assert_non_null(strstr(tc, "path_start = 1"));
+    assert_non_null(strstr(tc, "repetition = 2"));
+    free(ta);
+    free(tb);
+    free(tc);
+}
+
+/* rcsim validate: 2 cases, 2 repetitions each, and the table from them. */
+static void validate_end_to_end(void **state)
+{
+    (void)state;
+    const char *cfg = config_with(
+        "val.ini", "[sweep]\nzip = run.width, run.height, run.tile_size, run.vcpus, run.path_start\n",
+        "width = 16, 24\nheight = 16, 24\ntile_size = 8, 8\nvcpus = 1, 2\npath_start = 0, 0.15\n");
+    char cfgpath[PATH_MAX], db[PATH_MAX];
+    snprintf(cfgpath, sizeof cfgpath, "%s", cfg);
+    snprintf(db, sizeof db, "%s/val.db", test_dir());
+    rcsim_outcome o;
+    const char *args[] = {"validate", cfgpath, "--db", db, "--repeats", "2", NULL};
+    rcsim_exec(&o, NULL, 300, args);
+    if (o.code != 0)
+        fail_msg("exit %d: %s%s", o.code, o.out, o.err);
+    assert_non_null(strstr(o.out, "calibration"));
+    assert_non_null(strstr(o.out, "mean |error|"));
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open_v2(db, &h, SQLITE_OPEN_READONLY, NULL), SQLITE_OK);
+    /* 2 cases x (2 native + 1 simulated) runs, repetitions 1 and 2 */
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM runs WHERE mode = 'native'"), 4);
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM runs WHERE mode = 'simulated'"), 2);
+    assert_int_equal(dbq_long(h, "SELECT count(DISTINCT repetition) FROM runs WHERE mode = 'native'"), 2);
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM runs WHERE mode = 'native' AND path_start = 0.15"), 2);
+    /* natively every thread counts its involuntary switches; simulated 0 */
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM vcpus v JOIN runs r ON r.id = v.run_id WHERE "
+                                 "r.mode = 'native' AND v.involuntary_switches IS NULL"), 0);
+    assert_int_equal(dbq_long(h, "SELECT sum(v.involuntary_switches) FROM vcpus v JOIN runs r ON "
+                                 "r.id = v.run_id WHERE r.mode = 'simulated'"), 0);
+    /* one kind per case; the first is the calibration */
+    assert_int_equal(dbq_long(h, "SELECT count(DISTINCT case_id) FROM validation"), 2);
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM validation WHERE case_id = 1 AND kind <> 'calibration'"), 0);
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM validation WHERE case_id = 2 AND kind <> 'prediction'"), 0);
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM validation WHERE case_id = 2 AND renderers = 2 AND "
+                                 "width = 24 AND path_start = 0.15"),
+                     dbq_long(h, "SELECT count(*) FROM validation WHERE case_id = 2"));
+    assert_true(dbq_long(h, "SELECT count(*) FROM validation WHERE case_id = 1") >= 4);
+    /* each row from its runs: the mean and half range of the two
+     * repetitions, the simulated rate, and the error between them */
+    const char *check =
+        "SELECT count(*) FROM validation v, runs s, components sc WHERE s.mode = 'simulated' AND "
+        "s.width = v.width AND sc.run_id = s.id AND sc.component = v.component AND "
+        "abs(v.predicted - sc.events_per_s_per_proc) <= 1e-9 * sc.events_per_s_per_proc AND "
+        "abs(v.rel_error - (v.predicted / v.measured - 1)) < 1e-12 AND v.repeats = 2 AND "
+        "abs(v.measured - (SELECT avg(c.events_per_s_per_proc) FROM components c JOIN runs n ON "
+        "n.id = c.run_id WHERE n.mode = 'native' AND n.width = v.width AND c.component = "
+        "v.component)) <= 1e-9 * v.measured AND "
+        "abs(v.measured_spread - (SELECT (max(c.events_per_s_per_proc) - min(c.events_per_s_per_proc)) / 2 "
+        "FROM components c JOIN runs n ON n.id = c.run_id WHERE n.mode = 'native' AND n.width = v.width "
+        "AND c.component = v.component)) <= 1e-9 * v.measured";
+    assert_int_equal(dbq_long(h, check), dbq_long(h, "SELECT count(*) FROM validation"));
+    /* 2 renderers and the display share a core on 2 or fewer host cores */
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    assert_int_equal(dbq_long(h, "SELECT max(display_shares_core) FROM validation WHERE case_id = 2"),
+                     cores < 3);
+    assert_int_equal(dbq_long(h, "SELECT max(display_shares_core) FROM validation WHERE case_id = 1"),
+                     cores < 2);
+    sqlite3_close(h);
+    /* again: every run is there, nothing runs, the same table */
+    rcsim_exec(&o, NULL, 120, args);
+    assert_int_equal(o.code, 0);
+    assert_int_equal(sqlite3_open_v2(db, &h, SQLITE_OPEN_READONLY, NULL), SQLITE_OK);
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM runs"), 6);
+    assert_int_equal(dbq_long(h, "SELECT count(DISTINCT case_id) FROM validation"), 2);
+    sqlite3_close(h);
+    /* bad input: exit 2, nothing written */
+    const char *bad[] = {"validate", cfgpath, "--db", db, "--repeats", "0", NULL};
+    rcsim_exec(&o, NULL, 60, bad);
+    assert_int_equal(o.code, 2);
+    assert_non_null(strstr(o.err, "--repeats"));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(zip_pairs_lists),
+        cmocka_unit_test(zip_refused),
+        cmocka_unit_test(path_start_shifts_the_path),
+        cmocka_unit_test(new_keys_keep_old_identities),
+        cmocka_unit_test(validate_end_to_end),
+    };
+    return cmocka_run_group_tests(tests, setup, NULL);
+}
