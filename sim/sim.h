@@ -6,8 +6,8 @@
  * with another vCPU (mailboxes, boards, locks). The same application code
  * runs under two backends:
  *
- *   native     real host threads; a region counts its thread's CPU time,
- *              a run the wall clock; the calls only count.
+ *   native     real host threads and the wall clock, a region's time
+ *              scaled to the thread's CPU time; the calls only count.
  *   simulated  virtual clocks, charged by the cost table and a memory model
  *              (model/ provides the Origin's).
  *
@@ -83,7 +83,8 @@ typedef struct {
 typedef struct {
     uint64_t events[SIM_MAX_REGIONS];
     double seconds[SIM_MAX_REGIONS]; /* time spent inside the region
-                                      * (natively the thread's CPU time) */
+                                      * (natively its share of the
+                                      * thread's CPU time, cpu_share) */
     uint64_t invocations[SIM_MAX_REGIONS];
     uint64_t ops[SIM_MAX_OPS];
     uint64_t bytes_read, bytes_written;
@@ -96,8 +97,11 @@ typedef struct {
     uint64_t region_memory_cycles[SIM_MAX_REGIONS];
     double busy_seconds; /* time not spent waiting */
     /* natively: times the host took the thread's core away (getrusage's
-     * ru_nivcsw); simulated: 0 */
+     * ru_nivcsw), and the share of its busy time it ran (CPU time over
+     * busy wall time; the regions' seconds are scaled by it); simulated:
+     * 0 and 1 */
     uint64_t involuntary_switches;
+    double cpu_share;
 } sim_vcpu_stats;
 
 typedef struct {

@@ -312,18 +312,35 @@ static void run_bad_input(void **state)
 static void calibrate_writes_a_machine(void **state)
 {
     (void)state;
-    char err[2048], out[300], set[320];
+    char err[2048], out[300], set[320], teapot[PATH_MAX], room[PATH_MAX], host[PATH_MAX];
     snprintf(out, sizeof out, "%s/host.ini", test_dir());
-    const char *args[] = {"calibrate", "--out", out, NULL};
+    /* a small validate experiment on both scenes: two calibration cases */
+    assert_non_null(realpath("configs/scenes/teapot.ini", teapot));
+    assert_non_null(realpath("configs/scenes/room.ini", room));
+    assert_non_null(realpath("configs/machines/host.ini", host));
+    char cfgtext[4 * PATH_MAX];
+    snprintf(cfgtext, sizeof cfgtext,
+             "[run]\nscene = %s, %s\nmachine = %s\nmethod = parallel_rc\nvcpus = 1\n"
+             "width = 32\nheight = 32\ntile_size = 16, 8\nduration = %s\n"
+             "[display]\nframe_interval = 0.1\n",
+             teapot, room, host, SAN_SMALL("0.3", "0.15"));
+    char cfg[PATH_MAX];
+    snprintf(cfg, sizeof cfg, "%s", write_text("cal.ini", cfgtext));
+    const char *args[] = {"calibrate", "--out", out, "--config", cfg, NULL};
     int rc = run(err, sizeof err, args);
     if (rc != 0)
         fail_msg("exit %d: %s", rc, err);
-    assert_non_null(strstr(last_stdout, "predicted, pass 3"));
+    /* both scenes' first runs are calibration cases, the 8x8 tiles not */
+    assert_non_null(strstr(last_stdout, "case 2, pass 3"));
+    assert_null(strstr(last_stdout, "case 3,"));
     char *text = read_all(out);
     assert_non_null(text);
     assert_non_null(strstr(text, "name = host"));
     assert_non_null(strstr(text, "nodes = 1"));
     assert_non_null(strstr(text, "[costs]"));
+    /* the hand-off between cores, where there are two */
+    assert_true(sysconf(_SC_NPROCESSORS_ONLN) < 2 ? strstr(text, "one core") != NULL
+                                                    : strstr(text, "intervention_ns = ") != NULL);
     free(text);
     /* the validate experiment loads it and runs on it */
     snprintf(set, sizeof set, "machine=%s", out);

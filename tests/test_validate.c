@@ -174,6 +174,12 @@ static void validate_end_to_end(void **state)
                                  "r.mode = 'native' AND v.involuntary_switches IS NULL"), 0);
     assert_int_equal(dbq_long(h, "SELECT sum(v.involuntary_switches) FROM vcpus v JOIN runs r ON "
                                  "r.id = v.run_id WHERE r.mode = 'simulated'"), 0);
+    /* the share of its busy time a native thread ran scales its regions:
+     * in (0, 1] natively, 1 simulated */
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM vcpus v JOIN runs r ON r.id = v.run_id WHERE "
+                                 "r.mode = 'native' AND NOT (v.cpu_share > 0 AND v.cpu_share <= 1)"), 0);
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM vcpus v JOIN runs r ON r.id = v.run_id WHERE "
+                                 "r.mode = 'simulated' AND v.cpu_share <> 1"), 0);
     /* one kind per case; the first is the calibration */
     assert_int_equal(dbq_long(h, "SELECT count(DISTINCT case_id) FROM validation"), 2);
     assert_int_equal(dbq_long(h, "SELECT count(*) FROM validation WHERE case_id = 1 AND kind <> 'calibration'"), 0);

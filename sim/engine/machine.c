@@ -29,9 +29,7 @@ double sim_wall(const sim_machine *m)
     return (double)(t.tv_sec - m->t0.tv_sec) + 1e-9 * (double)(t.tv_nsec - m->t0.tv_nsec);
 }
 
-/* The calling thread's CPU time. Natively a region counts this, not wall
- * time: a thread the host deschedules (2 renderers and the display on 2
- * cores) would otherwise be charged for time no model predicts. */
+/* The calling thread's CPU time (user and system). */
 static double thread_cpu_seconds(void)
 {
     struct timespec t;
@@ -39,18 +37,16 @@ static double thread_cpu_seconds(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-/* What reading the thread clock adds to a region: the median gap between
- * two readings in a row, which is one reading's cost from its sample to
- * the next one's. It is no small thing: a system call, 0.1 to 2 us (1.4 us
- * on the 2-core VM the README quotes), against a clear_tile region of an
- * 8x8 tile that takes well under that. Each region takes it off. */
-static double thread_clock_cost(void)
+/* What reading the wall clock adds to a region: the median gap between
+ * two readings in a row, one reading's cost from its sample to the next
+ * one's (about 20 ns through the vDSO). Each region takes it off. */
+static double wall_clock_cost(const sim_machine *m)
 {
     enum { N = 31 };
     double gap[N];
     for (int i = 0; i < N; i++) {
-        double a = thread_cpu_seconds();
-        gap[i] = thread_cpu_seconds() - a;
+        double a = sim_wall(m);
+        gap[i] = sim_wall(m) - a;
     }
     for (int i = 1; i < N; i++) /* insertion sort: 31 values */
         for (int j = i; j > 0 && gap[j] < gap[j - 1]; j--) {
@@ -59,6 +55,27 @@ static double thread_clock_cost(void)
             gap[j - 1] = t;
         }
     return gap[N / 2];
+}
+
+/* Natively a region's time is meant to be the thread's CPU time: a thread
+ * the host deschedules (2 renderers and the display on 2 cores) would
+ * otherwise be charged for time no model predicts. Reading the thread's
+ * CPU clock is a system call, though, 1.4 us on the 2-core VM the README
+ * quotes, more than a clear_tile of an 8x8 tile takes, and what it adds
+ * varies by more than such a region lasts. So regions read the wall clock
+ * (through the vDSO), and at the thread's end every region's time is
+ * scaled by the share of its busy wall time the thread actually ran: its
+ * CPU time over its busy time, from CLOCK_THREAD_CPUTIME_ID read twice.
+ * A region thus loses its part of the descheduled time in proportion,
+ * not the very interval it lost; over thousands of regions that is the
+ * same total. */
+static void native_cpu_share(vcpu *v)
+{
+    double busy = v->st->busy_seconds, cpu = thread_cpu_seconds() - v->cpu_s0;
+    double share = busy > 0 && cpu > 0 && cpu < busy ? cpu / busy : 1;
+    v->st->cpu_share = share;
+    for (int r = 0; r < SIM_MAX_REGIONS; r++)
+        v->st->seconds[r] *= share;
 }
 
 static sim_machine *machine_new(const sim_config *cfg, int simulated)
@@ -112,6 +129,7 @@ static void finish(vcpu *v)
     if (m->simulated) {
         uint64_t c = atomic_load(&v->clock);
         v->st->busy_seconds = (double)(c - v->idle_cycles) / m->cfg.clock_hz;
+        v->st->cpu_share = 1;
         pthread_mutex_lock(&m->lock);
         if (c > m->result.end_cycles)
             m->result.end_cycles = c;
@@ -124,6 +142,7 @@ static void finish(vcpu *v)
         pthread_mutex_unlock(&m->lock);
     } else {
         v->st->busy_seconds = sim_wall(m) - v->idle_seconds;
+        native_cpu_share(v);
         struct rusage ru;
         if (getrusage(RUSAGE_THREAD, &ru) == 0)
             v->st->involuntary_switches = (uint64_t)ru.ru_nivcsw;
@@ -140,8 +159,10 @@ static void *vcpu_main(void *p)
         while (v->state != V_RUNNING && !m->failed)
             pthread_cond_wait(&v->cv, &m->lock);
         pthread_mutex_unlock(&m->lock);
-    } else
-        v->clock_cost = thread_clock_cost();
+    } else {
+        v->clock_cost = wall_clock_cost(m);
+        v->cpu_s0 = thread_cpu_seconds();
+    }
     if (!m->failed && setjmp(v->abort_to) == 0)
         m->fn(v->id, m->arg);
     if (!m->failed || !m->simulated)
@@ -357,7 +378,7 @@ void sim_region_begin(int region)
     if (v->m->simulated)
         v->region_c0 = atomic_load(&v->clock);
     else
-        v->region_s0 = thread_cpu_seconds();
+        v->region_s0 = sim_wall(v->m);
 }
 
 void sim_region_end(int region, uint64_t events)
@@ -375,7 +396,7 @@ void sim_region_end(int region, uint64_t events)
         v->st->seconds[region] +=
             (double)(atomic_load(&v->clock) - v->region_c0) / v->m->cfg.clock_hz;
     } else
-        v->st->seconds[region] += fmax(0, thread_cpu_seconds() - v->region_s0 - v->clock_cost);
+        v->st->seconds[region] += fmax(0, sim_wall(v->m) - v->region_s0 - v->clock_cost);
     v->st->events[region] += events;
     v->st->invocations[region]++;
     v->region = -1;

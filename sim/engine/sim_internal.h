@@ -32,8 +32,9 @@ typedef struct vcpu {
     sim_vcpu_stats *st;
     int region;
     uint64_t region_c0;     /* simulated: clock at region begin */
-    double region_s0;       /* native: the thread's CPU time at region begin */
+    double region_s0;       /* native: wall time at region begin */
     double clock_cost;      /* native: what one reading of that clock adds */
+    double cpu_s0;          /* native: the thread's CPU time at its start */
     uint64_t idle_cycles;
     double idle_seconds;
     jmp_buf abort_to;       /* where a vCPU goes when the run is aborted */

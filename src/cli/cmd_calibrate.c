@@ -1,7 +1,8 @@
 /* cmd_calibrate.c - `rcsim calibrate [--out FILE] [--config FILE]`: this
- * host as a machine config. The calibration case is the first run of the
- * validate experiment (configs/experiments/validate.ini); the other runs of
- * that experiment are what the calibration then predicts. */
+ * host as a machine config. The calibration cases are the first run of the
+ * validate experiment (configs/experiments/validate.ini) and the same run
+ * on its other scenes (validation.h), each measured natively 3 times; the
+ * other runs of that experiment are what the calibration then predicts. */
 #include <errno.h>
 #include <limits.h>
 #include <stdio.h>
@@ -14,6 +15,8 @@
 #include "config.h"
 #include "machine.h"
 #include "rcache.h"
+#include "sweep.h"
+#include "validation.h"
 
 static const char *usage = "usage: rcsim calibrate [--out FILE] [--config FILE]\n";
 
@@ -52,14 +55,25 @@ static int start_costs(const char *config, const char *machine, calib_costs *cc,
     return 0;
 }
 
-static int load_case(const char *config, const char *out, run_config *rc, rc_err *err)
+/* The calibration cases (validation.h) with the machine just written. */
+static int load_cases(const char *config, const char *out, run_config **cases, int *n,
+                      rc_err *err)
 {
     char abs[PATH_MAX], set[PATH_MAX + 16];
     if (!realpath(out, abs))
         return rc_fail(err, "%s: cannot find the file just written", out);
     snprintf(set, sizeof set, "machine=%s", abs);
     char *sets[] = {set};
-    return run_config_load(config, sets, 1, rc, err);
+    run_config *all;
+    int nall;
+    if (sweep_load_runs(config, sets, 1, &all, &nall, err))
+        return -1;
+    *n = 0;
+    for (int i = 0; i < nall && *n < CALIB_MAX_CASES; i++)
+        if (val_is_calibration(&all[0], &all[i]))
+            all[(*n)++] = all[i];
+    *cases = all;
+    return 0;
 }
 
 static void print_rates(const char *what, const run_result *r)
@@ -68,6 +82,35 @@ static void print_rates(const char *what, const run_result *r)
     for (int c = 0; c < C_COUNT; c++)
         printf(" %12.4g", r->rate[c]);
     printf("\n");
+}
+
+/* A case natively, REPEATS times, pooled: seconds and events summed, so
+ * the fit meets their mean time per event. A first run goes before them,
+ * unrecorded: the first run in a process takes page faults for every tile
+ * array it touches (the kernel zeroing pages counts as the thread's CPU
+ * time), which the runs after it, reusing the heap, do not. */
+#define REPEATS 3
+static int run_native(const run_config *rc, scene *s, run_result *pooled, rc_err *err)
+{
+    for (int r = -1; r < REPEATS; r++) {
+        run_result one;
+        if (run_execute(rc, s, 1, NULL, r ? &one : pooled, err))
+            return -1;
+        if (r < 0) {
+            run_result_free(&one);
+            continue;
+        }
+        if (!r)
+            continue;
+        for (int c = 0; c < C_COUNT; c++) {
+            pooled->events[c] += one.events[c];
+            pooled->seconds[c] += one.seconds[c];
+        }
+        run_result_free(&one);
+    }
+    for (int c = 0; c < C_COUNT; c++) /* as run.c has it, over the pool */
+        pooled->rate[c] = pooled->seconds[c] > 0 ? (double)pooled->events[c] / pooled->seconds[c] : 0;
+    return 0;
 }
 
 int cmd_calibrate(int argc, char **argv)
@@ -101,49 +144,71 @@ int cmd_calibrate(int argc, char **argv)
         fprintf(stderr, "rcsim calibrate: %s\n", err.msg);
         return 1;
     }
-    run_config rc;
-    scene s;
-    if (load_case(config, out, &rc, &err) || scene_load(rc.scene_path, &s, &err)) {
+    run_config *cases = NULL;
+    int n = 0;
+    if (load_cases(config, out, &cases, &n, &err)) {
         fprintf(stderr, "rcsim calibrate: %s\n", err.msg);
         return 2;
     }
     /* the clock calibrate wrote (the passes below change only costs) */
-    run_machine *m = machine_load(rc.machine_path, &err);
+    run_machine *m = machine_load(cases[0].machine_path, &err);
     if (!m) {
         fprintf(stderr, "rcsim calibrate: %s\n", err.msg);
-        scene_free(&s);
+        free(cases);
         return 1;
     }
     sim_config sc;
     machine_sim_config(m, &sc);
     machine_free(m);
     double clock_hz = sc.clock_hz;
-    run_result native, sim;
-    fprintf(stderr, "calibrate: the calibration case natively...\n");
-    int bad = run_execute(&rc, &s, 1, NULL, &native, &err);
+    scene s[CALIB_MAX_CASES];
+    run_result native[CALIB_MAX_CASES], sim[CALIB_MAX_CASES];
+    calib_case fit[CALIB_MAX_CASES];
+    int loaded = 0, measured = 0, bad = 0;
+    for (; loaded < n && !bad; loaded++)
+        bad = scene_load(cases[loaded].scene_path, &s[loaded], &err) != 0;
+    if (bad)
+        loaded--;
     printf("%-22s", "component");
     for (int c = 0; c < C_COUNT; c++)
         printf(" %12s", component_names[c]);
     printf("\n");
-    if (!bad)
-        print_rates("measured (events/s)", &native);
-    for (int pass = 0; pass < 3 && !bad; pass++) {
-        if (load_case(config, out, &rc, &err) || run_execute(&rc, &s, 0, NULL, &sim, &err)) {
-            bad = 1;
-            break;
+    for (; measured < n && !bad; measured++) {
+        fprintf(stderr, "calibrate: calibration case %d of %d (%s) natively, %d times...\n",
+                measured + 1, n, cases[measured].scene_path, REPEATS);
+        bad = run_native(&cases[measured], &s[measured], &native[measured], &err) != 0;
+        if (!bad) {
+            char what[32];
+            snprintf(what, sizeof what, "case %d measured", measured + 1);
+            print_rates(what, &native[measured]);
         }
-        char what[32];
-        snprintf(what, sizeof what, "predicted, pass %d", pass + 1);
-        print_rates(what, &sim);
-        if (pass < 2) {
-            calibrate_fit(&native, &sim, clock_hz, OP_COUNT, &cc);
+    }
+    if (bad)
+        measured--;
+    for (int pass = 0; pass < 4 && !bad; pass++) {
+        int ran = 0;
+        for (; ran < n && !bad; ran++) {
+            /* run_execute reads the machine file as the last pass wrote it */
+            bad = run_execute(&cases[ran], &s[ran], 0, NULL, &sim[ran], &err) != 0;
+            if (bad)
+                break;
+            char what[40];
+            snprintf(what, sizeof what, "case %d, pass %d", ran + 1, pass + 1);
+            print_rates(what, &sim[ran]);
+            fit[ran] = (calib_case){&native[ran], &sim[ran]};
+        }
+        if (!bad && pass < 3) {
+            calibrate_fit(fit, n, clock_hz, OP_COUNT, &cc);
             bad = calibrate_write(out, &hm, &cc, op_names, OP_COUNT, &err) != 0;
         }
-        run_result_free(&sim);
+        for (int k = 0; k < ran; k++)
+            run_result_free(&sim[k]);
     }
-    if (!bad)
-        run_result_free(&native);
-    scene_free(&s);
+    for (int k = 0; k < measured; k++)
+        run_result_free(&native[k]);
+    for (int k = 0; k < loaded; k++)
+        scene_free(&s[k]);
+    free(cases);
     if (bad) {
         fprintf(stderr, "rcsim calibrate: %s\n", err.msg);
         return 1;

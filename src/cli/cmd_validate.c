@@ -56,6 +56,20 @@ int cmd_validate(int argc, char **argv)
     char reps[640] = "repetition=1";
     for (long k = 2; k <= repeats; k++)
         snprintf(reps + strlen(reps), sizeof reps - strlen(reps), ",%ld", k);
+    /* The first case once natively, unrecorded, before the measured runs:
+     * the first run in a process takes page faults for every tile array
+     * it touches, which the runs after it, reusing the heap, do not (the
+     * same warm-up calibrate makes). */
+    scene s;
+    run_result warm;
+    if (scene_load(cases[0].scene_path, &s, &err) ||
+        run_execute(&cases[0], &s, 1, NULL, &warm, &err)) {
+        fprintf(stderr, "rcsim validate: %s\n", err.msg);
+        free(cases);
+        return 1;
+    }
+    run_result_free(&warm);
+    scene_free(&s);
     int status = 0;
     for (int native = 1; native >= 0; native--) {
         int rc = sweep_mode(config, db_path, native, reps);
@@ -74,11 +88,16 @@ int cmd_validate(int argc, char **argv)
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     int t = val_table_write(db, cases, n, (int)repeats, cores > 0 ? (int)cores : 1, stdout, &err);
     db_close(db);
-    free(cases);
     if (t < 0)
         fprintf(stderr, "rcsim validate: %s\n", err.msg);
-    else
-        printf("validate: %d cases (1 calibration, %d predictions) in the validation table of %s%s\n",
-               n, n - 1, db_path, t ? "; some runs are missing: run the same command again" : "");
+    else {
+        int ncal = 0;
+        for (int i = 0; i < n; i++)
+            ncal += val_is_calibration(&cases[0], &cases[i]);
+        printf("validate: %d cases (%d calibration, %d predictions) in the validation table of "
+               "%s%s\n",
+               n, ncal, n - ncal, db_path, t ? "; some runs are missing: run the same command again" : "");
+    }
+    free(cases);
     return status || t ? 1 : 0;
 }

@@ -15,16 +15,18 @@
  * another vCPU's cache (exchanged points, the display's pixel array) the
  * hand-off (intervention_ns).
  *
- * Operation costs: a native run of the calibration case measures each
- * component's seconds per event; a simulated run of the same case with the
- * current costs gives its predicted seconds per event and what it is made
- * of (op counts and memory cycles per region). The ops of each component
- * are scaled so that prediction meets measurement; twice, since memory and
- * waiting do not scale. The clock is nominal: 1000 MHz, so a cycle is a
+ * Operation costs: native runs of the calibration cases (one per scene)
+ * measure each component's seconds per event; simulated runs of the same
+ * cases with the current costs give their predicted seconds per event and
+ * what they are made of (op counts and memory cycles per region). The ops
+ * are scaled until prediction meets measurement (calibrate_fit says how
+ * two cases share the work); three times, since memory and waiting do not
+ * scale. The clock is nominal: 1000 MHz, so a cycle is a
  * nanosecond. */
 #define _GNU_SOURCE /* pthread_setaffinity_np */
 #include "calibrate.h"
 
+#include <assert.h>
 #include <errno.h>
 #include <math.h>
 #include <pthread.h>
@@ -312,51 +314,113 @@ int calibrate_write(const char *path, const host_memory *hm, const calib_costs *
     return 0;
 }
 
-/* For each op, the component where it costs the most cycles. */
-static void op_homes(const run_result *sim, const uint64_t *cycles, int nops, int *home)
+/* Op counts of component c in a run, summed over its vCPUs. */
+static double op_count(const run_result *sim, int c, int op)
+{
+    double n = 0;
+    for (int v = 0; v < sim->nvcpus; v++)
+        n += (double)sim->vcpu[v].region_ops[c][op];
+    return n;
+}
+
+/* For each op, the component where it costs the most over all cases. */
+static void op_homes(const calib_case *cases, int ncases, const uint64_t *cycles, int nops,
+                     int *home)
 {
     for (int op = 0; op < nops; op++) {
         double best = 0;
         home[op] = -1;
         for (int c = 0; c < C_COUNT; c++) {
             double n = 0;
-            for (int v = 0; v < sim->nvcpus; v++)
-                n += (double)sim->vcpu[v].region_ops[c][op];
+            for (int k = 0; k < ncases; k++)
+                n += op_count(cases[k].sim, c, op);
             if (n * (double)cycles[op] > best)
                 best = n * (double)cycles[op], home[op] = c;
         }
     }
 }
 
-void calibrate_fit(const run_result *native, const run_result *sim, double clock_hz, int nops,
+static double clamp_scale(double k) { return !isfinite(k) ? 1 : k < 0.01 ? 0.01 : k > 100 ? 100 : k; }
+
+/* Component c in one case, per event: what the ops every case uses cost
+ * (shared), what the ops only some cases use cost (own), and what the two
+ * should cost together (target: the measured time less what is held:
+ * memory, waiting, and ops whose home is another component). */
+typedef struct {
+    int used;
+    double shared, own, target;
+} fit_row;
+
+/* Whether op (home c) is used by every case in which c has events. */
+static int used_everywhere(const calib_case *cases, int ncases, int c, int op)
+{
+    for (int k = 0; k < ncases; k++)
+        if (cases[k].native->events[c] && cases[k].sim->events[c] &&
+            !(op_count(cases[k].sim, c, op) > 0))
+            return 0;
+    return 1;
+}
+
+static fit_row fit_row_of(const calib_case *cc_case, int c, const int *home, const int *shared,
+                          double clock_hz, int nops, const calib_costs *cc)
+{
+    fit_row r = {0, 0, 0, 0};
+    const run_result *native = cc_case->native, *sim = cc_case->sim;
+    if (!native->events[c] || !sim->events[c])
+        return r;
+    double ev = (double)sim->events[c];
+    for (int op = 0; op < nops; op++)
+        if (home[op] == c)
+            *(shared[op] ? &r.shared : &r.own) += op_count(sim, c, op) * (double)cc->cycles[op] / ev;
+    double want = native->seconds[c] / (double)native->events[c] * clock_hz;
+    double have = sim->seconds[c] / ev * clock_hz;
+    /* where memory and the rest alone take longer than the host did, the
+     * ops go as low as they may (a tiny target: the scale's lower bound) */
+    r.used = r.shared + r.own > 0;
+    r.target = fmax(want - (have - r.shared - r.own), 1e-9 * (r.shared + r.own));
+    return r;
+}
+
+/* The shared ops are fitted on the cases that have no ops of their own
+ * (least squares in relative terms; where every case has some, they stay
+ * as they are), then each case's own ops take the rest of its time. One
+ * solution, not a race between cases, so the passes settle. */
+static void fit_component(const calib_case *cases, int ncases, int c, const int *home,
+                          double clock_hz, int nops, calib_costs *cc)
+{
+    int shared[SIM_MAX_OPS];
+    for (int op = 0; op < nops; op++)
+        shared[op] = home[op] == c && used_everywhere(cases, ncases, c, op);
+    fit_row row[CALIB_MAX_CASES];
+    double num = 0, den = 0;
+    for (int k = 0; k < ncases; k++) {
+        row[k] = fit_row_of(&cases[k], c, home, shared, clock_hz, nops, cc);
+        if (row[k].used && row[k].own == 0) {
+            num += row[k].shared / row[k].target;
+            den += row[k].shared * row[k].shared / (row[k].target * row[k].target);
+        }
+    }
+    double ks = den > 0 ? clamp_scale(num / den) : 1;
+    for (int op = 0; op < nops; op++) {
+        if (home[op] != c)
+            continue;
+        double k = shared[op] ? ks : 1;
+        for (int j = 0; j < ncases && !shared[op]; j++)
+            if (row[j].used && row[j].own > 0 && op_count(cases[j].sim, c, op) > 0) {
+                k = clamp_scale((row[j].target - ks * row[j].shared) / row[j].own);
+                break; /* the first case that uses it */
+            }
+        double scaled = round((double)cc->cycles[op] * k);
+        cc->cycles[op] = scaled < 1 ? 1 : (uint64_t)scaled;
+    }
+}
+
+void calibrate_fit(const calib_case *cases, int ncases, double clock_hz, int nops,
                    calib_costs *cc)
 {
+    assert(ncases >= 1 && ncases <= CALIB_MAX_CASES);
     int home[SIM_MAX_OPS];
-    op_homes(sim, cc->cycles, nops, home);
-    for (int c = 0; c < C_COUNT; c++) {
-        if (!native->events[c] || !sim->events[c])
-            continue;
-        double ops = 0, mem = 0;
-        for (int v = 0; v < sim->nvcpus; v++) {
-            mem += (double)sim->vcpu[v].region_memory_cycles[c];
-            for (int op = 0; op < nops; op++)
-                if (home[op] == c)
-                    ops += (double)sim->vcpu[v].region_ops[c][op] * (double)cc->cycles[op];
-        }
-        double ev = (double)sim->events[c];
-        double want = native->seconds[c] / (double)native->events[c] * clock_hz;
-        double have = sim->seconds[c] / ev * clock_hz; /* ops + memory + the rest */
-        double rest = have - ops / ev - mem / ev;
-        if (!(ops > 0))
-            continue;
-        double k = (want - mem / ev - rest) / (ops / ev);
-        k = k < 0.01 ? 0.01 : k > 100 ? 100 : k;
-        if (!isfinite(k))
-            continue;
-        for (int op = 0; op < nops; op++)
-            if (home[op] == c) {
-                double scaled = round((double)cc->cycles[op] * k);
-                cc->cycles[op] = scaled < 1 ? 1 : (uint64_t)scaled;
-            }
-    }
+    op_homes(cases, ncases, cc->cycles, nops, home);
+    for (int c = 0; c < C_COUNT; c++)
+        fit_component(cases, ncases, c, home, clock_hz, nops, cc);
 }

@@ -25,9 +25,21 @@ typedef struct {
  * costs of this host (a few seconds). */
 int calibrate_memory(host_memory *hm);
 
-/* Scales each component's ops so that the simulated run's seconds per
- * event meet the native run's (both of the same case). */
-void calibrate_fit(const run_result *native, const run_result *sim, double clock_hz, int nops,
+/* A calibration case: its native time (seconds and events pooled over
+ * its repetitions) and its simulated run on the current costs. */
+typedef struct {
+    const run_result *native, *sim;
+} calib_case;
+#define CALIB_MAX_CASES 8
+
+/* Scales the ops so that each case's simulated seconds per event meet its
+ * native ones, per component (an op belongs to the component where it
+ * costs the most). The ops every case uses are fitted on the cases that
+ * use nothing else, and each case's own ops take the rest of its time:
+ * the room's rays are Embree's alone, and fix primary_ray and shadow_ray;
+ * the teapot's Newton iterations and leaf tests then take what is left of
+ * its tracing. */
+void calibrate_fit(const calib_case *cases, int ncases, double clock_hz, int nops,
                    calib_costs *cc);
 
 /* Writes the machine config (through a temporary file and a rename). */

@@ -52,7 +52,7 @@ static const char *schema =
     " remote_misses_1hop INTEGER, remote_misses_2hops INTEGER, remote_misses_3hops INTEGER,"
     " remote_misses_4hops INTEGER, migrations INTEGER, memory_cycles INTEGER,"
     " invalidations INTEGER, interventions INTEGER, bandwidth_stall_cycles INTEGER,"
-    " involuntary_switches INTEGER, PRIMARY KEY (run_id, vcpu));"
+    " involuntary_switches INTEGER, cpu_share REAL, PRIMARY KEY (run_id, vcpu));"
     "CREATE VIEW IF NOT EXISTS run_memory AS SELECT run_id, sum(l2_hits) AS l2_hits,"
     " sum(local_misses) AS local_misses, sum(remote_misses_1hop + remote_misses_2hops"
     " + remote_misses_3hops + remote_misses_4hops) AS remote_misses,"
@@ -101,7 +101,8 @@ static int make_parent(const char *path, rc_err *err)
  * updated one have the same columns in the same order (merge needs it). */
 static const char *const added_columns[][3] = {{"runs", "path_start", "REAL"},
                                                {"runs", "repetition", "INTEGER"},
-                                               {"vcpus", "involuntary_switches", "INTEGER"}};
+                                               {"vcpus", "involuntary_switches", "INTEGER"},
+                                               {"vcpus", "cpu_share", "REAL"}};
 
 static int add_new_columns(sqlite3 *db)
 {
@@ -425,11 +426,12 @@ static int write_run(sqlite3 *db, const run_config *rc, const scene *s, const ru
  * statistics by their names. */
 static int write_vcpus(sqlite3 *db, long id, const run_result *r, rc_err *err)
 {
-    enum { SIM_COLUMNS = 10, MAX_COLUMNS = SIM_COLUMNS + MACHINE_STAT_MAX };
+    enum { SIM_COLUMNS = 11, MAX_COLUMNS = SIM_COLUMNS + MACHINE_STAT_MAX };
     int nstats = r->nmachine_stats;
     assert(nstats <= MACHINE_STAT_MAX);
     char sql[1024] = "INSERT INTO vcpus (run_id, vcpu, role, busy_seconds, messages_sent,"
-                     " lock_acquires, bytes_read, bytes_written, memory_cycles, involuntary_switches";
+                     " lock_acquires, bytes_read, bytes_written, memory_cycles, involuntary_switches,"
+                     " cpu_share";
     for (int i = 0; i < nstats; i++)
         snprintf(sql + strlen(sql), sizeof sql - strlen(sql), ", %s", machine_stat_name(i));
     snprintf(sql + strlen(sql), sizeof sql - strlen(sql), ") VALUES (?");
@@ -442,7 +444,7 @@ static int write_vcpus(sqlite3 *db, long id, const run_result *r, rc_err *err)
                                      D(st->busy_seconds), I(st->messages_sent),
                                      I(st->lock_acquires), I(st->bytes_read),
                                      I(st->bytes_written), I(st->memory_cycles),
-                                     I(st->involuntary_switches)};
+                                     I(st->involuntary_switches), D(st->cpu_share)};
         for (int i = 0; i < nstats; i++)
             row[SIM_COLUMNS + i] = (db_value)I(r->machine_stats[(size_t)v * (size_t)nstats + (size_t)i]);
         if (exec_row(db, sql, row, SIM_COLUMNS + nstats, err))

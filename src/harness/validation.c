@@ -3,6 +3,7 @@
 
 #include <assert.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "methods.h"
@@ -14,14 +15,14 @@ static const char *val_schema =
     "CREATE TABLE validation (case_id INTEGER NOT NULL, kind TEXT NOT NULL, scene TEXT,"
     " width INTEGER, height INTEGER, renderers INTEGER, tile_size INTEGER, scheduling TEXT,"
     " path_start REAL, component TEXT NOT NULL, measured REAL, measured_spread REAL,"
-    " predicted REAL, rel_error REAL, repeats INTEGER, involuntary_switches REAL,"
+    " predicted REAL, rel_error REAL, repeats INTEGER, involuntary_switches REAL, cpu_share REAL,"
     " display_shares_core INTEGER, sim_host_seconds REAL, native_host_seconds REAL,"
     " PRIMARY KEY (case_id, component));";
 
 /* One run as the table needs it. */
 typedef struct {
     int found;
-    double host_seconds, switches;
+    double host_seconds, switches, cpu_share;
     double rate[C_COUNT]; /* events per second per processor; 0: no events */
     char scene[64];
 } val_run;
@@ -68,6 +69,7 @@ static int take_component(sqlite3_stmt *st, void *arg)
 static int take_switches(sqlite3_stmt *st, void *arg)
 {
     ((val_run *)arg)->switches = sqlite3_column_double(st, 0);
+    ((val_run *)arg)->cpu_share = sqlite3_column_double(st, 1);
     return 0;
 }
 
@@ -85,7 +87,8 @@ static int load_run(sqlite3 *db, const run_config *rc, int native, val_run *r, r
     long id = r->found;
     return step_one(db, "SELECT component, events, events_per_s_per_proc FROM components WHERE run_id = ?",
                     NULL, id, take_component, r, err) ||
-                   step_one(db, "SELECT coalesce(sum(involuntary_switches), 0) FROM vcpus WHERE run_id = ?",
+                   step_one(db, "SELECT coalesce(sum(involuntary_switches), 0), coalesce(min(cpu_share), 1) "
+                            "FROM vcpus WHERE run_id = ?",
                             NULL, id, take_switches, r, err)
                ? -1
                : 0;
@@ -98,6 +101,7 @@ typedef struct {
     double mean[C_COUNT], lo[C_COUNT], hi[C_COUNT];
     int nrate[C_COUNT];             /* repetitions with events */
     double native_host, switches;   /* means over the repetitions */
+    double cpu_share;               /* the least a vCPU ran of its busy time, mean */
 } val_case;
 
 static int load_case(sqlite3 *db, const run_config *rc, int repeats, val_case *vc, rc_err *err)
@@ -116,6 +120,7 @@ static int load_case(sqlite3 *db, const run_config *rc, int repeats, val_case *v
         vc->reps++;
         vc->native_host += n.host_seconds;
         vc->switches += n.switches;
+        vc->cpu_share += n.cpu_share;
         for (int c = 0; c < C_COUNT; c++) {
             if (!(n.rate[c] > 0))
                 continue;
@@ -130,6 +135,7 @@ static int load_case(sqlite3 *db, const run_config *rc, int repeats, val_case *v
     if (vc->reps) {
         vc->native_host /= vc->reps;
         vc->switches /= vc->reps;
+        vc->cpu_share /= vc->reps;
     }
     for (int c = 0; c < C_COUNT; c++)
         if (vc->nrate[c])
@@ -151,7 +157,7 @@ static int insert_rows(sqlite3 *db, int id, const char *kind, const run_config *
 {
     sqlite3_stmt *st = NULL;
     if (sqlite3_prepare_v2(db,
-                           "INSERT INTO validation VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+                           "INSERT INTO validation VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
                            -1, &st, NULL) != SQLITE_OK)
         return rc_fail(err, "validation: %s", sqlite3_errmsg(db));
     int status = 0;
@@ -177,10 +183,11 @@ static int insert_rows(sqlite3 *db, int id, const char *kind, const run_config *
         sqlite3_bind_double(st, k++, e);
         sqlite3_bind_int(st, k++, vc->nrate[c]);
         sqlite3_bind_double(st, k++, vc->switches);
+        sqlite3_bind_double(st, k++, vc->cpu_share);
         sqlite3_bind_int(st, k++, rc->vcpus + 1 > host_cores);
         sqlite3_bind_double(st, k++, vc->sim.host_seconds);
         sqlite3_bind_double(st, k++, vc->native_host);
-        assert(k == 20);
+        assert(k == 21);
         if (sqlite3_step(st) != SQLITE_DONE)
             status = rc_fail(err, "validation: %s", sqlite3_errmsg(db));
     }
@@ -201,8 +208,8 @@ static void print_case(FILE *out, int id, const char *kind, const run_config *rc
             fprintf(out, " %+8.0f%%(%2.0f)", 100 * e,
                     vc->mean[c] > 0 ? 100 * (vc->hi[c] - vc->lo[c]) / 2 / vc->mean[c] : 0);
     }
-    fprintf(out, " %6.2f %6.2f %5.0f%s\n", vc->sim.host_seconds, vc->native_host, vc->switches,
-            rc->vcpus + 1 > host_cores ? " shared" : "");
+    fprintf(out, " %6.2f %6.2f %5.0f %4.2f%s\n", vc->sim.host_seconds, vc->native_host,
+            vc->switches, vc->cpu_share, rc->vcpus + 1 > host_cores ? " shared" : "");
 }
 
 static void print_summary(FILE *out, const double *sum, const double *worst, const int *worst_case,
@@ -214,6 +221,18 @@ static void print_summary(FILE *out, const double *sum, const double *worst, con
             fprintf(out, "  %-15s %3d cases  mean %5.1f%%  worst %6.1f%% (case %d)\n",
                     component_names[c], count[c], 100 * sum[c] / count[c], 100 * worst[c],
                     worst_case[c]);
+}
+
+int val_is_calibration(const run_config *first, const run_config *rc)
+{
+    run_config same = *rc;
+    memcpy(same.scene_path, first->scene_path, sizeof same.scene_path);
+    memcpy(same.patch_path, first->patch_path, sizeof same.patch_path);
+    char *a = run_config_text(first, 0), *b = run_config_text(&same, 0);
+    int equal = strcmp(a, b) == 0;
+    free(a);
+    free(b);
+    return equal;
 }
 
 int val_table_write(sqlite3 *db, const run_config *cases, int n, int repeats, int host_cores,
@@ -228,12 +247,13 @@ int val_table_write(sqlite3 *db, const run_config *cases, int n, int repeats, in
     fprintf(out, "case kind        scene   size tile r sched   start");
     for (int c = 0; c < C_COUNT; c++)
         fprintf(out, " %14.14s", component_names[c]);
-    fprintf(out, "  sim_s native_s switches\n");
+    fprintf(out, "  sim_s native_s switches ran\n");
     double sum[C_COUNT] = {0}, worst[C_COUNT] = {0};
     int count[C_COUNT] = {0}, worst_case[C_COUNT] = {0}, missing = 0, status = 0;
     for (int i = 0; i < n && !status; i++) {
         val_case vc;
-        const char *kind = i == 0 ? "calibration" : "prediction";
+        int calibration = val_is_calibration(&cases[0], &cases[i]);
+        const char *kind = calibration ? "calibration" : "prediction";
         if (load_case(db, &cases[i], repeats, &vc, err))
             status = -1;
         else if (!vc.sim.found || vc.reps < repeats) {
@@ -243,7 +263,7 @@ int val_table_write(sqlite3 *db, const run_config *cases, int n, int repeats, in
         } else {
             print_case(out, i + 1, kind, &cases[i], &vc, host_cores);
             status = insert_rows(db, i + 1, kind, &cases[i], &vc, host_cores, err);
-            for (int c = 0; c < C_COUNT && i > 0; c++) {
+            for (int c = 0; c < C_COUNT && !calibration; c++) {
                 double e = fabs(case_error(&vc, c));
                 if (isnan(e))
                     continue;

@@ -2,7 +2,9 @@
  * experiment measured natively (several repetitions) against its
  * simulated prediction on the calibrated host machine, per component.
  *
- * A case is one run of the experiment. Its native repetitions and its
+ * A case is one run of the experiment. The calibration cases are its
+ * first run and the same run on each other scene of the experiment:
+ * `rcsim calibrate` fits the cost table to them. Its native repetitions and its
  * simulated run are found by config hash (record.h), so the table holds
  * exactly the runs of the machine file as it is now: a new calibration is
  * a new machine file, and its runs are new runs. */
@@ -14,8 +16,12 @@
 
 #include "run.h"
 
-/* Replaces the validation table with the rows of cases[0..n) (the first is
- * the calibration case, the rest predictions), each measured over
+/* 1 when rc is a calibration case of the experiment whose first run is
+ * first: the first run itself, or the same run on another scene. */
+int val_is_calibration(const run_config *first, const run_config *rc);
+
+/* Replaces the validation table with the rows of cases[0..n) (calibration
+ * cases as val_is_calibration says, the rest predictions), each measured over
  * repetitions 1..repeats. host_cores says which cases left the display a
  * core of its own. Prints the per-case errors and the per-component
  * summary to out. Returns 0, 1 when a case's runs are missing (the rest is
