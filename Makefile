@@ -9,6 +9,8 @@
 #   make findings the seed's findings checked from the database (SCALE=, JOBS=)
 #   make sweep    one experiment as jobs through GNU parallel (CONFIG=, JOBS=)
 #   make validate this host calibrated, simulated and measured
+#   make sensitivity  the Origin's estimates at both ends (SCALE=, JOBS=, PARAMS=)
+#   make findings-ranges  the findings at both ends of every estimate (same)
 #   make fuzz     libFuzzer on the input parsers (FUZZ_SECONDS=)
 #   make mutants  mutation testing: each fault in tests/mutants/ must fail its test
 #                 (MUTANTS="14 30": only those)
@@ -68,7 +70,7 @@ LIB_OBJ  := $(filter-out $(BUILD)/obj/src/cli/main.o,$(APP_OBJ))
 TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
 BENCHES  := $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(wildcard tests/bench/*.c))
 
-.PHONY: all deps run plots paper findings experiments sweep validate sensitivity mutants images fuzz fuzz-build test test-plain test-asan test-tsan bench clean
+.PHONY: all deps run plots paper findings findings-ranges experiments sweep validate sensitivity mutants images fuzz fuzz-build test test-plain test-asan test-tsan bench clean
 all: $(BUILD)/rcsim
 
 deps:
@@ -261,6 +263,22 @@ sensitivity: $(BUILD)/rcsim
 	  --set scale=$(SCALE) $(if $(PARAMS),--params $(PARAMS)) \
 	  $(if $(filter command line,$(origin JOBS)),--jobs $(JOBS))
 	@$(MAKE) --no-print-directory plots DB=$(DB)
+
+# The findings over the ranges: rcsim sensitivity on the experiments the
+# findings read (FINDINGS_RANGES; by default findings.ini, which carries
+# the headline findings: the teapot reprojection-bound, the room
+# trace-bound, no rays while moving, the ray budget, smooth motion from 4),
+# then `rcsim findings --ranges`: at which end of which estimate each
+# finding flips. All 25 ranges at SCALE=0.25: 612 runs, about 25 minutes
+# on 2 cores with JOBS=2. Add fig4 sched scale64 for more findings.
+FINDINGS_RANGES ?= findings
+findings-ranges: $(BUILD)/rcsim
+	@for e in $(FINDINGS_RANGES); do \
+	  $(BUILD)/rcsim sensitivity configs/experiments/$$e.ini --db $(DB) --set scale=$(SCALE) \
+	    $(if $(PARAMS),--params $(PARAMS)) \
+	    $(if $(filter command line,$(origin JOBS)),--jobs $(JOBS)) || exit 1; \
+	done
+	@$(BUILD)/rcsim findings --ranges --db $(DB)
 
 # Reference images of both scenes, fully ray traced.
 images: $(BUILD)/rcsim

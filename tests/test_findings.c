@@ -103,6 +103,66 @@ static void bottleneck_rules(void **state)
     assert_string_equal(verdict_of(path, "room_trace_bound"), "no-data");
 }
 
+/* --ranges: the findings again on each end's runs of the sensitivity
+ * table. The teapot's still-second trace share is 40% at the base and at
+ * local_ns low, 60% at local_ns high (the rule fails there), 45% at
+ * shadow_ray high; the room is recorded at the base only. */
+static void rules_over_ranges(void **state)
+{
+    (void)state;
+    char path[512];
+    sqlite3 *db = fresh_db("ranges.db", path, sizeof path);
+    assert_int_equal(sqlite3_exec(db, "CREATE TABLE sensitivity (parameter TEXT, level TEXT, "
+                                      "value REAL, run_id INTEGER)",
+                                  NULL, NULL, NULL),
+                     SQLITE_OK);
+    struct {
+        const char *param, *level;
+        double still;
+    } ends[] = {{"local_ns", "base", 0.40}, {"shadow_ray", "base", 0.40},
+                {"local_ns", "low", 0.40},  {"local_ns", "high", 0.60},
+                {"shadow_ray", "high", 0.45}};
+    for (size_t e = 0; e < sizeof ends / sizeof ends[0]; e++)
+        for (int d = 0; d < 2; d++) {
+            long id = add_run(db, "findings", "teapot", "parallel_rc", 31, 512, d ? 3.0 : 1.0,
+                              NULL, NULL);
+            double share = d ? 0.14 : ends[e].still;
+            add_component(db, id, "trace_rays", 100, share);
+            add_component(db, id, "project_points", 100, 1 - share);
+            char *sql = sqlite3_mprintf("INSERT INTO sensitivity VALUES (%Q, %Q, 1, %ld)",
+                                        ends[e].param, ends[e].level, id);
+            assert_int_equal(sqlite3_exec(db, sql, NULL, NULL, NULL), SQLITE_OK);
+            sqlite3_free(sql);
+        }
+    /* runs outside the sensitivity table do not count: a failing one */
+    long stray = add_run(db, "findings", "teapot", "parallel_rc", 31, 512, 1.0, NULL, NULL);
+    add_component(db, stray, "trace_rays", 100, 0.9);
+    add_component(db, stray, "project_points", 100, 0.1);
+    sqlite3_close(db);
+    const char *args[] = {"findings", "--db", path, "--ranges", NULL};
+    rcsim_outcome o;
+    rcsim_exec(&o, NULL, 60, args);
+    assert_int_equal(o.code, 0);
+    const char *line = strstr(o.out, "finding: teapot_reprojection_bound over the ranges: ");
+    if (!line)
+        fail_msg("%s", o.out);
+    char text[512];
+    sscanf(line, "%511[^\n]", text);
+    /* the base holds; of the 3 ends with runs, local_ns high flips it */
+    if (!strstr(text, "holds at the base; fails at 1 of 3 ends: local_ns high"))
+        fail_msg("%s", text);
+    assert_non_null(strstr(o.out, "finding: room_trace_bound over the ranges: no-data"));
+    /* the views were temporary: the plain command still sees every run
+     * (the newest still-second run is the stray one, which fails) */
+    assert_string_equal(verdict_of(path, "teapot_reprojection_bound"), "fails");
+    /* a database without the table says so */
+    db = fresh_db("noranges.db", path, sizeof path);
+    sqlite3_close(db);
+    rcsim_exec(&o, NULL, 60, args);
+    assert_int_equal(o.code, 0);
+    assert_non_null(strstr(o.out, "no sensitivity table"));
+}
+
 /* fig4's scaling rules on rates at 1 and at the most renderers. */
 static void scaling_rules(void **state)
 {
@@ -223,6 +283,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(bottleneck_rules),
+        cmocka_unit_test(rules_over_ranges),
         cmocka_unit_test(scaling_rules),
         cmocka_unit_test(method_order_rules),
         cmocka_unit_test(command_reads_only),

@@ -1,5 +1,7 @@
-/* cmd_findings.c - `rcsim findings [--db FILE]`: each of the seed's
- * findings checked from a results database, one line each. Reads only;
+/* cmd_findings.c - `rcsim findings [--db FILE] [--ranges]`: each of the
+ * seed's findings checked from a results database, one line each; with
+ * --ranges, each checked again at both ends of every estimate's range
+ * (from the sensitivity table). Reads only;
  * exits 0 whatever the verdicts, 2 on bad arguments or a file that is not
  * a results database. */
 #include <stdio.h>
@@ -12,8 +14,11 @@
 int cmd_findings(int argc, char **argv)
 {
     const char *db_path = DB_DEFAULT_PATH;
-    const cli_opt opts[] = {{"--db", CLI_VALUE, &db_path}, {NULL, 0, NULL}};
-    if (cli_parse("findings", "usage: rcsim findings [--db FILE]\n", argc, argv, opts, NULL, 0))
+    int ranges = 0;
+    const cli_opt opts[] = {{"--db", CLI_VALUE, &db_path}, {"--ranges", CLI_SWITCH, &ranges},
+                            {NULL, 0, NULL}};
+    if (cli_parse("findings", "usage: rcsim findings [--db FILE] [--ranges]\n", argc, argv, opts,
+                  NULL, 0))
         return 2;
     rc_err err = {""};
     sqlite3 *db;
@@ -21,7 +26,13 @@ int cmd_findings(int argc, char **argv)
         fprintf(stderr, "rcsim findings: %s\n", err.msg);
         return 2;
     }
-    findings_print(db, stdout);
+    int status = 0;
+    if (!ranges)
+        findings_print(db, stdout);
+    else if (findings_over_ranges(db, stdout) < 0) {
+        fprintf(stderr, "rcsim findings: %s: %s\n", db_path, sqlite3_errmsg(db));
+        status = 1;
+    }
     db_close(db);
-    return 0;
+    return status;
 }

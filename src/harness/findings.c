@@ -559,3 +559,113 @@ int findings_print(sqlite3 *db, FILE *out)
     }
     return count;
 }
+
+/* ---- over the ranges ---- */
+
+/* Points runs, components, vcpus and frames at the runs that sel picks
+ * (which: SQL over main.sensitivity), by temporary views of the same names:
+ * SQLite resolves a bare name in temp first, so every finding reads the
+ * variant's runs without a change, and nothing is written to the file. */
+static int restrict_to(sqlite3 *db, const char *which)
+{
+    static const char *const children[] = {"components", "vcpus", "frames"};
+    char *sql = sqlite3_mprintf("DROP VIEW IF EXISTS temp.runs; CREATE TEMP VIEW runs AS SELECT * "
+                                "FROM main.runs WHERE id IN (SELECT run_id FROM main.sensitivity "
+                                "WHERE %s);",
+                                which);
+    int rc = sql ? sqlite3_exec(db, sql, NULL, NULL, NULL) : SQLITE_NOMEM;
+    sqlite3_free(sql);
+    for (int i = 0; i < 3 && rc == SQLITE_OK; i++) {
+        sql = sqlite3_mprintf("DROP VIEW IF EXISTS temp.%s; CREATE TEMP VIEW %s AS SELECT * FROM "
+                              "main.%s WHERE run_id IN (SELECT id FROM temp.runs);",
+                              children[i], children[i], children[i]);
+        rc = sql ? sqlite3_exec(db, sql, NULL, NULL, NULL) : SQLITE_NOMEM;
+        sqlite3_free(sql);
+    }
+    return rc == SQLITE_OK ? 0 : -1;
+}
+
+static void unrestrict(sqlite3 *db)
+{
+    sqlite3_exec(db, "DROP VIEW IF EXISTS temp.runs; DROP VIEW IF EXISTS temp.components; "
+                     "DROP VIEW IF EXISTS temp.vcpus; DROP VIEW IF EXISTS temp.frames;",
+                 NULL, NULL, NULL);
+}
+
+#define N_FINDINGS (sizeof all / sizeof all[0])
+
+static int evaluate_all(sqlite3 *db, const char *which, int *verdicts)
+{
+    if (restrict_to(db, which))
+        return -1;
+    for (size_t i = 0; i < N_FINDINGS; i++) {
+        numbers n;
+        memset(&n, 0, sizeof n);
+        verdicts[i] = all[i].eval(db, &n);
+    }
+    return 0;
+}
+
+int findings_over_ranges(sqlite3 *db, FILE *out)
+{
+    if (!(q(db, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = "
+                "'sensitivity'") > 0)) {
+        fprintf(out, "findings over the ranges: no sensitivity table in the database (run "
+                     "rcsim sensitivity on the experiments the findings read)\n");
+        return 0;
+    }
+    int base[N_FINDINGS], flips[N_FINDINGS] = {0}, ends[N_FINDINGS] = {0};
+    char flipped[N_FINDINGS][512];
+    memset(flipped, 0, sizeof flipped);
+    if (evaluate_all(db, "level = 'base'", base)) {
+        unrestrict(db);
+        return -1;
+    }
+    sqlite3_stmt *st = NULL;
+    int status = sqlite3_prepare_v2(db, "SELECT DISTINCT parameter, level FROM main.sensitivity "
+                                        "WHERE level <> 'base' ORDER BY parameter, level",
+                                    -1, &st, NULL) == SQLITE_OK ? 0 : -1;
+    int nvariants = 0;
+    while (!status && sqlite3_step(st) == SQLITE_ROW) {
+        char param[64], level[16];
+        snprintf(param, sizeof param, "%s", (const char *)sqlite3_column_text(st, 0));
+        snprintf(level, sizeof level, "%s", (const char *)sqlite3_column_text(st, 1));
+        char *which = sqlite3_mprintf("parameter = %Q AND level = %Q", param, level);
+        int v[N_FINDINGS];
+        status = which && !evaluate_all(db, which, v) ? 0 : -1;
+        sqlite3_free(which);
+        nvariants++;
+        for (size_t i = 0; i < N_FINDINGS && !status; i++) {
+            if (base[i] == FINDING_NO_DATA || v[i] == FINDING_NO_DATA)
+                continue;
+            ends[i]++;
+            if (v[i] == base[i])
+                continue;
+            size_t len = strlen(flipped[i]);
+            snprintf(flipped[i] + len, sizeof flipped[i] - len, "%s%s %s", flips[i] ? ", " : "",
+                     param, level);
+            flips[i]++;
+        }
+    }
+    sqlite3_finalize(st);
+    unrestrict(db);
+    if (status)
+        return -1;
+    for (size_t i = 0; i < N_FINDINGS; i++) {
+        if (base[i] == FINDING_NO_DATA)
+            fprintf(out, "finding: %s over the ranges: no-data (its runs are not in the "
+                         "sensitivity table)\n",
+                    all[i].id);
+        else if (!flips[i])
+            fprintf(out, "finding: %s over the ranges: %s at the base and at all %d ends it has "
+                         "runs for\n",
+                    all[i].id, finding_verdicts[base[i]], ends[i]);
+        else
+            fprintf(out, "finding: %s over the ranges: %s at the base; %s at %d of %d ends: %s\n",
+                    all[i].id, finding_verdicts[base[i]],
+                    finding_verdicts[base[i] == FINDING_HOLDS ? FINDING_FAILS : FINDING_HOLDS],
+                    flips[i], ends[i], flipped[i]);
+    }
+    (void)nvariants;
+    return (int)N_FINDINGS;
+}

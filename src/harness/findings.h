@@ -14,4 +14,12 @@ extern const char *const finding_verdicts[4];
  * findings there are. */
 int findings_print(sqlite3 *db, FILE *out);
 
+/* The findings over the ranges of the machine file's estimates: each
+ * evaluated on the base runs of the sensitivity table and again on the
+ * runs of every parameter at each end (rcsim sensitivity run on the
+ * experiments the findings read); one line each: whether it holds at
+ * every end, or at which ends it flips. Reads only (temporary views).
+ * Returns the number of findings, or -1 on a database error. */
+int findings_over_ranges(sqlite3 *db, FILE *out);
+
 #endif
