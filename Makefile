@@ -253,15 +253,20 @@ validate: $(BUILD)/rcsim
 	$(BUILD)/rcsim validate --db $(DB)
 	@$(MAKE) --no-print-directory plots DB=$(DB)
 
-# The sensitivity of the Origin's predictions: sensitivity.ini's runs again
-# with each ranged machine value at each end of its range (rcsim
-# sensitivity), the sensitivity table in DB, and the tornado plots. JOBS=N
-# on the command line runs N at a time; PARAMS=a,b picks the values.
+# The sensitivity of the Origin's predictions: the runs of sensitivity.ini
+# (31 and 63 renderers, for the tornado plots) and of scale64.ini (1 to 63,
+# for the banded scaling plot) again with each ranged machine value at
+# each end of its range (rcsim sensitivity), the sensitivity table in DB,
+# and the plots. JOBS=N on the command line runs N at a time; PARAMS=a,b
+# picks the values; SENSITIVITY=sensitivity runs the first alone.
 PARAMS ?=
+SENSITIVITY ?= sensitivity scale64
 sensitivity: $(BUILD)/rcsim
-	$(BUILD)/rcsim sensitivity configs/experiments/sensitivity.ini --db $(DB) \
-	  --set scale=$(SCALE) $(if $(PARAMS),--params $(PARAMS)) \
-	  $(if $(filter command line,$(origin JOBS)),--jobs $(JOBS))
+	@for e in $(SENSITIVITY); do \
+	  $(BUILD)/rcsim sensitivity configs/experiments/$$e.ini --db $(DB) \
+	    --set scale=$(SCALE) $(if $(PARAMS),--params $(PARAMS)) \
+	    $(if $(filter command line,$(origin JOBS)),--jobs $(JOBS)) || exit 1; \
+	done
 	@$(MAKE) --no-print-directory plots DB=$(DB)
 
 # The findings over the ranges: rcsim sensitivity on the experiments the

@@ -22,7 +22,7 @@ static const char *usage =
     "         this host measured into a machine config (configs/machines/host.ini)\n"
     "  report [--db FILE] [--where SQL]\n"
     "         the runs in a results database (default results/results.db)\n"
-    "  findings [--db FILE]\n"
+    "  findings [--db FILE] [--ranges]\n"
     "         each of the seed's findings checked from the runs in the database\n"
     "  sensitivity CONFIG [--params KEY,...] [--db FILE] [--jobs N | --emit-jobs ...]\n"
     "         the runs again with each machine value at the ends of its range\n"

@@ -625,7 +625,6 @@ int findings_over_ranges(sqlite3 *db, FILE *out)
     int status = sqlite3_prepare_v2(db, "SELECT DISTINCT parameter, level FROM main.sensitivity "
                                         "WHERE level <> 'base' ORDER BY parameter, level",
                                     -1, &st, NULL) == SQLITE_OK ? 0 : -1;
-    int nvariants = 0;
     while (!status && sqlite3_step(st) == SQLITE_ROW) {
         char param[64], level[16];
         snprintf(param, sizeof param, "%s", (const char *)sqlite3_column_text(st, 0));
@@ -634,7 +633,6 @@ int findings_over_ranges(sqlite3 *db, FILE *out)
         int v[N_FINDINGS];
         status = which && !evaluate_all(db, which, v) ? 0 : -1;
         sqlite3_free(which);
-        nvariants++;
         for (size_t i = 0; i < N_FINDINGS && !status; i++) {
             if (base[i] == FINDING_NO_DATA || v[i] == FINDING_NO_DATA)
                 continue;
@@ -666,6 +664,5 @@ int findings_over_ranges(sqlite3 *db, FILE *out)
                     finding_verdicts[base[i] == FINDING_HOLDS ? FINDING_FAILS : FINDING_HOLDS],
                     flips[i], ends[i], flipped[i]);
     }
-    (void)nvariants;
     return (int)N_FINDINGS;
 }
