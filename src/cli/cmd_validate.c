@@ -86,14 +86,13 @@ int cmd_validate(int argc, char **argv)
         return 1;
     }
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
-    int t = val_table_write(db, cases, n, (int)repeats, cores > 0 ? (int)cores : 1, stdout, &err);
+    int ncal = 0;
+    int t = val_table_write(db, cases, n, (int)repeats, cores > 0 ? (int)cores : 1, stdout, &ncal,
+                            &err);
     db_close(db);
     if (t < 0)
         fprintf(stderr, "rcsim validate: %s\n", err.msg);
     else {
-        int ncal = 0;
-        for (int i = 0; i < n; i++)
-            ncal += val_is_calibration(&cases[0], &cases[i]);
         printf("validate: %d cases (%d calibration, %d predictions) in the validation table of "
                "%s%s\n",
                n, ncal, n - ncal, db_path, t ? "; some runs are missing: run the same command again" : "");

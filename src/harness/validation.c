@@ -236,8 +236,9 @@ int val_is_calibration(const run_config *first, const run_config *rc)
 }
 
 int val_table_write(sqlite3 *db, const run_config *cases, int n, int repeats, int host_cores,
-                    FILE *out, rc_err *err)
+                    FILE *out, int *ncalibration, rc_err *err)
 {
+    *ncalibration = 0;
     if (sqlite3_exec(db, "BEGIN IMMEDIATE", NULL, NULL, NULL) != SQLITE_OK ||
         sqlite3_exec(db, val_schema, NULL, NULL, NULL) != SQLITE_OK) {
         rc_fail(err, "validation: %s", sqlite3_errmsg(db));
@@ -253,6 +254,7 @@ int val_table_write(sqlite3 *db, const run_config *cases, int n, int repeats, in
     for (int i = 0; i < n && !status; i++) {
         val_case vc;
         int calibration = val_is_calibration(&cases[0], &cases[i]);
+        *ncalibration += calibration;
         const char *kind = calibration ? "calibration" : "prediction";
         if (load_case(db, &cases[i], repeats, &vc, err))
             status = -1;

@@ -24,9 +24,10 @@ int val_is_calibration(const run_config *first, const run_config *rc);
  * cases as val_is_calibration says, the rest predictions), each measured over
  * repetitions 1..repeats. host_cores says which cases left the display a
  * core of its own. Prints the per-case errors and the per-component
- * summary to out. Returns 0, 1 when a case's runs are missing (the rest is
- * written), -1 on error (nothing written). */
+ * summary to out; *ncalibration counts the calibration cases. Returns 0,
+ * 1 when a case's runs are missing (the rest is written), -1 on error
+ * (nothing written). */
 int val_table_write(sqlite3 *db, const run_config *cases, int n, int repeats, int host_cores,
-                    FILE *out, rc_err *err);
+                    FILE *out, int *ncalibration, rc_err *err);
 
 #endif
