@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "rcache.h"
+#include "rng.h"
 
 static scene sc;
 
@@ -219,7 +220,83 @@ static void hostile_points_never_index(void **state)
     rc_clear_tile(t);
     rc_project_points(&sh, t, &c);
     assert_int_equal(t->npoints, 2);
-    assert_int_equal(t->evicted[EV_BEHIND] + t->evicted[EV_OFFSCREEN], 6);
+    assert_int_equal(t->evicted[EV_BEHIND], 4);
+    assert_int_equal(t->evicted[EV_OFFSCREEN], 2);
+    rc_shared_free(&sh);
+}
+
+/* project_points works four points at a time; its outcome for each point
+ * must be rc_project's, bit for bit: 1,003 points (a short last block)
+ * around the middle tile of a 40x24 image with 16x16 tiles (edge tiles
+ * 8 wide), some behind the camera or off screen. Checked: the kept count,
+ * every pixel's depth bits and point, each reason's evictions and the
+ * points sent to each neighbour. */
+static void projection_agrees_with_the_scalar_rule(void **state)
+{
+    (void)state;
+    rc_shared sh;
+    rc_params p = params();
+    p.capacity_factor = 4; /* room for all N in one tile's cloud */
+    assert_int_equal(rc_shared_init(&sh, &sc, 40, 24, 16, &p), 0);
+    camera c = camera_look(v3(0, 0, 5), v3(0, 0, 0), v3(0, 1, 0), 60, 1e-4, 40, 24);
+    rc_tile *t = &sh.tiles[1]; /* x 16..31, y 0..15 */
+    rng r = {7};
+    enum { N = 1003 };
+    assert_true(t->cap >= N);
+    float want_depth[16 * 16];
+    int kept = 0, behind = 0, offscreen = 0, to[6] = {0};
+    for (int q = 0; q < 16 * 16; q++)
+        want_depth[q] = INFINITY;
+    for (int i = 0; i < N; i++) {
+        rc_point *pt = &t->points[t->npoints++];
+        memset(pt, 0, sizeof *pt);
+        pt->pos[0] = (float)rng_range(&r, -4, 4);
+        pt->pos[1] = (float)rng_range(&r, -3, 3);
+        pt->pos[2] = (float)rng_range(&r, -6, 6);
+        double px, py, z;
+        int why;
+        if (!rc_project(&c, pt->pos, &px, &py, &z, &why)) {
+            behind += why == EV_BEHIND;
+            offscreen += why == EV_OFFSCREEN;
+            continue;
+        }
+        int x = (int)px, y = (int)py;
+        if (x >= 16 && x < 32 && y < 16) {
+            int q = y * 16 + x - 16;
+            want_depth[q] = (float)z < want_depth[q] ? (float)z : want_depth[q];
+            kept++;
+        } else {
+            to[rc_tile_of(&sh, x, y)]++;
+        }
+    }
+    rc_clear_tile(t);
+    rc_project_points(&sh, t, &c);
+    assert_int_equal(t->npoints, kept);
+    assert_int_equal(t->evicted[EV_BEHIND], behind);
+    assert_int_equal(t->evicted[EV_OFFSCREEN], offscreen);
+    assert_true(kept > 50 && behind > 50 && offscreen > 50);
+    for (int q = 0; q < 16 * 16; q++) {
+        assert_memory_equal(&t->depth[q], &want_depth[q], sizeof(float));
+        int k = t->pix_point[q];
+        assert_int_equal(k >= 0, want_depth[q] < INFINITY);
+        if (k >= 0) {
+            double px, py, z;
+            int why;
+            assert_true(rc_project(&c, t->points[k].pos, &px, &py, &z, &why));
+            assert_int_equal((int)py * 16 + (int)px - 16, q);
+            assert_true((float)z == want_depth[q]);
+            assert_int_equal(t->points[k].hidden, 0);
+        }
+    }
+    for (int d = 0; d < sh.ntiles; d++) {
+        int got = 0;
+        for (sim_msg *m = sim_take_all(sh.tiles[d].inbox), *next; m; m = next) {
+            next = m->next;
+            got += (int)(m->bytes / sizeof(rc_point));
+            sim_msg_free(m);
+        }
+        assert_int_equal(got, to[d]);
+    }
     rc_shared_free(&sh);
 }
 
@@ -338,6 +415,7 @@ int main(void)
         cmocka_unit_test(still_camera_reprojects_exactly),
         cmocka_unit_test(points_cross_borders_without_loss),
         cmocka_unit_test(hostile_points_never_index),
+        cmocka_unit_test(projection_agrees_with_the_scalar_rule),
         cmocka_unit_test(points_age_out),
         cmocka_unit_test(no_new_points_no_ageing),
         cmocka_unit_test(hole_filling),

@@ -6,6 +6,7 @@
 #include "rcache.h"
 
 #include <assert.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -67,14 +68,67 @@ int rc_current_camera(rc_shared *sh, camera *c)
     return st.moving;
 }
 
+/* ---- a host thread's work space ---- */
+
+/* One entry a point of the cloud being worked on: what a loop over the
+ * cloud keeps beside it (host memory, never charged to the model). One a
+ * host thread, not one a tile, so that it stays in the thread's cache;
+ * it grows to the largest cloud the thread met and is freed with it. */
+typedef struct {
+    int cap;
+    int32_t *code;     /* projection: pixel in the tile, or a PJ_ outcome;
+                        * compaction: a point's new index */
+    float *depth;      /* projection: the depth the z-buffer would store */
+    int32_t *x, *y;    /* projection: the image pixel of a leaving point */
+} rc_scratch;
+
+static pthread_key_t scratch_key;
+static pthread_once_t scratch_once = PTHREAD_ONCE_INIT;
+
+static void scratch_free(void *p)
+{
+    rc_scratch *s = p;
+    free(s->code);
+    free(s);
+}
+
+static void scratch_key_make(void)
+{
+    if (pthread_key_create(&scratch_key, scratch_free))
+        abort();
+}
+
+/* This thread's work space, with room for n points. */
+static rc_scratch *scratch_for(int n)
+{
+    pthread_once(&scratch_once, scratch_key_make);
+    rc_scratch *s = pthread_getspecific(scratch_key);
+    if (!s) {
+        s = calloc(1, sizeof *s);
+        if (!s || pthread_setspecific(scratch_key, s))
+            abort();
+    }
+    if (n > s->cap) {
+        int cap = n > 2 * s->cap ? n : 2 * s->cap;
+        /* one block: code, depth, x, y, each cap entries of 4 bytes */
+        int32_t *block = realloc(s->code, (size_t)cap * 16);
+        if (!block)
+            abort();
+        s->code = block;
+        s->depth = (float *)(block + cap);
+        s->x = block + 2 * (size_t)cap;
+        s->y = block + 3 * (size_t)cap;
+        s->cap = cap;
+    }
+    return s;
+}
+
 /* ---- cloud maintenance ---- */
 
 /* Drops dead points and keeps the pixel -> point map pointing right. */
 static void compact(rc_tile *t)
 {
-    int32_t *map = malloc((size_t)(t->npoints ? t->npoints : 1) * sizeof *map);
-    if (!map)
-        abort();
+    int32_t *map = scratch_for(t->npoints)->code; /* a point's index after, or -1 */
     int n = 0;
     for (int i = 0; i < t->npoints; i++) {
         if (t->points[i].dead) {
@@ -95,7 +149,6 @@ static void compact(rc_tile *t)
     sim_access(t->points, (size_t)t->npoints * sizeof *t->points, 1);
     assert(n <= t->npoints);
     t->npoints = n;
-    free(map);
 }
 
 static void evict(rc_tile *t, int i, int why)
@@ -217,61 +270,188 @@ static void flush_out(rc_shared *sh, rc_tile *t)
     }
 }
 
+/* What projection makes of a point that does not land in its own tile
+ * (rc_project_outcomes' codes; a point that lands has its pixel, >= 0). */
+enum { PJ_LEAVES = -1, PJ_AGED = -2, PJ_BEHIND = -3, PJ_OFFSCREEN = -4 };
+
+/* Four lanes of doubles, as GCC's vector extension: the same IEEE
+ * operations in the same order as rc_project_with, so the outcome of
+ * every point is bit for bit the scalar one on any x86-64 (-ffp-contract
+ * = off keeps out fused multiply-adds); two SSE2 registers a vector, or
+ * one AVX2 register. */
+typedef double v4d __attribute__((vector_size(32)));
+typedef int64_t v4q __attribute__((vector_size(32)));
+typedef int32_t v4i __attribute__((vector_size(16)));
+typedef uint32_t v4u __attribute__((vector_size(16)));
+typedef float v4f __attribute__((vector_size(16)));
+
+/* Works out where each of points 0..n-1 projects, before any z-test: a
+ * point's outcome depends on its own position alone. Writes out's arrays.
+ * Inlined into a plain and an AVX2 copy (project_outcomes chooses). */
+static inline __attribute__((always_inline)) void
+project_outcomes_body(const rc_tile *t, const rc_projector *pj, int n, rc_scratch *out)
+{
+    /* Everything in locals: a store through one of the tile's pointers
+     * may alias the tile, and would make the compiler reload its fields. */
+    const rc_point *restrict pts = t->points;
+    int32_t *restrict code_out = out->code, *restrict x_out = out->x, *restrict y_out = out->y;
+    float *restrict depth_out = out->depth;
+    const double F0 = pj->f[0], F1 = pj->f[1], F2 = pj->f[2], FC = pj->f0;
+    const double A0 = pj->a[0], A1 = pj->a[1], A2 = pj->a[2], AC = pj->a0;
+    const double B0 = pj->b[0], B1 = pj->b[1], B2 = pj->b[2], BC = pj->b0;
+    const double CX = pj->cx, CY = pj->cy, NEAR = pj->near, WMAX = pj->wmax, HMAX = pj->hmax;
+    const v4i x0 = (v4i){0} + t->x0, y0 = (v4i){0} + t->y0;
+    const v4u w = (v4u){0} + (unsigned)t->w, h = (v4u){0} + (unsigned)t->h;
+    for (int i = 0; i < n; i += 4) {
+        /* a short last block repeats its last point; only lanes < n are kept */
+        const rc_point *p0 = &pts[i], *p1 = &pts[i + 1 < n ? i + 1 : n - 1];
+        const rc_point *p2 = &pts[i + 2 < n ? i + 2 : n - 1], *p3 = &pts[i + 3 < n ? i + 3 : n - 1];
+        /* built in one expression, not lane by lane through the stack */
+        v4d x = {p0->pos[0], p1->pos[0], p2->pos[0], p3->pos[0]};
+        v4d y = {p0->pos[1], p1->pos[1], p2->pos[1], p3->pos[1]};
+        v4d z = {p0->pos[2], p1->pos[2], p2->pos[2], p3->pos[2]};
+        v4d wz = F0 * x + F1 * y + F2 * z + FC;
+        v4q front = wz > NEAR; /* NaN fails, as in rc_project_with */
+        v4d inv = 1.0 / wz;
+        v4d fx = (A0 * x + A1 * y + A2 * z + AC) * inv + CX;
+        v4d fy = (B0 * x + B1 * y + B2 * z + BC) * inv + CY;
+        v4q on = front & (fx >= 0.0) & (fx < WMAX) & (fy >= 0.0) & (fy < HMAX);
+        /* only lanes on screen are converted: no lane converts a NaN */
+        v4i ix = __builtin_convertvector((v4d)((v4q)fx & on), v4i);
+        v4i iy = __builtin_convertvector((v4d)((v4q)fy & on), v4i);
+        v4i lx = ix - x0, ly = iy - y0;
+        v4i inside = (v4i)(((v4u)lx < w) & ((v4u)ly < h));
+        v4i pix = (v4i)((v4u)ly * w + (v4u)lx);
+        v4i on4 = __builtin_convertvector(on, v4i), front4 = __builtin_convertvector(front, v4i);
+        v4i code = (pix & inside) | (PJ_LEAVES & ~inside);
+        code = (code & on4) | (PJ_OFFSCREEN & front4 & ~on4) | (PJ_BEHIND & ~front4);
+        v4f depth = __builtin_convertvector(wz, v4f);
+        if (i + 4 <= n) {
+            memcpy(&code_out[i], &code, sizeof code);
+            memcpy(&depth_out[i], &depth, sizeof depth);
+            memcpy(&x_out[i], &ix, sizeof ix);
+            memcpy(&y_out[i], &iy, sizeof iy);
+        } else {
+            for (int k = 0; i + k < n; k++) {
+                code_out[i + k] = code[k];
+                depth_out[i + k] = depth[k];
+                x_out[i + k] = ix[k];
+                y_out[i + k] = iy[k];
+            }
+        }
+    }
+}
+
+static void project_outcomes_plain(const rc_tile *t, const rc_projector *pj, int n,
+                                   rc_scratch *out)
+{
+    project_outcomes_body(t, pj, n, out);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"))) static void
+project_outcomes_avx2(const rc_tile *t, const rc_projector *pj, int n, rc_scratch *out)
+{
+    project_outcomes_body(t, pj, n, out);
+}
+#endif
+
+/* The AVX2 copy where the host has it: the same IEEE operations in the
+ * same order (no fused multiply-adds either way), so the same results;
+ * a test of the CPU, not an ifunc, which sanitizers' runtimes refuse. */
+static void project_outcomes(const rc_tile *t, const rc_projector *pj, int n, rc_scratch *out)
+{
+#if defined(__x86_64__) && defined(__GNUC__)
+    if (__builtin_cpu_supports("avx2")) {
+        project_outcomes_avx2(t, pj, n, out);
+        return;
+    }
+#endif
+    project_outcomes_plain(t, pj, n, out);
+}
+
+/* Moves point src, with its outcome, to dst. */
+static void move_point(rc_tile *t, rc_scratch *s, int dst, int src)
+{
+    t->points[dst] = t->points[src];
+    s->code[dst] = s->code[src];
+    s->depth[dst] = s->depth[src];
+    s->x[dst] = s->x[src];
+    s->y[dst] = s->y[src];
+}
+
+/* The tile of image pixel (x, y), for a point leaving tile t (column tx,
+ * row ty): nearly all go to a neighbour, found without a division. */
+static int tile_leaving_to(const rc_shared *sh, const rc_tile *t, int tx, int ty, int x, int y)
+{
+    int ts = sh->tile_size, lx = x - t->x0, ly = y - t->y0;
+    if (lx < -ts || lx >= 2 * ts || ly < -ts || ly >= 2 * ts)
+        return rc_tile_of(sh, x, y);
+    int dx = (lx >= ts) - (lx < 0), dy = (ly >= ts) - (ly < 0);
+    assert((ty + dy) * sh->ntx + tx + dx == rc_tile_of(sh, x, y));
+    return (ty + dy) * sh->ntx + tx + dx;
+}
+
 void rc_project_points(rc_shared *sh, rc_tile *t, const camera *c)
 {
     sim_region_begin(C_PROJECT_POINTS);
     int n = t->npoints, processed = n;
     uint64_t ztests = 0, evicted[EV_COUNT] = {0};
-    /* Locals, not t->...: the age byte written below may alias anything,
-     * and reloading every field after it costs a third of the loop. */
     const rc_projector pj = rc_projector_of(c);
-    rc_point *pts = t->points;
-    float *depth = t->depth;
-    int32_t *pix = t->pix_point;
-    const int x0 = t->x0, y0 = t->y0;
-    const unsigned w = (unsigned)t->w, h = (unsigned)t->h;
     const unsigned step = rc_age_step(t), hidden_step = AGE_HIDDEN_FACTOR * step;
     /* A point stays fresh while the camera it was traced with is the one
      * projecting it: then its ray went through this very pixel. */
     const uint8_t same = (uint8_t)(t->projected && camera_equal(c, &t->proj_cam));
+    const int tx = t->x0 / sh->tile_size, ty = t->y0 / sh->tile_size;
     t->proj_cam = *c;
     t->projected = 1;
+    rc_scratch *sc = scratch_for(n);
+    project_outcomes(t, &pj, n, sc);
+    /* Locals, not t->...: the byte stores below may alias anything. */
+    rc_point *pts = t->points;
+    float *depth = t->depth;
+    int32_t *pix = t->pix_point;
+    const int32_t *code = sc->code;
+    const float *pj_depth = sc->depth;
     int i = 0;
     while (i < n) {
         rc_point *pt = &pts[i];
-        double px, py, z;
-        int why = -1;
+        /* ageing first: a point too old goes wherever it projects */
         unsigned age = pt->age + (pt->hidden ? hidden_step : step);
         pt->fresh &= same;
         pt->age = (uint8_t)(age < POINT_MAX_AGE ? age : POINT_MAX_AGE);
-        if (age >= POINT_MAX_AGE) {
-            why = EV_AGE;
-        } else if (rc_project_with(&pj, pt->pos, &px, &py, &z, &why)) {
-            int x = (int)px, y = (int)py;
-            unsigned lx = (unsigned)(x - x0), ly = (unsigned)(y - y0);
-            if (lx < w && ly < h) {
-                /* Branch-free z-buffer: which point wins is unpredictable
-                 * while the camera moves, and gcc turns a ?: into a jump. */
-                int p = (int)(ly * w + lx);
-                float zf = (float)z, old = depth[p];
-                int32_t cur = pix[p], nearer = -(int32_t)(zf < old);
-                depth[p] = zf < old ? zf : old; /* minss, not a call to fminf */
-                pix[p] = cur ^ ((cur ^ i) & nearer);
-                /* the loser of the z-test is hidden: it ages faster */
-                pt->hidden = (uint8_t)(nearer + 1);
-                if (nearer && cur >= 0)
-                    pts[cur].hidden = 1;
-                ztests++;
-                i++;
-                continue;
-            }
-            out_push(out_for(t, rc_tile_of(sh, x, y)), pt);
+        int32_t p = age >= POINT_MAX_AGE ? PJ_AGED : code[i];
+        if (p >= 0) {
+            /* Branch-free z-buffer: which point wins is unpredictable
+             * while the camera moves. Depths are positive (w > near > 0,
+             * cleared to +inf), so they order as their bit patterns do,
+             * and the test is integer work gcc cannot turn into a jump. */
+            int32_t zf, old, cur = pix[p];
+            memcpy(&zf, &pj_depth[i], sizeof zf);
+            memcpy(&old, &depth[p], sizeof old);
+            int32_t nearer = -(int32_t)(zf < old);
+            old ^= (old ^ zf) & nearer;
+            memcpy(&depth[p], &old, sizeof old);
+            pix[p] = cur ^ ((cur ^ i) & nearer);
+            /* the tile was cleared first: a pixel holds a point kept this pass */
+            assert(cur < i);
+            ztests++;
+            i++;
+            continue;
         }
-        if (why >= 0)
-            evicted[why]++;
+        if (p == PJ_LEAVES)
+            out_push(out_for(t, tile_leaving_to(sh, t, tx, ty, sc->x[i], sc->y[i])), pt);
+        else
+            evicted[p == PJ_AGED ? EV_AGE : p == PJ_BEHIND ? EV_BEHIND : EV_OFFSCREEN]++;
         /* Remove by moving the last, not yet processed, point here. */
-        pts[i] = pts[--n];
+        move_point(t, sc, i, --n);
     }
+    /* The losers of the z-test are hidden: they age faster. A kept point
+     * lost if its pixel ended with another point (kept points never move
+     * in the loop above; a loser never wins later), so one pass after it
+     * sets every flag, where the loop would store to a second point. */
+    for (int k = 0; k < n; k++)
+        pts[k].hidden = (uint8_t)(pix[code[k]] != k);
     t->npoints = n;
     for (int e = 0; e < EV_COUNT; e++)
         t->evicted[e] += evicted[e];
