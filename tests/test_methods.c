@@ -94,8 +94,14 @@ static void parallel_rc_converges(void **state)
         best = fmax(best, r.frames[i].psnr);
     printf("  PSNR %.2f dB at %.2f s, best %.2f dB, last %.2f dB at %.2f s\n", first,
            r.frames[0].time, best, r.frames[r.nframes - 1].psnr, r.frames[r.nframes - 1].time);
-    assert_true(best > 30.0);
-    assert_true(r.frames[r.nframes - 1].psnr > first);
+    /* A native run: how far it gets in 3 s is the host's speed. Under
+     * ThreadSanitizer (5-15x slower), beside two other tests on two
+     * cores, it reached 27.6 dB; alone there 40.7. The threshold is
+     * checked in the plain and ASan passes; the TSan pass looks for
+     * races, and still asks for a picture that got better. */
+    if (!getenv("RCSIM_TSAN_PASS"))
+        assert_true(best > 30.0);
+    assert_true(r.frames[r.nframes - 1].psnr > first + 10.0);
     assert_true(r.events[C_TRACE_RAYS] > 0 && r.events[C_DEPTH_TEST] > 0);
     check_accounting(&r);
     assert_true(all_finite(&r, 256 * 256));

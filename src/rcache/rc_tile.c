@@ -342,14 +342,16 @@ project_outcomes_body(const rc_tile *t, const rc_projector *pj, int n, rc_scratc
     }
 }
 
-static void project_outcomes_plain(const rc_tile *t, const rc_projector *pj, int n,
+/* Not inlined into rc_project_points: its vectors would take the
+ * registers the z-buffer loop there needs. */
+__attribute__((noinline)) static void project_outcomes_plain(const rc_tile *t, const rc_projector *pj, int n,
                                    rc_scratch *out)
 {
     project_outcomes_body(t, pj, n, out);
 }
 
 #if defined(__x86_64__) && defined(__GNUC__)
-__attribute__((target("avx2"))) static void
+__attribute__((target("avx2"), noinline)) static void
 project_outcomes_avx2(const rc_tile *t, const rc_projector *pj, int n, rc_scratch *out)
 {
     project_outcomes_body(t, pj, n, out);
@@ -396,7 +398,7 @@ void rc_project_points(rc_shared *sh, rc_tile *t, const camera *c)
 {
     sim_region_begin(C_PROJECT_POINTS);
     int n = t->npoints, processed = n;
-    uint64_t ztests = 0, evicted[EV_COUNT] = {0};
+    uint64_t evicted[EV_COUNT] = {0};
     const rc_projector pj = rc_projector_of(c);
     const unsigned step = rc_age_step(t), hidden_step = AGE_HIDDEN_FACTOR * step;
     /* A point stays fresh while the camera it was traced with is the one
@@ -435,7 +437,6 @@ void rc_project_points(rc_shared *sh, rc_tile *t, const camera *c)
             pix[p] = cur ^ ((cur ^ i) & nearer);
             /* the tile was cleared first: a pixel holds a point kept this pass */
             assert(cur < i);
-            ztests++;
             i++;
             continue;
         }
@@ -457,7 +458,7 @@ void rc_project_points(rc_shared *sh, rc_tile *t, const camera *c)
         t->evicted[e] += evicted[e];
     flush_out(sh, t);
     sim_compute(OP_POINT_TRANSFORM, (uint64_t)processed);
-    sim_compute(OP_ZTEST, ztests);
+    sim_compute(OP_ZTEST, (uint64_t)n); /* every point kept was z-tested, and only those */
     sim_access(t->points, (size_t)processed * sizeof(rc_point), 1);
     sim_access(t->depth, (size_t)t->w * t->h * sizeof(float), 1);
     sim_region_end(C_PROJECT_POINTS, (uint64_t)processed);
