@@ -604,34 +604,47 @@ void rc_trace_rays(rc_shared *sh, rc_tile *t, const camera *c)
 void rc_display_tile(rc_shared *sh, rc_tile *t, display_buffer *db)
 {
     sim_region_begin(C_DISPLAY_TILE);
-    int w = t->w, h = t->h;
+    int w = t->w, h = t->h, W = w + 2;
     uint64_t filtered = 0;
+    /* The pixel -> point map with a border of -1 (host scratch): a hole's
+     * eight neighbours are then fixed offsets, none outside the tile. */
+    int32_t *pad = scratch_for(W * (h + 2))->code;
+    for (int q = 0; q < W * (h + 2); q++)
+        pad[q] = -1;
+    for (int y = 0; y < h; y++)
+        memcpy(&pad[(y + 1) * W + 1], &t->pix_point[y * w], (size_t)w * sizeof *pad);
+    /* in the order dy = -1..1, dx = -1..1 without the centre: edge
+     * neighbours weigh 2, corners 1 (the centre's 4 never counts: a hole
+     * has no value) */
+    const int off[8] = {-W - 1, -W, -W + 1, -1, 1, W - 1, W, W + 1};
+    static const double weight[8] = {1, 2, 1, 2, 2, 1, 2, 1};
+    static const float no_colour[3] = {0, 0, 0};
     for (int y = 0; y < h; y++)
         for (int x = 0; x < w; x++) {
-            int idx = t->pix_point[y * w + x];
+            const int32_t *at = &pad[(y + 1) * W + x + 1];
+            int idx = *at;
             vec3 rgb;
             if (idx >= 0) {
                 const float *c = t->points[idx].rgb;
                 rgb = v3(c[0], c[1], c[2]);
             } else {
                 /* Hole: 3x3 weighted average of the neighbours that have a
-                 * point (edge neighbours weigh 2, corners 1; the centre's
-                 * weight 4 never counts, a hole has no value). */
+                 * point. A missing neighbour adds weight 0 and colour 0,
+                 * which leaves both sums as they were (x + 0 is x for all
+                 * x but -0, and no sum starts at or reaches -0: colours
+                 * are >= 0), so the loop needs no jump per neighbour. */
                 vec3 sum = v3(0, 0, 0);
                 double wsum = 0;
-                for (int dy = -1; dy <= 1; dy++)
-                    for (int dx = -1; dx <= 1; dx++) {
-                        int xx = x + dx, yy = y + dy;
-                        if ((dx | dy) == 0 || xx < 0 || xx >= w || yy < 0 || yy >= h)
-                            continue;
-                        int j = t->pix_point[yy * w + xx];
-                        if (j < 0)
-                            continue;
-                        double wt = (dx == 0 || dy == 0) ? 2.0 : 1.0;
-                        const float *c = t->points[j].rgb;
-                        sum = v_add(sum, v_mul(v3(c[0], c[1], c[2]), wt));
-                        wsum += wt;
-                    }
+                int any = 0; /* inside an empty region, the common case while moving */
+                for (int k = 0; k < 8; k++)
+                    any |= at[off[k]] >= 0;
+                for (int k = 0; any && k < 8; k++) {
+                    int j = at[off[k]];
+                    double wt = j >= 0 ? weight[k] : 0.0;
+                    const float *c = j >= 0 ? t->points[j].rgb : no_colour;
+                    sum = v_add(sum, v_mul(v3(c[0], c[1], c[2]), wt));
+                    wsum += wt;
+                }
                 filtered++;
                 if (wsum > 0)
                     rgb = v_mul(sum, 1.0 / wsum);
