@@ -8,6 +8,7 @@
  * would see allocations share them); sim_access finds the range by the
  * host pointer. */
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -30,6 +31,25 @@ static mapping *maps; /* sorted by host address */
 static int nmaps, capmaps;
 static uint64_t next_va = VA_BASE;
 
+/* A thread's last few lookups, so that a component's accesses find its
+ * arrays without the lock and a search of every allocation (16,384 tiles
+ * make 65,536): 90% of fig6's lookups at 8x8 tiles hit; the rest are a
+ * visit's first touch of a tile's four arrays. Valid while map_gen is
+ * what it was when they were taken: every change to the map counts it
+ * up, under the write lock. A lookup that sees an old generation while a
+ * change is under way gets the map of just before it, as a reader that
+ * took the lock first would. */
+#define LOOKUP_CACHE 8
+static _Atomic uint64_t map_gen = 1;
+static _Thread_local struct {
+    uint64_t gen;
+    mapping m[LOOKUP_CACHE];
+    int next;
+} recent;
+
+/* Counts a change to the map (with map_lock held for writing). */
+static void map_changed(void) { atomic_fetch_add(&map_gen, 1); }
+
 static uint64_t arena_next[SIM_MAX_VCPUS];
 
 void sim_memory_reset(void)
@@ -37,6 +57,7 @@ void sim_memory_reset(void)
     pthread_rwlock_wrlock(&map_lock);
     next_va = VA_BASE;
     memset(arena_next, 0, sizeof arena_next);
+    map_changed();
     pthread_rwlock_unlock(&map_lock);
 }
 
@@ -60,6 +81,7 @@ void *sim_alloc(size_t bytes, int owner)
     }
     maps[i] = (mapping){(uintptr_t)p, bytes ? bytes : 1, next_va, owner, -1};
     next_va += ((bytes ? bytes : 1) + VA_ALIGN - 1) / VA_ALIGN * VA_ALIGN;
+    map_changed();
     pthread_rwlock_unlock(&map_lock);
     return p;
 }
@@ -88,6 +110,7 @@ void sim_release(void *p)
     if (i >= 0) {
         memmove(&maps[i], &maps[i + 1], (size_t)(nmaps - i - 1) * sizeof *maps);
         nmaps--;
+        map_changed();
     }
     pthread_rwlock_unlock(&map_lock);
     free(p);
@@ -99,6 +122,7 @@ void sim_place(void *p, int owner)
     int i = find((uintptr_t)p);
     if (i >= 0)
         maps[i].owner = owner;
+    map_changed();
     pthread_rwlock_unlock(&map_lock);
 }
 
@@ -108,17 +132,40 @@ void sim_share(void *p, int reader)
     int i = find((uintptr_t)p);
     if (i >= 0)
         maps[i].reader = reader;
+    map_changed();
     pthread_rwlock_unlock(&map_lock);
+}
+
+static void found(const mapping *m, uintptr_t h, uint64_t *va, int *owner, int *reader)
+{
+    *va = m->va + (h - m->host);
+    *owner = m->owner;
+    *reader = m->reader;
 }
 
 int memmap_lookup(const void *p, uint64_t *va, int *owner, int *reader)
 {
+    uintptr_t h = (uintptr_t)p;
+    if (recent.gen == atomic_load(&map_gen))
+        for (int k = 0; k < LOOKUP_CACHE; k++) {
+            const mapping *m = &recent.m[k];
+            if (h - m->host < m->bytes) { /* bytes 0: an empty entry */
+                found(m, h, va, owner, reader);
+                return 1;
+            }
+        }
     pthread_rwlock_rdlock(&map_lock);
-    int i = find((uintptr_t)p);
+    int i = find(h);
     if (i >= 0) {
-        *va = maps[i].va + ((uintptr_t)p - maps[i].host);
-        *owner = maps[i].owner;
-        *reader = maps[i].reader;
+        found(&maps[i], h, va, owner, reader);
+        /* the generation cannot move while the read lock is held */
+        uint64_t gen = atomic_load(&map_gen);
+        if (recent.gen != gen) {
+            memset(&recent, 0, sizeof recent);
+            recent.gen = gen;
+        }
+        recent.m[recent.next] = maps[i];
+        recent.next = (recent.next + 1) % LOOKUP_CACHE;
     }
     pthread_rwlock_unlock(&map_lock);
     return i >= 0;
