@@ -77,7 +77,8 @@ int rc_current_camera(rc_shared *sh, camera *c)
 typedef struct {
     int cap;
     int32_t *code;     /* projection: pixel in the tile, or a PJ_ outcome;
-                        * compaction: a point's new index */
+                        * compaction: a point's new index; display: the
+                        * pixel map with a border (no two of these nest) */
     float *depth;      /* projection: the depth the z-buffer would store */
     int32_t *x, *y;    /* projection: the image pixel of a leaving point */
 } rc_scratch;
@@ -271,7 +272,7 @@ static void flush_out(rc_shared *sh, rc_tile *t)
 }
 
 /* What projection makes of a point that does not land in its own tile
- * (rc_project_outcomes' codes; a point that lands has its pixel, >= 0). */
+ * (project_outcomes' codes; a point that lands has its pixel, >= 0). */
 enum { PJ_LEAVES = -1, PJ_AGED = -2, PJ_BEHIND = -3, PJ_OFFSCREEN = -4 };
 
 /* Four lanes of doubles, as GCC's vector extension: the same IEEE
@@ -344,8 +345,8 @@ project_outcomes_body(const rc_tile *t, const rc_projector *pj, int n, rc_scratc
 
 /* Not inlined into rc_project_points: its vectors would take the
  * registers the z-buffer loop there needs. */
-__attribute__((noinline)) static void project_outcomes_plain(const rc_tile *t, const rc_projector *pj, int n,
-                                   rc_scratch *out)
+__attribute__((noinline)) static void
+project_outcomes_plain(const rc_tile *t, const rc_projector *pj, int n, rc_scratch *out)
 {
     project_outcomes_body(t, pj, n, out);
 }
