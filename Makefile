@@ -43,7 +43,7 @@ INC_rcache  := -Isrc/rcache $(INC_scene)
 INC_harness := -Isrc/harness $(INC_rcache)
 INC_cli     := -Isrc/cli $(INC_harness)
 INC_tests   := $(INC_cli) -Imodel -Isim/engine
-LDLIBS  := -lembree3 -linih -lpng -lsqlite3 -lpthread -lm
+LDLIBS  := -lembree3 -lboost_context -linih -lpng -lsqlite3 -lpthread -lm
 VERSION := $(shell git describe --always --dirty 2>/dev/null || echo unknown)
 
 ifeq ($(SAN),asan)
@@ -61,7 +61,7 @@ ifeq ($(SAN),tsan)
 endif
 
 PACKAGES := gcc make libembree-dev libsqlite3-dev sqlite3 gnuplot-nox libpng-dev \
-            libinih-dev libcmocka-dev povray-examples parallel
+            libinih-dev libcmocka-dev libboost-context-dev povray-examples parallel
 
 LAYERS   := sim/base sim/engine model src/config src/scene src/rcache src/harness src/cli
 SRC      := $(foreach d,$(LAYERS),$(wildcard $(d)/*.c))

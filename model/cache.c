@@ -7,6 +7,8 @@
 
 static int pow2(uint64_t x) { return x && !(x & (x - 1)); }
 
+static uint64_t key_line(uint64_t key) { return key >> 1; } /* line + 1, or 0 */
+
 int cache_init(cache *c, uint64_t size_bytes, uint32_t ways, uint32_t line_bytes)
 {
     memset(c, 0, sizeof *c);
@@ -20,25 +22,24 @@ int cache_init(cache *c, uint64_t size_bytes, uint32_t ways, uint32_t line_bytes
     /* sets x ways x line = size, and sets a power of two (the set index
      * is the line's low bits) */
     assert(pow2(c->sets) && (uint64_t)c->sets * ways * line_bytes == size_bytes);
-    size_t n = (size_t)c->sets * ways;
-    c->tags = calloc(n, sizeof *c->tags);
-    c->age = calloc(n, sizeof *c->age);
-    c->dirty = calloc(n, 1);
-    if (!c->tags || !c->age || !c->dirty) {
-        cache_free(c);
+    /* calloc, not an aligned allocation and a memset: untouched sets stay
+     * untouched pages. One set more, to start at a set's alignment (up to
+     * a 64-byte line). */
+    size_t n = (size_t)c->sets * ways, set_bytes = (size_t)ways * sizeof(cache_way);
+    size_t align = set_bytes < 64 ? set_bytes : 64;
+    c->mem = calloc(n + ways, sizeof(cache_way));
+    if (!c->mem)
         return -1;
-    }
+    uintptr_t p = ((uintptr_t)c->mem + align - 1) & ~(uintptr_t)(align - 1);
+    c->way = (cache_way *)p;
     return 0;
 }
 
 void cache_free(cache *c)
 {
-    free(c->tags);
-    free(c->age);
-    free(c->dirty);
-    c->tags = NULL;
-    c->age = NULL;
-    c->dirty = NULL;
+    free(c->mem);
+    c->mem = NULL;
+    c->way = NULL;
 }
 
 cache_result cache_access(cache *c, uint64_t addr, int write)
@@ -46,67 +47,58 @@ cache_result cache_access(cache *c, uint64_t addr, int write)
     cache_result r = {0, 0, 0, 0};
     uint64_t line = addr >> c->line_shift;
     uint32_t set = (uint32_t)(line & (c->sets - 1));
-    uint64_t *tags = &c->tags[(size_t)set * c->ways];
-    uint64_t *age = &c->age[(size_t)set * c->ways];
-    uint8_t *dirty = &c->dirty[(size_t)set * c->ways];
+    cache_way *way = &c->way[(size_t)set * c->ways];
     c->clock++;
     uint32_t victim = 0;
     for (uint32_t w = 0; w < c->ways; w++) {
-        if (tags[w] == line + 1) {
-            age[w] = c->clock;
-            dirty[w] |= (uint8_t)(write != 0);
+        if (key_line(way[w].key) == line + 1) {
+            way[w].age = c->clock;
+            way[w].key |= (uint64_t)(write != 0);
             c->hits++;
             r.hit = 1;
             return r;
         }
         /* an empty way first, else the least recently used */
-        if (tags[victim] != 0 && (tags[w] == 0 || age[w] < age[victim]))
+        if (way[victim].key != 0 && (way[w].key == 0 || way[w].age < way[victim].age))
             victim = w;
     }
     c->misses++;
-    if (tags[victim] != 0) {
+    if (way[victim].key != 0) {
         r.evicted = 1;
-        r.evicted_line = tags[victim] - 1;
-        r.evicted_dirty = dirty[victim];
+        r.evicted_line = key_line(way[victim].key) - 1;
+        r.evicted_dirty = (int)(way[victim].key & 1);
         c->evictions++;
-        c->writebacks += dirty[victim];
+        c->writebacks += way[victim].key & 1;
     }
-    tags[victim] = line + 1;
-    age[victim] = c->clock;
-    dirty[victim] = (uint8_t)(write != 0);
+    way[victim].key = (line + 1) << 1 | (uint64_t)(write != 0);
+    way[victim].age = c->clock;
     return r;
 }
 
-static int find(const cache *c, uint64_t line, size_t *at)
+static cache_way *find(const cache *c, uint64_t line)
 {
     uint32_t set = (uint32_t)(line & (c->sets - 1));
+    cache_way *way = &c->way[(size_t)set * c->ways];
     for (uint32_t w = 0; w < c->ways; w++)
-        if (c->tags[(size_t)set * c->ways + w] == line + 1) {
-            *at = (size_t)set * c->ways + w;
-            return 1;
-        }
-    return 0;
+        if (key_line(way[w].key) == line + 1)
+            return &way[w];
+    return NULL;
 }
 
 int cache_invalidate(cache *c, uint64_t line)
 {
-    size_t at;
-    if (!find(c, line, &at))
+    cache_way *w = find(c, line);
+    if (!w)
         return 0;
-    c->tags[at] = 0;
-    c->dirty[at] = 0;
+    w->key = 0;
     return 1;
 }
 
-int cache_holds(const cache *c, uint64_t line)
-{
-    size_t at;
-    return find(c, line, &at);
-}
+int cache_holds(const cache *c, uint64_t line) { return find(c, line) != NULL; }
 
 void cache_flush(cache *c)
 {
     size_t n = (size_t)c->sets * c->ways;
-    memset(c->tags, 0, n * sizeof *c->tags);
-    memset(c->dirty, 0, n);
+    for (size_t i = 0; i < n; i++)
+        c->way[i].key = 0;
 }

@@ -9,7 +9,8 @@
  *   native     real host threads and the wall clock, a region's time
  *              scaled to the thread's CPU time; the calls only count.
  *   simulated  virtual clocks, charged by the cost table and a memory model
- *              (model/ provides the Origin's).
+ *              (model/ provides the Origin's); the vCPUs are fibers that
+ *              host_threads host threads switch between (engine/host.c).
  *
  * The interface knows nothing of points or tiles: the application names its
  * regions (components) and operation kinds when it starts a run. */
@@ -47,7 +48,7 @@ typedef struct {
 /* A memory model (model/ provides one): the cycles of an access, given
  * where the data lives. sim/ resolves host pointers to deterministic
  * virtual addresses (see sim_alloc) and asks the model. Every call is made
- * by the vCPU it names, on that vCPU's thread. */
+ * by the vCPU it names, on the host thread running it at the time. */
 typedef struct {
     void *state;
     uint64_t (*access)(void *state, int vcpu, const sim_mem_op *op);

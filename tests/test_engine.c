@@ -7,6 +7,7 @@
 #include <cmocka.h>
 
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -257,6 +258,109 @@ static void same_results_for_any_host_threads(void **state)
                 assert_true(run_chatter(sizes[k], 2, sync, 5000) == ref);
             assert_true(run_chatter(sizes[k], 3, sync, 5000) == ref);
         }
+}
+
+/* ---- fibers, and the host threads under the vCPUs ---- */
+
+static fiber home, fa, fb;
+static int trail[8], ntrail;
+
+/* Each keeps a local across switches: its own stack survives the other's. */
+static void fiber_a(void *arg)
+{
+    int local = *(int *)arg;
+    trail[ntrail++] = local;
+    fiber_switch(&fa, &fb);
+    local += 10;
+    trail[ntrail++] = local;
+    fiber_switch(&fa, &fb);
+    assert_true(0); /* b exits to home: never resumed */
+}
+
+static void fiber_b(void *arg)
+{
+    int local = *(int *)arg;
+    trail[ntrail++] = local;
+    fiber_switch(&fb, &fa);
+    local += 20;
+    trail[ntrail++] = local;
+    fiber_exit(&fb, &home);
+}
+
+static void fibers_switch_and_keep_their_stacks(void **state)
+{
+    (void)state;
+    int one = 1, two = 2;
+    ntrail = 0;
+    fiber_of_thread(&home);
+    assert_int_equal(fiber_new(&fa, fiber_a, &one), 0);
+    assert_int_equal(fiber_new(&fb, fiber_b, &two), 0);
+    fiber_switch(&home, &fa);
+    const int want[] = {1, 2, 11, 22};
+    assert_int_equal(ntrail, 4);
+    for (int i = 0; i < 4; i++)
+        assert_int_equal(trail[i], want[i]);
+    fiber_free(&fa);
+    fiber_free(&fb);
+}
+
+#define HOP_VCPUS 64
+static pthread_mutex_t hop_mu = PTHREAD_MUTEX_INITIALIZER;
+static pthread_t hop_threads[HOP_VCPUS * 8];
+static int hop_nthreads, hop_moved[HOP_VCPUS];
+
+/* The host thread running the calling vCPU, noted among those seen. */
+static pthread_t note_thread(void)
+{
+    pthread_t me = pthread_self();
+    pthread_mutex_lock(&hop_mu);
+    int known = 0;
+    for (int i = 0; i < hop_nthreads; i++)
+        known |= pthread_equal(hop_threads[i], me);
+    if (!known && hop_nthreads < HOP_VCPUS * 8)
+        hop_threads[hop_nthreads++] = me;
+    pthread_mutex_unlock(&hop_mu);
+    return me;
+}
+
+static void hopper(int id, void *arg)
+{
+    (void)arg;
+    pthread_t first = note_thread();
+    while (sim_running()) {
+        sim_compute(0, 50 + (uint64_t)id);
+        sim_msg *m = sim_take_all(box[id]); /* blocking: a hand-off */
+        sim_msg_free(m);
+        if (!pthread_equal(note_thread(), first))
+            hop_moved[id] = 1;
+    }
+}
+
+/* Simulated vCPUs run on at most host_threads host threads, not one
+ * each (with a thread per vCPU, 64 threads were seen here). */
+static void vcpus_share_the_host_threads(void **state)
+{
+    (void)state;
+    for (int ht = 1; ht <= 2; ht++) {
+        hop_nthreads = 0;
+        memset(hop_moved, 0, sizeof hop_moved);
+        for (int i = 0; i < HOP_VCPUS; i++)
+            box[i] = sim_mailbox_new();
+        sim_config c = config(HOP_VCPUS, ht, 100000);
+        sim_machine *m = sim_simulated_new(&c);
+        assert_int_equal(sim_run(m, hopper, NULL), 0);
+        sim_free(m);
+        for (int i = 0; i < HOP_VCPUS; i++)
+            sim_mailbox_free(box[i]);
+        int moved = 0;
+        for (int i = 0; i < HOP_VCPUS; i++)
+            moved += hop_moved[i];
+        /* how many of them the host lets run, and which vCPU moves, is
+         * the host's timing: only the bound is certain */
+        assert_true(hop_nthreads >= 1 && hop_nthreads <= ht);
+        if (ht == 1)
+            assert_int_equal(moved, 0);
+    }
 }
 
 /* ---- a million events at one virtual time ---- */
@@ -574,6 +678,8 @@ int main(void)
         cmocka_unit_test(ties_at_one_cycle_go_by_id),
         cmocka_unit_test(free_regions_take_a_cycle),
         cmocka_unit_test(same_results_for_any_host_threads),
+        cmocka_unit_test(fibers_switch_and_keep_their_stacks),
+        cmocka_unit_test(vcpus_share_the_host_threads),
         cmocka_unit_test(million_ties_break_by_id_and_sequence),
         cmocka_unit_test(trillion_cycles_and_idle_vcpus),
         cmocka_unit_test(clocks_never_wrap),

@@ -421,7 +421,7 @@ void sim_lock_acquire(sim_lock *l)
         v->waiting_for = l->holder;
         order_park(v);
     }
-    order_unlock(m);
+    host_unlock(m);
     v->locks_held++;
     v->st->lock_acquires++;
     charge(v, m->cfg.lock_cycles);
@@ -454,5 +454,5 @@ void sim_lock_release(sim_lock *l)
     } else {
         l->holder = -1;
     }
-    order_unlock(m);
+    host_unlock(m);
 }

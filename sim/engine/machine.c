@@ -1,4 +1,4 @@
-/* machine.c - a run's vCPUs: host threads, clocks, costs and regions.
+/* machine.c - a run's vCPUs: their lives, clocks, costs and regions.
  *
  * Natively, time is the host's wall clock and the calls only count.
  * Simulated, each vCPU's clock is an integer count of target cycles that
@@ -21,6 +21,8 @@
 static _Thread_local vcpu *self;
 
 vcpu *sim_self(void) { return self; }
+
+void sim_set_self(vcpu *v) { self = v; }
 
 double sim_wall(const sim_machine *m)
 {
@@ -112,14 +114,14 @@ static sim_machine *machine_new(const sim_config *cfg, int simulated)
         v->state = V_READY;
         v->st = &m->result.per_vcpu[i];
         v->region = -1;
-        sem_init(&v->go, 0, 0);
     }
     if (order_init(m)) {
         sim_free(m);
         return NULL;
     }
     int threads = cfg->host_threads > 0 ? cfg->host_threads : (int)sysconf(_SC_NPROCESSORS_ONLN);
-    m->tokens_free = threads > 0 ? threads : 1;
+    m->host_threads = threads > 0 ? threads : 1;
+    m->tokens_free = m->host_threads;
     atomic_init(&m->wake_threshold, UINT64_MAX);
     return m;
 }
@@ -143,7 +145,7 @@ static void finish(vcpu *v)
         order_set_state(m, v, V_DONE);
         m->tokens_free++;
         order_schedule(m);
-        order_unlock(m);
+        host_unlock(m);
     } else {
         v->st->busy_seconds = sim_wall(m) - v->idle_seconds;
         native_cpu_share(v);
@@ -153,15 +155,13 @@ static void finish(vcpu *v)
     }
 }
 
-static void *vcpu_main(void *p)
+void vcpu_live(vcpu *v)
 {
-    vcpu *v = p;
     sim_machine *m = v->m;
-    self = v;
     if (m->simulated) {
         pthread_mutex_lock(&m->lock);
         order_sleep(v);
-        order_unlock(m);
+        host_unlock(m);
     } else {
         v->clock_cost = wall_clock_cost(m);
         v->cpu_s0 = thread_cpu_seconds();
@@ -170,8 +170,6 @@ static void *vcpu_main(void *p)
         m->fn(v->id, m->arg);
     if (!m->failed || !m->simulated)
         finish(v);
-    self = NULL;
-    return NULL;
 }
 
 _Atomic uint64_t sim_runs_started, sim_last_grant;
@@ -192,9 +190,6 @@ void sim_progress_seconds(double *reached, double *duration)
 
 int sim_run(sim_machine *m, sim_vcpu_fn fn, void *arg)
 {
-    pthread_t *tid = calloc((size_t)m->n, sizeof *tid);
-    if (!tid)
-        return -1;
     m->fn = fn;
     m->arg = arg;
     clock_gettime(CLOCK_MONOTONIC, &m->t0);
@@ -203,24 +198,8 @@ int sim_run(sim_machine *m, sim_vcpu_fn fn, void *arg)
         atomic_store(&sim_last_grant, 0);
         atomic_store(&progress_hz, m->cfg.clock_hz);
         atomic_store(&progress_duration, m->cfg.duration);
-        pthread_mutex_lock(&m->lock);
-        order_schedule(m);
-        order_unlock(m);
     }
-    int started = 0, rc = 0;
-    for (int i = 0; i < m->n; i++) {
-        if (pthread_create(&tid[i], NULL, vcpu_main, &m->v[i]) != 0) {
-            pthread_mutex_lock(&m->lock);
-            order_fail(m, "could not start a host thread for vCPU %d", i);
-            order_unlock(m);
-            rc = -1;
-            break;
-        }
-        started++;
-    }
-    for (int i = 0; i < started; i++)
-        pthread_join(tid[i], NULL);
-    free(tid);
+    int rc = host_run(m, m->host_threads);
     m->result.host_seconds = sim_wall(m);
     m->result.elapsed = m->simulated ? (double)m->result.end_cycles / m->cfg.clock_hz
                                      : m->result.host_seconds;
@@ -233,8 +212,7 @@ void sim_free(sim_machine *m)
 {
     if (!m)
         return;
-    for (int i = 0; i < m->n; i++)
-        sem_destroy(&m->v[i].go);
+    host_free(m);
     order_free(m);
     pthread_mutex_destroy(&m->lock);
     free(m->v);
@@ -255,7 +233,7 @@ void clock_advance(vcpu *v, uint64_t cycles)
     if (c >= atomic_load(&v->m->wake_threshold)) {
         pthread_mutex_lock(&v->m->lock);
         order_schedule(v->m);
-        order_unlock(v->m);
+        host_unlock(v->m);
     }
 }
 

@@ -17,7 +17,6 @@
 #include "sim_internal.h"
 
 #include <assert.h>
-#include <errno.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -271,40 +270,14 @@ void order_fail(sim_machine *m, const char *fmt, ...)
         va_end(ap);
     }
     m->failed = 1;
-    /* every vCPU, asleep or about to be, wakes and leaves */
-    for (int i = 0; i < m->n; i++)
-        sem_post(&m->v[i].go);
-}
-
-/* Notes a grant; the wake-up follows the lock's release. */
-static void grant(sim_machine *m, vcpu *v)
-{
-    if (m->ngranted < ORDER_MAX_DEFERRED)
-        m->granted[m->ngranted++] = v;
-    else
-        sem_post(&v->go);
-}
-
-void order_unlock(sim_machine *m)
-{
-    vcpu *wake[ORDER_MAX_DEFERRED];
-    int n = m->ngranted;
-    assert(n >= 0 && n <= ORDER_MAX_DEFERRED);
-    for (int i = 0; i < n; i++)
-        wake[i] = m->granted[i];
-    m->ngranted = 0;
-    pthread_mutex_unlock(&m->lock);
-    for (int i = 0; i < n; i++)
-        sem_post(&wake[i]->go);
+    host_fail(m);
 }
 
 void order_sleep(vcpu *v)
 {
     sim_machine *m = v->m;
     while (v->state != V_RUNNING && !m->failed) {
-        order_unlock(m);
-        while (sem_wait(&v->go) != 0 && errno == EINTR)
-            ;
+        host_leave(v);
         pthread_mutex_lock(&m->lock);
     }
 }
@@ -326,7 +299,7 @@ void order_schedule(sim_machine *m)
         order_set_state(m, best, V_RUNNING);
         atomic_store(&sim_last_grant, bc);
         m->tokens_free--;
-        grant(m, best);
+        host_grant(m, best);
     }
     if (m->nrunning == 0 && m->ndone < m->n && !m->failed) {
         for (int i = 0; i < m->n; i++)
@@ -359,7 +332,7 @@ void order_park(vcpu *v)
     order_schedule(m);
     order_sleep(v);
     if (m->failed) {
-        order_unlock(m);
+        host_unlock(m);
         longjmp(v->abort_to, 1);
     }
 }
@@ -374,7 +347,7 @@ static void wait_for_order(vcpu *v, int exact)
     if (v->locks_held) {
         pthread_mutex_lock(&m->lock);
         order_fail(m, "vCPU %d made a blocking interaction while holding a lock", v->id);
-        order_unlock(m);
+        host_unlock(m);
         longjmp(v->abort_to, 1);
     }
     uint64_t t = atomic_load(&v->clock);
@@ -385,7 +358,7 @@ static void wait_for_order(vcpu *v, int exact)
     v->wait_exact = exact;
     order_set_state(m, v, V_WAIT_ORDER);
     order_park(v);
-    order_unlock(m);
+    host_unlock(m);
 }
 
 void order_wait(vcpu *v) { wait_for_order(v, v->m->cfg.sync == SIM_EXACT); }

@@ -30,6 +30,38 @@ enum { PARK_READY, PARK_QUANTUM, PARK_EXACT, PARK_LOCK, PARK_KINDS };
 
 typedef struct vcpu vcpu;
 
+/* A user-level context (fiber.c): its own stack and, while it does not
+ * run, its saved registers. */
+typedef struct fiber {
+    void *fctx;            /* where it was left (Boost.Context's handle) */
+    _Atomic int saved;     /* fctx is complete: it may be switched to */
+    void *map;             /* the stack's mapping with its guard page (NULL: a thread's own) */
+    size_t map_bytes;
+    void *stack_lo;        /* the stack's lowest address and size, for ASan */
+    size_t stack_bytes;
+    void *asan_fake;       /* ASan's fake stack while switched out */
+    void *tsan;            /* TSan's handle of the context */
+    void (*entry)(void *);
+    void *arg;
+} fiber;
+
+/* A new fiber that runs entry(arg) when first switched to; entry must
+ * leave through fiber_exit. -1 if its stack cannot be mapped. */
+int fiber_new(fiber *f, void (*entry)(void *), void *arg);
+/* The calling host thread's own context, to switch back to. */
+void fiber_of_thread(fiber *f);
+/* Saves the running context in from and runs to (waiting, if to was left
+ * on another host thread a moment ago, until it is saved); returns when
+ * something switches back to from. */
+void fiber_switch(fiber *from, fiber *to);
+/* As fiber_switch, for a from that never runs again. */
+void fiber_exit(fiber *from, fiber *to) __attribute__((noreturn));
+/* Unmaps a fiber's stack (not while it runs). */
+void fiber_free(fiber *f);
+
+/* A host thread that runs simulated vCPUs (host.c). */
+typedef struct host_worker host_worker;
+
 /* vCPUs by (clock, id), smallest first (vheap.c). */
 typedef struct {
     vcpu **at;
@@ -53,7 +85,10 @@ struct vcpu {
     int state;              /* under m->lock */
     uint64_t wait_t;        /* the time of the pending blocking interaction */
     int wait_exact;         /* that wait is in exact order (a lock request) */
-    sem_t go;               /* posted once for each grant of a token (and on failure) */
+    fiber fib;              /* simulated: the context it runs in (host.c) */
+    int queued;             /* in the machine's run queue, under m->lock */
+    int active;             /* a worker runs it (or is about to), under m->lock */
+    int fiber_ended;        /* its program and finish are over, under m->lock */
     uint64_t seq;           /* interactions made so far */
     int locks_held;
     int waiting_for;        /* V_WAIT_LOCK: the holder's id */
@@ -77,12 +112,22 @@ struct sim_machine {
     vcpu *v;
     int n;
     pthread_mutex_t lock; /* scheduling state of all vCPUs */
+    int host_threads;     /* vCPUs that may run on the host at once */
     int tokens_free;
-    /* Granted under the lock, woken after it is released (order_unlock):
-     * a thread woken while the lock is still held would only block on it
-     * again, one more sleep and wake-up for every hand-off. */
-    vcpu *granted[ORDER_MAX_DEFERRED];
-    int ngranted;
+    /* Simulated (host.c): the vCPUs granted a token (or, after a failure,
+     * woken to leave) that no worker runs yet, oldest first, in a ring of
+     * n; the workers; the idle ones (woken after the lock's release: a
+     * thread woken while it is still held would only block on it again). */
+    vcpu **runq;
+    int runq_head, runq_n;
+    _Atomic int runq_hint; /* runq_n, for a look without the lock */
+    host_worker *workers;
+    int nworkers;
+    host_worker **idle;
+    int nidle;
+    host_worker *waking[ORDER_MAX_DEFERRED];
+    int nwaking;
+    int fibers_ended;
     /* Every vCPU not done is parked in one heap or in running (order.c);
      * both change only under the lock. */
     vheap parked[PARK_KINDS];
@@ -156,11 +201,31 @@ void order_park(vcpu *v);
 /* Sleeps until v is RUNNING (or the run failed); m->lock is held on entry
  * and on return, and released while asleep. */
 void order_sleep(vcpu *v);
-/* Releases m->lock, then wakes the vCPUs granted a token while it was
- * held. Every release of m->lock goes through here. */
-void order_unlock(sim_machine *m);
 /* Fails the run (deadlock, misuse): every vCPU leaves its program. */
 void order_fail(sim_machine *m, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* ---- host.c: the host threads that run vCPUs ---- */
+
+/* Runs every vCPU to its end: natively a thread each, simulated as fibers
+ * on threads workers. -1 if nothing could be started. */
+int host_run(sim_machine *m, int threads);
+void host_free(sim_machine *m);
+/* Under m->lock: v, parked, was granted a token; a worker will run it. */
+void host_grant(sim_machine *m, vcpu *v);
+/* Under m->lock: the run failed; every vCPU not running is woken to leave. */
+void host_fail(sim_machine *m);
+/* Under m->lock, from the running v: v leaves its worker until granted
+ * again; returns once resumed, without the lock. */
+void host_leave(vcpu *v);
+/* Releases m->lock, then wakes the idle workers that queued vCPUs need.
+ * Every release of m->lock goes through here. */
+void host_unlock(sim_machine *m);
+
+/* machine.c: a vCPU's life on whatever host context runs it (waits for
+ * its first token, runs the program, finishes), and the calling thread's
+ * vCPU as sim_self() reports it. */
+void vcpu_live(vcpu *v);
+void sim_set_self(vcpu *v);
 
 /* The virtual address and owner hint of host pointer p, if it lies in
  * memory from sim_alloc (memmap.c). */
