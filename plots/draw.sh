@@ -53,6 +53,7 @@ if [ "$(sqlite3 "$db" "SELECT count(*) FROM sqlite_master WHERE name = 'validati
     draw validate validate ""
 fi
 if has "experiment='sched'"; then draw remote_share sched_remote_share "exp='sched'"; fi
+if has "experiment='imbalance'"; then draw imbalance imbalance_tile_wait "exp='imbalance'"; fi
 if [ "$(sqlite3 "$db" "SELECT count(*) FROM sqlite_master WHERE name = 'sensitivity'")" = 1 ]; then
     for pair in $(sqlite3 "$db" "SELECT DISTINCT r.experiment || ':' || r.scene || ':' || r.vcpus FROM sensitivity s JOIN runs r ON r.id = s.run_id"); do
         exp=${pair%%:*}; rest=${pair#*:}; scene=${rest%%:*}; vcpus=${rest#*:}

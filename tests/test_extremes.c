@@ -83,7 +83,7 @@ static void run_case(const char *name, const char *scene, const char *machine,
     assert_int_equal(dbq_long(h, "SELECT count(*) FROM runs"), 1);
     long nulls = dbq_long(h, "SELECT count(*) FROM runs WHERE virtual_seconds IS NULL OR "
                           "samples_per_s IS NULL OR points_per_s IS NULL OR display_fps IS NULL "
-                          "OR load_imbalance IS NULL OR duration IS NULL")
+                          "OR load_imbalance IS NULL OR longest_tile_wait IS NULL OR duration IS NULL")
                + dbq_long(h, "SELECT count(*) FROM components WHERE virtual_seconds IS NULL OR "
                           "events_per_s_per_proc IS NULL OR events IS NULL")
                + dbq_long(h, "SELECT count(*) FROM frames WHERE virtual_time IS NULL OR rmse IS "

@@ -163,6 +163,69 @@ static void rules_over_ranges(void **state)
     assert_non_null(strstr(o.out, "no sensitivity table"));
 }
 
+/* A run of exp with the given scheduler, samples/s and longest tile wait. */
+static void add_sched_run(sqlite3 *db, const char *exp, const char *sched, int vcpus,
+                          double samples, double wait)
+{
+    const char *scene_name = strcmp(exp, "sched") == 0 ? "teapot" : "room";
+    char vals[96];
+    snprintf(vals, sizeof vals, "%.17g, %.17g", samples, wait);
+    long id = add_run(db, exp, scene_name, "parallel_rc", vcpus, 512, 1.0,
+                      "samples_per_s, longest_tile_wait", vals);
+    char *sql = sqlite3_mprintf("UPDATE runs SET scheduling = %Q WHERE id = %ld", sched, id);
+    assert_int_equal(sqlite3_exec(db, sql, NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_free(sql);
+}
+
+/* Uneven work (imbalance at 31, 63, 255) and even work (sched at 31):
+ * dynamic against static, and locality against the better of the two. */
+static void scheduling_rules(void **state)
+{
+    (void)state;
+    const int counts[3] = {31, 63, 255};
+    for (int good = 0; good < 2; good++) {
+        char path[512];
+        sqlite3 *db = fresh_db(good ? "sched-good.db" : "sched-bad.db", path, sizeof path);
+        for (int i = 0; i < 3; i++) {
+            double c = counts[i];
+            add_sched_run(db, "imbalance", "static", counts[i], 1e4 * c, 0.08);
+            /* bad: at 255, dynamic's longest wait no shorter, its samples/s equal */
+            add_sched_run(db, "imbalance", "dynamic", counts[i], good ? 1.01e4 * c : 1e4 * c,
+                          good || i < 2 ? 0.06 : 0.08);
+            /* locality 1.04x the shorter wait; bad: 1.06x at 63 */
+            add_sched_run(db, "imbalance", "locality", counts[i], 1e4 * c,
+                          !good && i == 1 ? 1.06 * 0.06 : 1.04 * 0.06);
+        }
+        add_sched_run(db, "sched", "static", 31, 1.35e6, 0.1);
+        add_sched_run(db, "sched", "dynamic", 31, 1.19e6, 0.1);
+        add_sched_run(db, "sched", "locality", 31, 1.30e6, 0.1); /* 0.963x */
+        sqlite3_close(db);
+        const char *want = good ? "holds" : "fails";
+        assert_string_equal(verdict_of(path, "dynamic_evens_uneven_work"), want);
+        assert_string_equal(verdict_of(path, "dynamic_more_samples_uneven"), want);
+        assert_string_equal(verdict_of(path, "locality_best_of_both"), want);
+    }
+    /* every wait the same, and the even case below 0.95x: locality fails,
+     * and so does dynamic's shorter wait */
+    char path[512];
+    sqlite3 *db = fresh_db("sched-even.db", path, sizeof path);
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++)
+            add_sched_run(db, "imbalance", k == 0 ? "static" : k == 1 ? "dynamic" : "locality",
+                          counts[i], 1e4, 0.06);
+    add_sched_run(db, "sched", "static", 31, 1.35e6, 0.1);
+    add_sched_run(db, "sched", "dynamic", 31, 1.19e6, 0.1);
+    add_sched_run(db, "sched", "locality", 31, 1.25e6, 0.1); /* 0.926x */
+    sqlite3_close(db);
+    assert_string_equal(verdict_of(path, "locality_best_of_both"), "fails");
+    assert_string_equal(verdict_of(path, "dynamic_evens_uneven_work"), "fails");
+    /* a run without its measure: no-data, not a verdict */
+    db = fresh_db("sched-none.db", path, sizeof path);
+    add_run(db, "imbalance", "room", "parallel_rc", 31, 512, 1.0, NULL, NULL);
+    sqlite3_close(db);
+    assert_string_equal(verdict_of(path, "dynamic_evens_uneven_work"), "no-data");
+}
+
 /* fig4's scaling rules on rates at 1 and at the most renderers. */
 /* The predictions: scale64 from 31 to 63 renderers, scale512 from 31 to
  * 511 at its largest size (the smaller one, where tiles run out, is not
@@ -318,6 +381,7 @@ int main(void)
         cmocka_unit_test(rules_over_ranges),
         cmocka_unit_test(scaling_rules),
         cmocka_unit_test(prediction_rules),
+        cmocka_unit_test(scheduling_rules),
         cmocka_unit_test(method_order_rules),
         cmocka_unit_test(command_reads_only),
     };

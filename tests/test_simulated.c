@@ -60,7 +60,7 @@ static void assert_same(const run_result *a, const run_result *b, size_t npix)
     assert_memory_equal(a->seconds, b->seconds, sizeof a->seconds);
     assert_true(a->elapsed == b->elapsed && a->samples_per_s == b->samples_per_s &&
                 a->points_per_s == b->points_per_s && a->display_fps == b->display_fps &&
-                a->load_imbalance == b->load_imbalance);
+                a->load_imbalance == b->load_imbalance && a->longest_tile_wait == b->longest_tile_wait);
     assert_int_equal(a->traced, b->traced);
     assert_int_equal(a->held, b->held);
     assert_memory_equal(a->evicted, b->evicted, sizeof a->evicted);
@@ -341,6 +341,39 @@ static void frameless_loses_coherence_and_display_keeps_its_rate(void **state)
     run_result_free(&many);
 }
 
+/* The longest tile wait, by hand: one renderer with static tiles visits
+ * its 4 tiles of 32x32 in turn, so with the camera still every visit of
+ * a tile (clear_tile counts 1,024 pixels one) costs the same and no tile
+ * waits less than 3 of them; its wait cannot pass the run. A serial
+ * render cache visits no tile of the grid: 0, not NaN. */
+static void longest_tile_wait_by_hand(void **state)
+{
+    (void)state;
+    run_result r;
+    char *one[] = {"vcpus=1", "scheduling=static", "tile_size=32", "duration=0.1"};
+    run(&r, one, 4);
+    uint64_t visits = r.events[C_CLEAR_TILE] / 1024;
+    assert_true(visits >= 8 && r.events[C_CLEAR_TILE] % 1024 == 0);
+    /* the renderer's busy time over its visits: one visit's seconds */
+    double visit = r.vcpu[0].busy_seconds / (double)visits;
+    printf("  1 renderer, 4 tiles: %llu visits of %.5f s, longest wait %.5f s\n",
+           (unsigned long long)visits, visit, r.longest_tile_wait);
+    assert_true(r.longest_tile_wait >= 3 * visit && r.longest_tile_wait <= r.elapsed);
+    run_result_free(&r);
+    /* four renderers, one tile each: a tile waits one visit, about a
+     * quarter of one renderer's four */
+    char *four[] = {"vcpus=4", "scheduling=static", "tile_size=32", "duration=0.1"};
+    run(&r, four, 4);
+    double wait4 = r.longest_tile_wait;
+    printf("  4 renderers, 4 tiles: longest wait %.5f s\n", wait4);
+    assert_true(wait4 > 0 && wait4 < 0.5 * visit * 4);
+    run_result_free(&r);
+    char *serial[] = {"method=serial_rc", "vcpus=2", "duration=0.1"};
+    run(&r, serial, 3);
+    assert_true(r.longest_tile_wait == 0);
+    run_result_free(&r);
+}
+
 int main(void)
 {
     /* paper_findings and memory_findings check the model's numbers over
@@ -349,6 +382,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(deterministic_for_any_host_threads),
         cmocka_unit_test(idle_components_have_rate_zero),
+        cmocka_unit_test(longest_tile_wait_by_hand),
 #if !UNDER_SANITIZER
         cmocka_unit_test(paper_findings),
         cmocka_unit_test(memory_findings),

@@ -102,13 +102,13 @@ static void run(run_result *r, char **sets, int nsets)
         fail_msg("%s: %s", current_case, err.msg);
 }
 
-static void assert_same(const run_result *a, const run_result *b)
+static void assert_same(const run_result *a, const run_result *b, size_t npix)
 {
     assert_memory_equal(a->events, b->events, sizeof a->events);
     assert_memory_equal(a->seconds, b->seconds, sizeof a->seconds);
     assert_true(a->elapsed == b->elapsed && a->samples_per_s == b->samples_per_s &&
                 a->points_per_s == b->points_per_s && a->display_fps == b->display_fps &&
-                a->load_imbalance == b->load_imbalance);
+                a->load_imbalance == b->load_imbalance && a->longest_tile_wait == b->longest_tile_wait);
     assert_int_equal(a->traced, b->traced);
     assert_int_equal(a->held, b->held);
     assert_memory_equal(a->evicted, b->evicted, sizeof a->evicted);
@@ -122,7 +122,7 @@ static void assert_same(const run_result *a, const run_result *b)
     for (int i = 0; i < a->nframes; i++)
         assert_true(a->frames[i].time == b->frames[i].time &&
                     a->frames[i].rmse == b->frames[i].rmse);
-    assert_memory_equal(a->last_frame, b->last_frame, 128 * 128 * 3 * sizeof(float));
+    assert_memory_equal(a->last_frame, b->last_frame, npix * 3 * sizeof(float));
 }
 
 /* Each case: one run on one host thread, then two repeats on two. */
@@ -151,17 +151,49 @@ static void sixty_four_vcpus_repeat_exactly(void **state)
             for (int k = 0; k < repeats; k++) {
                 run_result again;
                 run(&again, sets, 3);
-                assert_same(&first, &again);
+                assert_same(&first, &again, 128 * 128);
                 run_result_free(&again);
             }
             run_result_free(&first);
         }
 }
 
+/* 255 renderers and the display on origin3800-256 (issue 17), 256 tiles
+ * of 8x8, 0.08 s of the turn from 0.06 s after it begins: the same
+ * results on one host thread and on two. Locality scheduling with pinned
+ * pages, so that lists run dry and renderers rob other nodes; the plain
+ * pass only (the sanitizer passes run the same engine at 64 vCPUs above). */
+static void two_hundred_fifty_five_renderers_on_one_and_two_threads(void **state)
+{
+    (void)state;
+    char machine[PATH_MAX + 16], real[PATH_MAX];
+    assert_non_null(realpath("configs/machines/origin3800-256.ini", real));
+    snprintf(machine, sizeof machine, "machine=%s", real);
+    current_case = "255 renderers";
+    char *sets[] = {machine,          "vcpus=255",           "tile_size=8",
+                    "path_start=0.26", "duration=0.08",       "scheduling=locality",
+                    "placement=pinned", "host_threads=1"};
+    run_result one, two;
+    run(&one, sets, 8);
+    assert_int_equal(one.nvcpus, 256);
+    assert_true(one.elapsed >= 0.08 && one.frames_shown > 0);
+    assert_true(one.events[C_ADD_POINTS] > 0 && one.events[C_TRACE_RAYS] > 0);
+    sets[7] = "host_threads=2";
+    run(&two, sets, 8);
+    assert_same(&one, &two, 128 * 128);
+    printf("  255 renderers: host %.1f s on 1 thread, %.1f s on 2\n", one.host_seconds,
+           two.host_seconds);
+    run_result_free(&one);
+    run_result_free(&two);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(sixty_four_vcpus_repeat_exactly),
+#if !UNDER_SANITIZER
+        cmocka_unit_test(two_hundred_fifty_five_renderers_on_one_and_two_threads),
+#endif
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -461,6 +461,79 @@ static int migration_hurts(sqlite3 *db, numbers *n)
     return verdict(n, r1 > r0);
 }
 
+/* ---- uneven work: imbalance.ini ---- */
+
+static const int imbalance_counts[3] = {31, 63, 255};
+
+static long imbalance_run(sqlite3 *db, const char *sched, int vcpus)
+{
+    char extra[128];
+    snprintf(extra, sizeof extra, "scheduling = '%s' AND placement = 'first_touch'", sched);
+    return run_id(db, (sel){"imbalance", "room", "parallel_rc", vcpus, 0, 0, extra});
+}
+
+/* The runs' col at each count, static's, dynamic's and locality's. */
+static void imbalance_columns(sqlite3 *db, numbers *n, const char *col, double v[3][3])
+{
+    static const char *const scheds[3] = {"static", "dynamic", "locality"};
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++)
+            v[i][k] = need(n, column(db, imbalance_run(db, scheds[k], imbalance_counts[i]), col));
+}
+
+/* Dynamic beats static on uneven work (the issue's expectation): a
+ * shorter longest wait of a tile, or more samples/s. */
+static int dynamic_beats_static_in(sqlite3 *db, numbers *n, const char *col, const char *what,
+                                   int lower_is_better)
+{
+    double v[3][3];
+    imbalance_columns(db, n, col, v);
+    int holds = 1;
+    for (int i = 0; i < 3; i++) {
+        say(n, "%s%d: %s static %.4g, dynamic %.4g", i ? "; " : "", imbalance_counts[i], what,
+            v[i][0], v[i][1]);
+        holds &= lower_is_better ? v[i][1] < v[i][0] : v[i][1] > v[i][0];
+    }
+    return verdict(n, holds);
+}
+
+static int dynamic_evens_uneven_work(sqlite3 *db, numbers *n)
+{
+    return dynamic_beats_static_in(db, n, "longest_tile_wait", "longest tile wait (s)", 1);
+}
+
+static int dynamic_more_samples_uneven(sqlite3 *db, numbers *n)
+{
+    return dynamic_beats_static_in(db, n, "samples_per_s", "samples/s", 0);
+}
+
+/* Locality as good as the better of static and dynamic, within 5%: in
+ * samples/s on even work (sched), in the longest tile wait on uneven work. */
+static int locality_best_of_both(sqlite3 *db, numbers *n)
+{
+    int most = most_vcpus(db, "sched", "teapot", "parallel_rc");
+    double even[3];
+    static const char *const scheds[3] = {"static", "dynamic", "locality"};
+    for (int k = 0; k < 3; k++)
+        even[k] = need(n, column(db, sched_run(db, scheds[k], "first_touch", "off"),
+                                 "samples_per_s"));
+    double best = fmax(even[0], even[1]);
+    int holds = even[2] >= 0.95 * best;
+    say(n, "even (sched, %d): samples/s static %.4g, dynamic %.4g, locality %.4g (x%.3f of the "
+           "better)",
+        most, even[0], even[1], even[2], even[2] / best);
+    double v[3][3];
+    imbalance_columns(db, n, "longest_tile_wait", v);
+    for (int i = 0; i < 3; i++) {
+        best = fmin(v[i][0], v[i][1]);
+        say(n, "; uneven %d: longest tile wait (s) static %.4g, dynamic %.4g, locality %.4g "
+               "(x%.3f)",
+            imbalance_counts[i], v[i][0], v[i][1], v[i][2], v[i][2] / best);
+        holds &= v[i][2] <= 1.05 * best;
+    }
+    return verdict(n, holds);
+}
+
 /* Samples/s and points/s of the teapot at the most renderers of exp (on
  * machine, as its config says), at least 0.9x linear scaling from 31
  * renderers (width 0: the smallest). */
@@ -559,6 +632,17 @@ static const finding all[] = {
     {"migration_hurts", "sched, static, pinned: process migration raises the remote share of "
                         "misses",
      migration_hurts},
+    {"dynamic_evens_uneven_work", "imbalance, room, first touch, at 31, 63 and 255 renderers: "
+                                  "the longest any tile waits between visits is shorter "
+                                  "with dynamic tiles than with static",
+     dynamic_evens_uneven_work},
+    {"dynamic_more_samples_uneven", "imbalance, room, first touch, at 31, 63 and 255 renderers: "
+                                    "dynamic tiles give more samples/s than static",
+     dynamic_more_samples_uneven},
+    {"locality_best_of_both", "sched and imbalance, first touch: locality within 5% of the "
+                              "better of static and dynamic, in samples/s on even work and in "
+                              "the longest tile wait on uneven work",
+     locality_best_of_both},
     {"scaling_beyond_31", "prediction, scale64 teapot: samples/s and points/s at the most "
                           "renderers at least 0.9x linear from 31",
      scaling_beyond_31},

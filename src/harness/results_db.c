@@ -37,7 +37,7 @@ static const char *schema =
     " evicted_age INTEGER, evicted_behind INTEGER, evicted_offscreen INTEGER,"
     " evicted_occluded INTEGER, evicted_replaced INTEGER, evicted_capacity INTEGER,"
     " status TEXT NOT NULL, config_text TEXT, rcsim_version TEXT, host TEXT,"
-    " created_at TEXT, path_start REAL, repetition INTEGER);"
+    " created_at TEXT, path_start REAL, repetition INTEGER, longest_tile_wait REAL);"
     "CREATE TABLE IF NOT EXISTS components ("
     " run_id INTEGER NOT NULL REFERENCES runs(id), component TEXT NOT NULL,"
     " events INTEGER, virtual_seconds REAL, events_per_s_per_proc REAL,"
@@ -101,6 +101,7 @@ static int make_parent(const char *path, rc_err *err)
  * updated one have the same columns in the same order (merge needs it). */
 static const char *const added_columns[][3] = {{"runs", "path_start", "REAL"},
                                                {"runs", "repetition", "INTEGER"},
+                                               {"runs", "longest_tile_wait", "REAL"},
                                                {"vcpus", "involuntary_switches", "INTEGER"},
                                                {"vcpus", "cpu_share", "REAL"}};
 
@@ -387,7 +388,7 @@ static int write_run(sqlite3 *db, const run_config *rc, const scene *s, const ru
     struct tm tm;
     gmtime_r(&now, &tm);
     strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", &tm);
-    enum { OWN_COLUMNS = 27, MAX_RUN_COLUMNS = RUN_KEY_COLUMNS_MAX + OWN_COLUMNS };
+    enum { OWN_COLUMNS = 28, MAX_RUN_COLUMNS = RUN_KEY_COLUMNS_MAX + OWN_COLUMNS };
     db_value run[MAX_RUN_COLUMNS];
     char sql[2048] = "INSERT INTO runs (";
     run_key_value keys[RUN_KEY_COLUMNS_MAX];
@@ -405,13 +406,14 @@ static int write_run(sqlite3 *db, const run_config *rc, const scene *s, const ru
         I(r->frames_shown), I(r->traced), I(r->held), I(r->in_flight), I(r->evicted[EV_AGE]),
         I(r->evicted[EV_BEHIND]), I(r->evicted[EV_OFFSCREEN]), I(r->evicted[EV_OCCLUDED]),
         I(r->evicted[EV_REPLACED]), I(r->evicted[EV_CAPACITY]), T("done"), T(config_text),
-        T(RCSIM_VERSION), T(host), T(when)};
+        T(RCSIM_VERSION), T(host), T(when), D(r->longest_tile_wait)};
     snprintf(sql + strlen(sql), sizeof sql - strlen(sql),
              "experiment, scene, scene_path, machine, mode, config_hash, virtual_seconds,"
              " host_seconds, samples_per_s, points_per_s, display_fps, load_imbalance,"
              " frames_shown, points_traced, points_held, points_in_flight, evicted_age,"
              " evicted_behind, evicted_offscreen, evicted_occluded, evicted_replaced,"
-             " evicted_capacity, status, config_text, rcsim_version, host, created_at) VALUES (");
+             " evicted_capacity, status, config_text, rcsim_version, host, created_at,"
+             " longest_tile_wait) VALUES (");
     for (int k = 0; k < OWN_COLUMNS; k++)
         run[n++] = own[k];
     for (int k = 0; k < n; k++)

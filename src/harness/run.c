@@ -81,6 +81,23 @@ static void account_points(const method_run *mr, run_result *out)
         out->traced += mr->serial_traced[r];
 }
 
+/* The longest any tile went between two visits' starts (the start of the
+ * run and its end count as visits): a continuously running render cache
+ * keeps every renderer busy whatever its tiles cost, so uneven work shows
+ * as tiles refreshed less often, not as idle time. 0 when no tile of the
+ * grid was visited (frameless, the serial cache). */
+static double longest_tile_wait(const rc_shared *sh, double elapsed)
+{
+    double longest = 0;
+    uint64_t visits = 0;
+    for (int i = 0; i < sh->ntiles; i++) {
+        const rc_tile *t = &sh->tiles[i];
+        longest = fmax(longest, fmax(t->longest_wait_s, elapsed - t->last_visit_s));
+        visits += t->visits;
+    }
+    return visits > 0 ? longest : 0;
+}
+
 static void summarise(const sim_result *sr, const method_run *mr, run_result *out)
 {
     out->elapsed = sr->elapsed;
@@ -108,6 +125,7 @@ static void summarise(const sim_result *sr, const method_run *mr, run_result *ou
                            ? (double)(mr->frames_shown - 1) / (mr->last_shown - mr->first_shown)
                            : (double)mr->frames_shown / el;
     out->load_imbalance = busy_sum > 0 ? busy_max / (busy_sum / mr->renderers) : 1;
+    out->longest_tile_wait = longest_tile_wait(&mr->sh, out->elapsed);
 }
 
 int run_frames_dir(const char *dir, rc_err *err)
@@ -289,8 +307,9 @@ void run_print(const run_config *rc, const run_result *r, FILE *f)
         fprintf(f, "%-16s %14llu %12.4f %18.1f\n", component_names[c],
                 (unsigned long long)r->events[c], r->seconds[c], r->rate[c]);
     fprintf(f, "elapsed %.3f s, samples/s %.1f, points reprojected/s %.1f, display %.2f "
-               "frames/s, load imbalance %.3f\n",
-            r->elapsed, r->samples_per_s, r->points_per_s, r->display_fps, r->load_imbalance);
+               "frames/s, load imbalance %.3f, longest tile wait %.4f s\n",
+            r->elapsed, r->samples_per_s, r->points_per_s, r->display_fps, r->load_imbalance,
+            r->longest_tile_wait);
     uint64_t ev = 0;
     for (int e = 0; e < EV_COUNT; e++)
         ev += r->evicted[e];

@@ -75,6 +75,7 @@ typedef struct {
     double elapsed, host_seconds;
     int measured; /* 1: seconds are host wall-clock (native) */
     double samples_per_s, points_per_s, display_fps, load_imbalance;
+    double longest_tile_wait; /* seconds: the longest a tile went unvisited */
     uint64_t frames_shown;
     frame_error *frames;
     int nframes;

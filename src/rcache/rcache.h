@@ -126,6 +126,9 @@ typedef struct {
     out_buffer *out;
     int nout, capout, last_out;
     uint64_t visits;
+    /* seconds on the visiting vCPU's clock: the last visit's start, and the
+     * longest time between two visits' starts (from 0 before the first) */
+    double last_visit_s, longest_wait_s;
     camera proj_cam; /* the camera of the last projection (valid if projected) */
     int projected;
     int new_points;    /* samples the last visit traced: sets the ageing */
