@@ -6,6 +6,7 @@
 #                 ones under TSan too (build/tsan/)
 #   make bench    benchmark figures as "bench: NAME VALUE UNIT" lines
 #   make paper    the seed's experiments and their figures (SCALE=, JOBS=)
+#   make scale512 the prediction to 511 renderers and its figures (SCALE=, JOBS=)
 #   make findings the seed's findings checked from the database (SCALE=, JOBS=)
 #   make sweep    one experiment as jobs through GNU parallel (CONFIG=, JOBS=)
 #   make validate this host calibrated, simulated and measured
@@ -70,7 +71,7 @@ LIB_OBJ  := $(filter-out $(BUILD)/obj/src/cli/main.o,$(APP_OBJ))
 TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
 BENCHES  := $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(wildcard tests/bench/*.c))
 
-.PHONY: all deps run plots paper findings findings-ranges experiments sweep validate sensitivity mutants images fuzz fuzz-build test test-plain test-asan test-tsan bench clean
+.PHONY: all deps run plots paper scale512 findings findings-ranges experiments sweep validate sensitivity mutants images fuzz fuzz-build test test-plain test-asan test-tsan bench clean
 all: $(BUILD)/rcsim
 
 deps:
@@ -219,6 +220,12 @@ PAPER := fig4 fig5 fig6 fig7 fig8 scale64 sched imbalance
 SCALE ?= 1
 paper: $(BUILD)/rcsim
 	@$(MAKE) --no-print-directory experiments EXPERIMENTS="$(PAPER)"
+	@$(MAKE) --no-print-directory plots DB=$(DB)
+
+# The prediction to the Origin's full 512 CPUs (hours at full size; SCALE=
+# and JOBS= as for paper), then the figures.
+scale512: $(BUILD)/rcsim
+	@$(MAKE) --no-print-directory experiments EXPERIMENTS=scale512
 	@$(MAKE) --no-print-directory plots DB=$(DB)
 
 # The seed's findings, each checked by `rcsim findings` from the runs of

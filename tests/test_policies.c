@@ -15,7 +15,9 @@
 #include <string.h>
 
 #include "helpers.h"
+#include "methods.h"
 #include "run.h"
+#include "sim_internal.h"
 #include "tile_sched.h"
 
 static scene sc;
@@ -79,6 +81,50 @@ static void locality_lists_by_hand(void **state)
     assert_int_equal(tsched_take(&ts, 0), ts.order[1]);
     assert_int_equal(tsched_take(&ts, 0), -1);
     tsched_free(&ts);
+}
+
+static rc_params params(double fraction);
+
+/* Locality pins each tile's memory to the node whose list holds it: 16
+ * tiles of 16x16 dealt as static deals them (order[i] to renderer i % 4),
+ * renderers 0 and 1 on node 0, 2 and 3 on node 1, so node 1's list holds
+ * order[2], order[3], order[6], ... and each of those tiles' points,
+ * depths and pixel maps are owned by renderer i % 4, on node 1. Dynamic
+ * tiles have no owner (-1): placement decides. */
+static void locality_pins_tiles_to_their_lists_node(void **state)
+{
+    (void)state;
+    const int node[4] = {0, 0, 1, 1}, hops[4] = {0, 1, 1, 0};
+    for (int sched = S_DYNAMIC; sched <= S_LOCALITY; sched++) {
+        method_run mr;
+        memset(&mr, 0, sizeof mr);
+        mr.method = M_PARALLEL_RC;
+        mr.scheduling = sched;
+        mr.renderers = 4;
+        mr.nodes = 2;
+        mr.renderer_node = node;
+        mr.node_hops = hops;
+        rc_params p = params(0.02);
+        sim_memory_reset();
+        assert_int_equal(rc_shared_init(&mr.sh, &sc, 64, 64, 16, &p), 0);
+        assert_int_equal(method_init(&mr), 0);
+        assert_int_equal(mr.sh.ntiles, 16);
+        for (int i = 0; i < 16; i++) {
+            int tile = mr.sched.order[i], want = sched == S_LOCALITY ? i % 4 : -1;
+            const rc_tile *t = &mr.sh.tiles[tile];
+            const void *parts[] = {t->points, t->depth, t->pix_point, t->priority};
+            for (int k = 0; k < 4; k++) {
+                uint64_t va;
+                int owner, reader;
+                assert_true(memmap_lookup(parts[k], &va, &owner, &reader));
+                assert_int_equal(owner, want);
+            }
+            if (sched == S_LOCALITY)
+                assert_int_equal(mr.sched.list_of[tile], 1 + node[i % 4]); /* list 0: global */
+        }
+        method_free(&mr);
+        rc_shared_free(&mr.sh);
+    }
 }
 
 static int teardown(void **state)
@@ -389,6 +435,7 @@ int main(void)
         cmocka_unit_test(serial_rc_fixed_requests),
         cmocka_unit_test(frameless_line_owners),
         cmocka_unit_test(locality_lists_by_hand),
+        cmocka_unit_test(locality_pins_tiles_to_their_lists_node),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
