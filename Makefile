@@ -213,9 +213,9 @@ sweep: $(BUILD)/rcsim
 	exit $$status
 
 # The seed's experiments, the prediction past 31 processors and uneven
-# work (imbalance); SCALE=0.25 shrinks every image (and tile) for a quick
-# look. With JOBS=N the runs of all experiments go through GNU parallel as
-# one job list (see sweep).
+# work (imbalance); SCALE=0.25 shrinks every image (tiles keep their
+# size) for a quick look. With JOBS=N the runs of all experiments go
+# through GNU parallel as one job list (see sweep).
 PAPER := fig4 fig5 fig6 fig7 fig8 scale64 sched imbalance
 SCALE ?= 1
 paper: $(BUILD)/rcsim

@@ -8,6 +8,7 @@
 #include <setjmp.h>
 #include <cmocka.h>
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -409,10 +410,34 @@ static void hole_filling(void **state)
     rc_shared_free(&sh);
 }
 
+/* The longest wait by hand: tile 0 visited at 0.1, 0.15, 0.5 and 0.55 s
+ * (its longest gap 0.15 -> 0.5), tile 1 at 0.3 alone (0.3 from the start,
+ * then 0.4 to the end at 0.7), tile 2 never (the whole run, 0.7). */
+static void longest_wait_by_hand(void **state)
+{
+    (void)state;
+    rc_tile t[3];
+    memset(t, 0, sizeof t);
+    const double at0[] = {0.1, 0.15, 0.5, 0.55};
+    for (int k = 0; k < 4; k++) {
+        rc_tile_visit_begins(&t[0], at0[k]);
+        t[0].visits++;
+    }
+    assert_true(fabs(rc_tiles_longest_wait(t, 1, 0.7) - 0.35) < 1e-12);
+    rc_tile_visit_begins(&t[1], 0.3);
+    t[1].visits++;
+    assert_true(fabs(rc_tiles_longest_wait(t, 2, 0.7) - 0.4) < 1e-12);
+    assert_true(fabs(rc_tiles_longest_wait(t, 2, 0.9) - 0.6) < 1e-12); /* a later end */
+    assert_true(fabs(rc_tiles_longest_wait(t, 3, 0.7) - 0.7) < 1e-12);
+    /* no tile visited: 0, not the run's length */
+    assert_true(rc_tiles_longest_wait(&t[2], 1, 0.7) == 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(still_camera_reprojects_exactly),
+        cmocka_unit_test(longest_wait_by_hand),
         cmocka_unit_test(points_cross_borders_without_loss),
         cmocka_unit_test(hostile_points_never_index),
         cmocka_unit_test(projection_agrees_with_the_scalar_rule),

@@ -81,23 +81,6 @@ static void account_points(const method_run *mr, run_result *out)
         out->traced += mr->serial_traced[r];
 }
 
-/* The longest any tile went between two visits' starts (the start of the
- * run and its end count as visits): a continuously running render cache
- * keeps every renderer busy whatever its tiles cost, so uneven work shows
- * as tiles refreshed less often, not as idle time. 0 when no tile of the
- * grid was visited (frameless, the serial cache). */
-static double longest_tile_wait(const rc_shared *sh, double elapsed)
-{
-    double longest = 0;
-    uint64_t visits = 0;
-    for (int i = 0; i < sh->ntiles; i++) {
-        const rc_tile *t = &sh->tiles[i];
-        longest = fmax(longest, fmax(t->longest_wait_s, elapsed - t->last_visit_s));
-        visits += t->visits;
-    }
-    return visits > 0 ? longest : 0;
-}
-
 static void summarise(const sim_result *sr, const method_run *mr, run_result *out)
 {
     out->elapsed = sr->elapsed;
@@ -125,7 +108,9 @@ static void summarise(const sim_result *sr, const method_run *mr, run_result *ou
                            ? (double)(mr->frames_shown - 1) / (mr->last_shown - mr->first_shown)
                            : (double)mr->frames_shown / el;
     out->load_imbalance = busy_sum > 0 ? busy_max / (busy_sum / mr->renderers) : 1;
-    out->longest_tile_wait = longest_tile_wait(&mr->sh, out->elapsed);
+    /* a render cache never idles, so uneven work shows as tiles refreshed
+     * less often, not as idle time */
+    out->longest_tile_wait = rc_tiles_longest_wait(mr->sh.tiles, mr->sh.ntiles, out->elapsed);
 }
 
 int run_frames_dir(const char *dir, rc_err *err)

@@ -143,9 +143,7 @@ static void rtrt_tile(method_run *mr, rc_tile *t, display_buffer *db)
 static void work_tile(method_run *mr, int tile, display_buffer *db)
 {
     rc_tile *t = &mr->sh.tiles[tile];
-    double now = sim_now();
-    t->longest_wait_s = fmax(t->longest_wait_s, now - t->last_visit_s);
-    t->last_visit_s = now;
+    rc_tile_visit_begins(t, sim_now());
     if (mr->method == M_RTRT)
         rtrt_tile(mr, t, db);
     else

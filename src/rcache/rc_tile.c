@@ -704,6 +704,23 @@ int rc_tile_init(rc_tile *t, int id, int x0, int y0, int w, int h, double capaci
     return 0;
 }
 
+void rc_tile_visit_begins(rc_tile *t, double now)
+{
+    t->longest_wait_s = fmax(t->longest_wait_s, now - t->last_visit_s);
+    t->last_visit_s = now;
+}
+
+double rc_tiles_longest_wait(const rc_tile *tiles, int n, double end)
+{
+    double longest = 0;
+    uint64_t visits = 0;
+    for (int i = 0; i < n; i++) {
+        longest = fmax(longest, fmax(tiles[i].longest_wait_s, end - tiles[i].last_visit_s));
+        visits += tiles[i].visits;
+    }
+    return visits > 0 ? longest : 0;
+}
+
 void rc_tile_place(rc_tile *t, int owner)
 {
     sim_place(t->points, owner);

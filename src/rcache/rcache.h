@@ -161,6 +161,13 @@ int rc_tile_init(rc_tile *t, int id, int x0, int y0, int w, int h, double capaci
 void rc_tile_free(rc_tile *t);
 /* Tells the machine which vCPU will use the tile (pinned placement). */
 void rc_tile_place(rc_tile *t, int owner);
+/* A visit of t begins at now (seconds on the visitor's clock): the wait
+ * since the last one's start (or since 0) counts toward its longest. */
+void rc_tile_visit_begins(rc_tile *t, double now);
+/* The longest any of the n tiles went between two visits' starts, the
+ * run's start and its end (seconds) counting as visits; 0 when none of
+ * them was visited. */
+double rc_tiles_longest_wait(const rc_tile *tiles, int n, double end);
 
 /* At most budget pixels that the priority image marks as worth a ray
  * (priority above 0), the highest first; returns how many. */
