@@ -7,7 +7,8 @@
  * scaling_64_over_1: host seconds per tile visit, simulated, 63 renderers
  *   (64 vCPUs on origin3800-64) / 1 renderer. Target <= 1.5.
  * scaling_511_over_31: the same, 511 renderers on origin3800-512 over 31 on
- *   origin3800-32, about two 8x8 tiles a renderer each. Target <= 1.3.
+ *   origin3800-32, about two 8x8 tiles a renderer each; the median of 5
+ *   pairs. Target <= 1.3.
  * quantum_*: every metric's relative error in quantum sync against exact,
  *   at several quanta, beside the host seconds each took (8 renderers,
  *   128x128, 2 s of the path: still, then turning). */
@@ -54,6 +55,12 @@ static double per_visit(const run_result *r)
     return r->host_seconds / (double)(r->events[C_CLEAR_TILE] ? r->events[C_CLEAR_TILE] : 1);
 }
 
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
 static double rel(double a, double b) { return b != 0 ? fabs(a - b) / fabs(b) : fabs(a); }
 
 int main(void)
@@ -92,14 +99,29 @@ int main(void)
     snprintf(m512set, sizeof m512set, "machine=%s", m512);
     char *r31[] = {"vcpus=31", "width=64", "height=64", "tile_size=8", "duration=0.1"};
     char *r511[] = {"vcpus=511", "width=256", "height=256", "tile_size=8", "duration=0.1", m512set};
-    run_result s31, s511;
-    if (run(&s, 0, r31, 5, &s31) || run(&s, 0, r511, 6, &s511))
-        return 1;
-    printf("bench: scaling_511_over_31 %.3f x (target <= 1.3)\n", per_visit(&s511) / per_visit(&s31));
-    printf("bench: sim_host_seconds_31 %.3f s\n", s31.host_seconds);
-    printf("bench: sim_host_seconds_511 %.3f s\n", s511.host_seconds);
-    run_result_free(&s31);
-    run_result_free(&s511);
+    /* This host's speed drifts by half from one minute to the next: the
+     * pair runs PAIRS times, one after the other, and the median of the
+     * pairs' ratios is the figure (each pair's two runs see about the same
+     * host). */
+    enum { PAIRS = 5 };
+    double ratio[PAIRS], h31[PAIRS], h511[PAIRS];
+    for (int i = 0; i < PAIRS; i++) {
+        run_result s31, s511;
+        if (run(&s, 0, r31, 5, &s31) || run(&s, 0, r511, 6, &s511))
+            return 1;
+        ratio[i] = per_visit(&s511) / per_visit(&s31);
+        h31[i] = s31.host_seconds;
+        h511[i] = s511.host_seconds;
+        run_result_free(&s31);
+        run_result_free(&s511);
+    }
+    qsort(ratio, PAIRS, sizeof ratio[0], cmp_double);
+    qsort(h31, PAIRS, sizeof h31[0], cmp_double);
+    qsort(h511, PAIRS, sizeof h511[0], cmp_double);
+    printf("bench: scaling_511_over_31 %.3f x (target <= 1.3; median of %d pairs, %.3f to %.3f)\n",
+           ratio[PAIRS / 2], PAIRS, ratio[0], ratio[PAIRS - 1]);
+    printf("bench: sim_host_seconds_31 %.3f s (median)\n", h31[PAIRS / 2]);
+    printf("bench: sim_host_seconds_511 %.3f s (median)\n", h511[PAIRS / 2]);
 
     /* exact against quantum */
     char *base[] = {"vcpus=8", "duration=2.0", "sync=exact", "quantum=1"};
