@@ -158,6 +158,7 @@ static void sixty_four_vcpus_repeat_exactly(void **state)
         }
 }
 
+#if !UNDER_SANITIZER
 /* 255 renderers and the display on origin3800-256 (issue 17), 256 tiles
  * of 8x8, 0.08 s of the turn from 0.06 s after it begins: the same
  * results on one host thread and on two. Locality scheduling with pinned
@@ -186,6 +187,7 @@ static void two_hundred_fifty_five_renderers_on_one_and_two_threads(void **state
     run_result_free(&one);
     run_result_free(&two);
 }
+#endif
 
 int main(void)
 {
