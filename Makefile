@@ -242,7 +242,7 @@ experiments: $(BUILD)/rcsim
 	@if [ "$(origin JOBS)" = "command line" ]; then \
 	  mkdir -p $(SHARDS) && : > $(SHARDS)/jobs.txt; \
 	  for e in $(EXPERIMENTS); do \
-	    $(BUILD)/rcsim sweep configs/experiments/$$e.ini --db $(DB) --set scale=$(SCALE) \
+	    $(BUILD)/rcsim sweep configs/experiments/$$e.ini --db $(DB) --set scale=$(SCALE) $(SETS) \
 	      --emit-jobs --shard-dir $(SHARDS) >> $(SHARDS)/jobs.txt || exit 1; \
 	  done; \
 	  status=0; parallel --jobs $(JOBS) $(PARALLEL_BAR) --joblog $(SHARDS)/joblog \
@@ -251,7 +251,7 @@ experiments: $(BUILD)/rcsim
 	  [ $$status = 0 ] || { echo "make: some jobs failed, see $(SHARDS)/joblog"; exit 1; }; \
 	else \
 	  for e in $(EXPERIMENTS); do \
-	    $(BUILD)/rcsim sweep configs/experiments/$$e.ini --db $(DB) --set scale=$(SCALE) || exit 1; \
+	    $(BUILD)/rcsim sweep configs/experiments/$$e.ini --db $(DB) --set scale=$(SCALE) $(SETS) || exit 1; \
 	  done; \
 	fi
 
