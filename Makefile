@@ -222,8 +222,8 @@ paper: $(BUILD)/rcsim
 	@$(MAKE) --no-print-directory experiments EXPERIMENTS="$(PAPER)"
 	@$(MAKE) --no-print-directory plots DB=$(DB)
 
-# The prediction to the Origin's full 512 CPUs (hours at full size; SCALE=
-# and JOBS= as for paper), then the figures.
+# The prediction to the Origin's full 512 CPUs (about 6 minutes at full
+# size with JOBS=2; SCALE=, SETS= and JOBS= as for paper), then the figures.
 scale512: $(BUILD)/rcsim
 	@$(MAKE) --no-print-directory experiments EXPERIMENTS=scale512
 	@$(MAKE) --no-print-directory plots DB=$(DB)
