@@ -82,12 +82,16 @@ void host_fail(sim_machine *m)
     }
 }
 
+/* Idle workers one release of the lock wakes at the most; a worker that
+ * runs looks at the queue again before it sleeps, so none is left out. */
+#define HOST_MAX_WAKE 8
+
 void host_unlock(sim_machine *m)
 {
     /* as many idle workers as there is queued work for */
-    host_worker *wake[ORDER_MAX_DEFERRED];
+    host_worker *wake[HOST_MAX_WAKE];
     int n = 0;
-    while (n < ORDER_MAX_DEFERRED && n < m->runq_n && m->nidle > 0)
+    while (n < HOST_MAX_WAKE && n < m->runq_n && m->nidle > 0)
         wake[n++] = m->idle[--m->nidle];
     pthread_mutex_unlock(&m->lock);
     for (int i = 0; i < n; i++)

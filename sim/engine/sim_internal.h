@@ -19,10 +19,6 @@ enum {
     V_DONE
 };
 
-/* Grants whose wake-up waits for the lock's release; more at once (only
- * with many host threads) are woken at once, under the lock. */
-#define ORDER_MAX_DEFERRED 8
-
 /* Where a vCPU is while it does not run (order.c keeps one heap each):
  * ready for a token, waiting in window (quantum) or exact order, waiting
  * for a lock. */
@@ -125,8 +121,6 @@ struct sim_machine {
     int nworkers;
     host_worker **idle;
     int nidle;
-    host_worker *waking[ORDER_MAX_DEFERRED];
-    int nwaking;
     int fibers_ended;
     /* Every vCPU not done is parked in one heap or in running (order.c);
      * both change only under the lock. */
