@@ -108,7 +108,8 @@ static void assert_same(const run_result *a, const run_result *b, size_t npix)
     assert_memory_equal(a->seconds, b->seconds, sizeof a->seconds);
     assert_true(a->elapsed == b->elapsed && a->samples_per_s == b->samples_per_s &&
                 a->points_per_s == b->points_per_s && a->display_fps == b->display_fps &&
-                a->load_imbalance == b->load_imbalance && a->longest_tile_wait == b->longest_tile_wait);
+                a->load_imbalance == b->load_imbalance &&
+                a->longest_tile_wait == b->longest_tile_wait);
     assert_int_equal(a->traced, b->traced);
     assert_int_equal(a->held, b->held);
     assert_memory_equal(a->evicted, b->evicted, sizeof a->evicted);

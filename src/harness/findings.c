@@ -464,6 +464,7 @@ static int migration_hurts(sqlite3 *db, numbers *n)
 /* ---- uneven work: imbalance.ini ---- */
 
 static const int imbalance_counts[3] = {31, 63, 255};
+static const char *const schedulers[3] = {"static", "dynamic", "locality"};
 
 static long imbalance_run(sqlite3 *db, const char *sched, int vcpus)
 {
@@ -475,10 +476,10 @@ static long imbalance_run(sqlite3 *db, const char *sched, int vcpus)
 /* The runs' col at each count, static's, dynamic's and locality's. */
 static void imbalance_columns(sqlite3 *db, numbers *n, const char *col, double v[3][3])
 {
-    static const char *const scheds[3] = {"static", "dynamic", "locality"};
     for (int i = 0; i < 3; i++)
         for (int k = 0; k < 3; k++)
-            v[i][k] = need(n, column(db, imbalance_run(db, scheds[k], imbalance_counts[i]), col));
+            v[i][k] = need(n, column(db, imbalance_run(db, schedulers[k], imbalance_counts[i]),
+                                     col));
 }
 
 /* Dynamic beats static on uneven work (the issue's expectation): a
@@ -513,9 +514,8 @@ static int locality_best_of_both(sqlite3 *db, numbers *n)
 {
     int most = most_vcpus(db, "sched", "teapot", "parallel_rc");
     double even[3];
-    static const char *const scheds[3] = {"static", "dynamic", "locality"};
     for (int k = 0; k < 3; k++)
-        even[k] = need(n, column(db, sched_run(db, scheds[k], "first_touch", "off"),
+        even[k] = need(n, column(db, sched_run(db, schedulers[k], "first_touch", "off"),
                                  "samples_per_s"));
     double best = fmax(even[0], even[1]);
     int holds = even[2] >= 0.95 * best;
