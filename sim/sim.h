@@ -187,7 +187,7 @@ void sim_syscall(void);
 /* A mailbox: many senders, one receiver; messages are delivered whole and
  * in (time, sender, sequence) order. Data is copied in, so the sender may
  * reuse its buffer. Posting never waits; taking waits (simulated) until no
- * vCPU can still post a message the taker should see. */
+ * vCPU can still post a message the taker should see (or take one first). */
 typedef struct sim_mailbox sim_mailbox;
 typedef struct sim_msg {
     struct sim_msg *next;
@@ -202,6 +202,13 @@ typedef struct sim_msg {
 
 sim_mailbox *sim_mailbox_new(void);
 void sim_mailbox_free(sim_mailbox *mb);
+/* Declares, before the run, that only vCPUs ids[0..n) (and set-up code)
+ * post to, take from or ask mb: a take (or pending-bytes question) then
+ * waits only until the others of them are past it, not every vCPU (the
+ * lookahead of a known sender set; results are the same). A simulated
+ * vCPU outside them that uses mb fails the run. 0, or -1: n < 1, an id
+ * out of 0..SIM_MAX_VCPUS-1, or no memory. */
+int sim_mailbox_parties(sim_mailbox *mb, const int *ids, int n);
 void sim_post(sim_mailbox *mb, const void *data, size_t bytes);
 /* Takes every delivered message (a list, oldest first), or NULL. The
  * caller frees each with sim_msg_free. */
@@ -220,6 +227,10 @@ size_t sim_mailbox_pending_bytes(sim_mailbox *mb);
 typedef struct sim_board sim_board;
 sim_board *sim_board_new(size_t bytes);
 void sim_board_free(sim_board *b);
+/* Declares, before the run, that only vCPUs ids[0..n) (and set-up code)
+ * write b: a read then waits only for them. A simulated vCPU outside them
+ * that writes b fails the run. 0 or -1 as sim_mailbox_parties. */
+int sim_board_writers(sim_board *b, const int *ids, int n);
 void sim_board_write(sim_board *b, const void *data);
 /* Copies the value out; returns its version (0 before the first write). */
 uint64_t sim_board_read(sim_board *b, void *data);

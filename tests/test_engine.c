@@ -260,6 +260,176 @@ static void same_results_for_any_host_threads(void **state)
         }
 }
 
+/* ---- declared parties and writers: a lookahead, the same results ---- */
+
+static sim_board *cam_board;
+
+/* vCPUs in pairs (2k, 2k + 1) talk only to each other; vCPU 0 alone
+ * writes the board that all read. */
+static void pairs(int id, void *arg)
+{
+    (void)arg;
+    rng r = {(uint64_t)id * 7919 + 1};
+    int partner = id ^ 1;
+    while (sim_running()) {
+        sim_compute(0, 100 + rng_next(&r) % 1000);
+        uint64_t val = rng_next(&r);
+        sim_post(box[rng_next(&r) % 2 ? partner : id], &val, sizeof val);
+        if (id == 0 && rng_next(&r) % 3 == 0)
+            sim_board_write(cam_board, &val);
+        if (rng_next(&r) % 5 == 0)
+            sim_sleep_until(sim_now() + (double)(rng_next(&r) % 3000));
+        uint64_t b = 0, ver = sim_board_read(cam_board, &b);
+        digest[id] = digest[id] * 31 + b + ver;
+        if (rng_next(&r) % 7 == 0)
+            digest[id] = digest[id] * 31 + sim_mailbox_pending_bytes(box[partner]);
+        sim_msg *m = sim_take_all(box[id]);
+        while (m) {
+            sim_msg *next = m->next;
+            uint64_t x;
+            memcpy(&x, m->data, 8);
+            digest[id] = digest[id] * 31 + x + (uint64_t)m->from + m->stamp;
+            sim_msg_free(m);
+            m = next;
+        }
+    }
+    digest[id] = digest[id] * 31 + (uint64_t)sim_now();
+}
+
+static uint64_t run_pairs(int n, int ht, int sync, int declare)
+{
+    memset(digest, 0, sizeof digest);
+    cam_board = sim_board_new(sizeof(uint64_t));
+    int writer = 0;
+    assert_true(!declare || sim_board_writers(cam_board, &writer, 1) == 0);
+    for (int i = 0; i < n; i++) {
+        box[i] = sim_mailbox_new();
+        int both[2] = {i, i ^ 1};
+        assert_true(!declare || sim_mailbox_parties(box[i], both, 2) == 0);
+    }
+    sim_config c = config(n, ht, 200000);
+    c.sync = sync;
+    c.quantum = 5000;
+    sim_machine *m = sim_simulated_new(&c);
+    assert_int_equal(sim_run(m, pairs, NULL), 0);
+    uint64_t h = sim_result_of(m)->end_cycles;
+    for (int i = 0; i < n; i++)
+        h = h * 1000003 + digest[i];
+    sim_free(m);
+    for (int i = 0; i < n; i++)
+        sim_mailbox_free(box[i]);
+    sim_board_free(cam_board);
+    return h;
+}
+
+static void declared_parties_give_the_same_results(void **state)
+{
+    (void)state;
+    const int sizes[] = {2, 8, 64};
+    for (int k = 0; k < 3; k++)
+        for (int sync = SIM_EXACT; sync <= SIM_QUANTUM; sync++) {
+            uint64_t ref = run_pairs(sizes[k], 1, sync, 0);
+            for (int ht = 1; ht <= 3; ht++)
+                assert_true(run_pairs(sizes[k], ht, sync, 1) == ref);
+            assert_true(run_pairs(sizes[k], 2, sync, 0) == ref);
+        }
+}
+
+/* What vCPU 1 saw of vCPU 2's progress (host memory, outside the
+ * machine) at its board read and at its take. */
+static int laggard_steps, steps_seen[2];
+
+static void sender_reader_laggard(int id, void *arg)
+{
+    (void)arg;
+    uint64_t val = 42;
+    if (id == 0) {
+        sim_post(box[0], &val, sizeof val);
+        sim_board_write(cam_board, &val);
+        sim_compute(0, 1000000);
+    } else if (id == 1) {
+        sim_compute(0, 1000);
+        sim_board_read(cam_board, &val);
+        steps_seen[0] = laggard_steps;
+        sim_msg *m = sim_take_all(box[0]);
+        steps_seen[1] = laggard_steps;
+        assert_non_null(m);
+        sim_msg_free(m);
+    } else {
+        for (int i = 0; i < 1000; i++) {
+            sim_compute(0, 10);
+            laggard_steps++;
+        }
+    }
+}
+
+/* One host thread runs vCPU 0 to its end, then vCPU 1 (the smaller id
+ * at clock 0). vCPU 1's board read and take at cycle 1,000 need only
+ * vCPU 0 to be past them when declared, so they do not wait for vCPU 2,
+ * which has not run yet; undeclared, vCPU 1 waits until vCPU 2 (which
+ * never blocks) has run to its end. */
+static void a_wait_is_for_the_declared_only(void **state)
+{
+    (void)state;
+    for (int declare = 0; declare < 2; declare++) {
+        cam_board = sim_board_new(sizeof(uint64_t));
+        box[0] = sim_mailbox_new();
+        int zero = 0, both[2] = {0, 1};
+        if (declare) {
+            assert_int_equal(sim_board_writers(cam_board, &zero, 1), 0);
+            assert_int_equal(sim_mailbox_parties(box[0], both, 2), 0);
+        }
+        laggard_steps = 0;
+        sim_config c = config(3, 1, 1e7);
+        sim_machine *m = sim_simulated_new(&c);
+        assert_int_equal(sim_run(m, sender_reader_laggard, NULL), 0);
+        assert_int_equal(laggard_steps, 1000);
+        assert_int_equal(steps_seen[0], declare ? 0 : 1000);
+        assert_int_equal(steps_seen[1], declare ? 0 : 1000);
+        sim_free(m);
+        sim_mailbox_free(box[0]);
+        sim_board_free(cam_board);
+    }
+}
+
+static void trespass(int id, void *arg)
+{
+    (void)arg;
+    uint64_t val = 7;
+    sim_compute(0, 10);
+    if (id == *(const int *)arg)
+        sim_post(box[0], &val, sizeof val);
+    if (id == 1)
+        sim_board_write(cam_board, &val);
+}
+
+static void undeclared_use_fails_the_run(void **state)
+{
+    (void)state;
+    int both[2] = {0, 1}, zero = 0, bad[2] = {0, -1};
+    cam_board = sim_board_new(sizeof(uint64_t));
+    box[0] = sim_mailbox_new();
+    assert_int_equal(sim_mailbox_parties(box[0], both, 0), -1);
+    assert_int_equal(sim_mailbox_parties(box[0], bad, 2), -1);
+    assert_int_equal(sim_mailbox_parties(box[0], both, 2), 0);
+    assert_int_equal(sim_board_writers(cam_board, &zero, 1), 0);
+    sim_config c = config(3, 2, 1e6);
+    int poster = 2; /* not a party */
+    sim_machine *m = sim_simulated_new(&c);
+    assert_int_equal(sim_run(m, trespass, &poster), -1);
+    const char *e = sim_result_of(m)->error;
+    if (!strstr(e, "vCPU 2 used a mailbox") && !strstr(e, "vCPU 1 used a board"))
+        fail_msg("unexpected error '%s'", e);
+    sim_free(m);
+    poster = 1; /* a party: only the board write is wrong */
+    m = sim_simulated_new(&c);
+    assert_int_equal(sim_run(m, trespass, &poster), -1);
+    assert_non_null(strstr(sim_result_of(m)->error, "vCPU 1 used a board that it was not declared"));
+    sim_free(m);
+    sim_mailbox_free(box[0]);
+    sim_board_free(cam_board);
+}
+
 /* ---- fibers, and the host threads under the vCPUs ---- */
 
 static fiber home, fa, fb;
@@ -678,6 +848,9 @@ int main(void)
         cmocka_unit_test(ties_at_one_cycle_go_by_id),
         cmocka_unit_test(free_regions_take_a_cycle),
         cmocka_unit_test(same_results_for_any_host_threads),
+        cmocka_unit_test(declared_parties_give_the_same_results),
+        cmocka_unit_test(a_wait_is_for_the_declared_only),
+        cmocka_unit_test(undeclared_use_fails_the_run),
         cmocka_unit_test(fibers_switch_and_keep_their_stacks),
         cmocka_unit_test(vcpus_share_the_host_threads),
         cmocka_unit_test(million_ties_break_by_id_and_sequence),

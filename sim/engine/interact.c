@@ -50,6 +50,68 @@ static void charge(vcpu *v, uint64_t cycles)
         clock_advance(v, cycles);
 }
 
+/* ---- declared sets: who may change an object ----
+ *
+ * A mailbox's parties (who posts to, takes from or asks it) or a board's
+ * writers, declared before the run; none declared is everyone. A blocking
+ * call on the object then waits only for the set (order_wait_among): what
+ * it returns is made by the set alone, so nobody else can change it. Use
+ * by a simulated vCPU outside the set fails the run, as it would break
+ * that guarantee. */
+typedef struct {
+    int *ids; /* sorted, no repeats */
+    int n;    /* 0: everyone */
+} vcpu_set;
+
+static int int_cmp(const void *a, const void *b)
+{
+    int x = *(const int *)a, y = *(const int *)b;
+    return (x > y) - (x < y);
+}
+
+static int set_declare(vcpu_set *s, const int *ids, int n)
+{
+    if (n < 1 || n > SIM_MAX_VCPUS)
+        return -1;
+    for (int i = 0; i < n; i++)
+        if (ids[i] < 0 || ids[i] >= SIM_MAX_VCPUS)
+            return -1;
+    int *copy = malloc((size_t)n * sizeof *copy);
+    if (!copy)
+        return -1;
+    memcpy(copy, ids, (size_t)n * sizeof *copy);
+    qsort(copy, (size_t)n, sizeof *copy, int_cmp);
+    int k = 0;
+    for (int i = 0; i < n; i++)
+        if (k == 0 || copy[k - 1] != copy[i])
+            copy[k++] = copy[i];
+    free(s->ids);
+    s->ids = copy;
+    s->n = k;
+    return 0;
+}
+
+static int set_has(const vcpu_set *s, int id)
+{
+    return s->n == 0 || bsearch(&id, s->ids, (size_t)s->n, sizeof id, int_cmp) != NULL;
+}
+
+/* A simulated v's blocking call on an object with set s. */
+static void wait_for_set(vcpu *v, const vcpu_set *s)
+{
+    if (s->n)
+        order_wait_among(v, s->ids, s->n);
+    else
+        order_wait(v);
+}
+
+/* A simulated v may use the object only if it is in s. */
+static void check_member(vcpu *v, const vcpu_set *s, const char *what)
+{
+    if (v && v->m->simulated && !set_has(s, v->id))
+        order_refuse(v, "vCPU %d used a %s that it was not declared to use", v->id, what);
+}
+
 /* ---- mailboxes ---- */
 
 typedef struct {
@@ -63,13 +125,17 @@ struct sim_mailbox {
     size_t untaken_bytes;
     take_record *log;     /* taken messages, for pending-bytes queries */
     int nlog, caplog;
+    int prune_at;         /* log length that starts the next pruning */
+    vcpu_set parties;
 };
 
 sim_mailbox *sim_mailbox_new(void)
 {
     sim_mailbox *mb = calloc(1, sizeof *mb);
-    if (mb)
+    if (mb) {
         pthread_mutex_init(&mb->mu, NULL);
+        mb->prune_at = 256;
+    }
     return mb;
 }
 
@@ -83,13 +149,20 @@ void sim_mailbox_free(sim_mailbox *mb)
         m = next;
     }
     free(mb->log);
+    free(mb->parties.ids);
     pthread_mutex_destroy(&mb->mu);
     free(mb);
+}
+
+int sim_mailbox_parties(sim_mailbox *mb, const int *ids, int n)
+{
+    return set_declare(&mb->parties, ids, n);
 }
 
 void sim_post(sim_mailbox *mb, const void *data, size_t bytes)
 {
     vcpu *v = sim_self();
+    check_member(v, &mb->parties, "mailbox");
     sim_msg *m = malloc(sizeof *m + bytes);
     if (!m)
         abort(); /* a lost message would silently lose points */
@@ -172,18 +245,29 @@ static int msg_cmp(const void *a, const void *b)
     return stamp_less(&sx, &sy) ? -1 : stamp_less(&sy, &sx) ? 1 : 0;
 }
 
-/* Drops take records every vCPU already sees (stamped before seen). */
+/* Drops take records every vCPU already sees (stamped before seen). The
+ * log is in the order of the takes, which is their stamps' order (each
+ * take waited for every earlier one; in quantum mode, their windows'), so
+ * those records are a prefix, and seen is a window start or a clock: the
+ * scan stops at the first record it keeps. */
 static void prune_log(sim_mailbox *mb, uint64_t seen)
 {
     int k = 0;
-    for (int i = 0; i < mb->nlog; i++)
-        if (mb->log[i].taken.t >= seen)
-            mb->log[k++] = mb->log[i];
-    mb->nlog = k;
+    while (k < mb->nlog && mb->log[k].taken.t < seen)
+        k++;
+    memmove(mb->log, mb->log + k, (size_t)(mb->nlog - k) * sizeof *mb->log);
+    mb->nlog -= k;
+    /* next when the log has doubled: each record is moved O(1) times */
+    mb->prune_at = mb->nlog > 128 ? 2 * mb->nlog : 256;
 }
 
-static void log_take(sim_mailbox *mb, const sim_msg *m, stamp taken)
+static void log_take(const sim_machine *mc, sim_mailbox *mb, const sim_msg *m, stamp taken)
 {
+    /* the takes come in stamp order (see prune_log), window order at least */
+    assert(mb->nlog == 0 ||
+           (mc->cfg.sync == SIM_QUANTUM
+                ? mb->log[mb->nlog - 1].taken.t / mc->cfg.quantum <= taken.t / mc->cfg.quantum
+                : mb->log[mb->nlog - 1].taken.t <= taken.t));
     RC_GROW_OR_ABORT(mb->log, mb->nlog, mb->caplog, 64);
     take_record *r = &mb->log[mb->nlog++];
     r->posted = (stamp){m->stamp, m->from, m->seq};
@@ -195,8 +279,9 @@ sim_msg *sim_take_all(sim_mailbox *mb)
 {
     vcpu *v = sim_self();
     int simulated = v && v->m->simulated;
+    check_member(v, &mb->parties, "mailbox");
     if (simulated)
-        order_wait(v);
+        wait_for_set(v, &mb->parties);
     stamp now = stamp_now(v);
     pthread_mutex_lock(&mb->mu);
     size_t n = 0;
@@ -218,7 +303,7 @@ sim_msg *sim_take_all(sim_mailbox *mb)
             got[k++] = m;
             mb->untaken_bytes -= m->bytes;
             if (simulated)
-                log_take(mb, m, now);
+                log_take(v->m, mb, m, now);
         } else {
             if (keep_tail)
                 keep_tail->next = m;
@@ -232,7 +317,7 @@ sim_msg *sim_take_all(sim_mailbox *mb)
     assert(k == n);
     mb->head = keep;
     mb->tail = keep_tail;
-    if (simulated && mb->nlog > 256)
+    if (simulated && mb->nlog > mb->prune_at)
         prune_log(mb, order_seen_by_all(v->m));
     pthread_mutex_unlock(&mb->mu);
     /* Host arrival order is an accident; the stamp order is not. */
@@ -255,7 +340,8 @@ size_t sim_mailbox_pending_bytes(sim_mailbox *mb)
         pthread_mutex_unlock(&mb->mu);
         return n;
     }
-    order_wait(v);
+    check_member(v, &mb->parties, "mailbox");
+    wait_for_set(v, &mb->parties);
     size_t n = 0;
     pthread_mutex_lock(&mb->mu);
     for (sim_msg *m = mb->head; m; m = m->next)
@@ -284,6 +370,7 @@ struct sim_board {
     version *ver; /* sorted by stamp */
     int nver, capver;
     uint64_t dropped; /* versions pruned, for the version numbers */
+    vcpu_set writers;
 };
 
 sim_board *sim_board_new(size_t bytes)
@@ -303,13 +390,20 @@ void sim_board_free(sim_board *b)
     for (int i = 0; i < b->nver; i++)
         free(b->ver[i].data);
     free(b->ver);
+    free(b->writers.ids);
     pthread_mutex_destroy(&b->mu);
     free(b);
+}
+
+int sim_board_writers(sim_board *b, const int *ids, int n)
+{
+    return set_declare(&b->writers, ids, n);
 }
 
 void sim_board_write(sim_board *b, const void *data)
 {
     vcpu *v = sim_self();
+    check_member(v, &b->writers, "board");
     version nv = {stamp_now(v), malloc(b->bytes)};
     if (!nv.data)
         abort();
@@ -335,7 +429,7 @@ uint64_t sim_board_read(sim_board *b, void *data)
 {
     vcpu *v = sim_self();
     if (v && v->m->simulated)
-        order_wait(v);
+        wait_for_set(v, &b->writers);
     pthread_mutex_lock(&b->mu);
     int found = -1;
     for (int i = b->nver - 1; i >= 0 && found < 0; i--)

@@ -122,7 +122,6 @@ static sim_machine *machine_new(const sim_config *cfg, int simulated)
     int threads = cfg->host_threads > 0 ? cfg->host_threads : (int)sysconf(_SC_NPROCESSORS_ONLN);
     m->host_threads = threads > 0 ? threads : 1;
     m->tokens_free = m->host_threads;
-    atomic_init(&m->wake_threshold, UINT64_MAX);
     return m;
 }
 
@@ -230,7 +229,7 @@ void clock_advance(vcpu *v, uint64_t cycles)
     if (c < c0)
         c = UINT64_MAX;
     atomic_store(&v->clock, c);
-    if (c >= atomic_load(&v->m->wake_threshold)) {
+    if (c >= atomic_load(&v->poke_at)) {
         pthread_mutex_lock(&v->m->lock);
         order_schedule(v->m);
         host_unlock(v->m);

@@ -65,8 +65,13 @@ int order_init(sim_machine *m)
     atomic_init(&m->summary_seq, 0);
     atomic_init(&m->summary_nrunning, 0);
     for (int i = 0; i < m->n; i++) {
-        m->v[i].park = PARK_READY;
-        vheap_push(&m->parked[PARK_READY], &m->v[i]);
+        vcpu *v = &m->v[i];
+        v->park = PARK_READY;
+        v->watching = -1;
+        v->watch_pos = -1;
+        vheap_init_watchers(&v->watchers);
+        atomic_init(&v->poke_at, UINT64_MAX);
+        vheap_push(&m->parked[PARK_READY], v);
     }
     atomic_init(&m->parked_min_clock, 0);
     atomic_init(&m->parked_min_id, 0);
@@ -77,6 +82,8 @@ void order_free(sim_machine *m)
 {
     for (int k = 0; k < PARK_KINDS; k++)
         vheap_free(&m->parked[k]);
+    for (int i = 0; m->v && i < m->n; i++)
+        vheap_free(&m->v[i].watchers);
     free(m->running);
     free(m->summary_running);
     m->running = NULL;
@@ -122,14 +129,22 @@ static int park_kind(const sim_machine *m, const vcpu *v, int state)
         return m->cfg.sync == SIM_EXACT || v->wait_exact ? PARK_EXACT : PARK_QUANTUM;
     case V_WAIT_LOCK:
         return PARK_LOCK;
+    case V_WAIT_SET:
+        return PARK_SET;
     default:
         return -1;
     }
 }
 
+static void release_watchers(sim_machine *m, vcpu *s);
+
 void order_set_state(sim_machine *m, vcpu *v, int state)
 {
     assert(v->state != state);
+    if (v->state == V_WAIT_SET && v->watching >= 0) {
+        vheap_remove(&m->v[v->watching].watchers, v);
+        v->watching = -1;
+    }
     if (v->park >= 0) {
         vheap_remove(&m->parked[v->park], v);
     } else if (v->state == V_RUNNING) {
@@ -148,8 +163,13 @@ void order_set_state(sim_machine *m, vcpu *v, int state)
         assert(state == V_DONE);
         m->ndone++;
     }
+    int was_running = v->state == V_RUNNING;
     v->state = state;
     publish(m);
+    /* its clock stops here (or is at the end, done): the watchers it
+     * passed while it ran may go on */
+    if (was_running)
+        release_watchers(m, v);
 }
 
 void order_set_clock(sim_machine *m, vcpu *v, uint64_t c)
@@ -158,6 +178,7 @@ void order_set_clock(sim_machine *m, vcpu *v, uint64_t c)
     atomic_store(&v->clock, c);
     vheap_fix(&m->parked[v->park], v);
     publish(m);
+    release_watchers(m, v);
 }
 
 /* The smallest (clock, id) of every vCPU but self (NULL: of all), read
@@ -261,16 +282,82 @@ static vcpu *waiter_that_may_go(const sim_machine *m, int kind)
     return may_go_past(m, u, u->wait_t, kind == PARK_EXACT, oc, oid) ? u : NULL;
 }
 
-void order_fail(sim_machine *m, const char *fmt, ...)
+/* ---- waits for a set of vCPUs (a mailbox's parties, a board's writers) ----
+ *
+ * Such a waiter u at (t, u) may go on once every member of its set but
+ * itself is past it, by the rule above. It is parked in the PARK_SET heap
+ * (so that the others count it, at t, as they count every vCPU) and in
+ * the watchers heap of one member: the earliest when it was bound. Only
+ * that member's clock can hold it, so only that member's moves are
+ * looked at: when it stops running, when its clock is set, and while it
+ * runs (its poke_at). Once that member is past, u binds to the next
+ * earliest or, with all of them past, becomes ready. */
+
+/* The earliest (clock, id) of ids but self, among the machine's vCPUs. */
+static void set_min(const sim_machine *m, const vcpu *self, const int *ids, int n, uint64_t *c,
+                    int *id)
 {
-    if (!m->failed) {
-        va_list ap;
-        va_start(ap, fmt);
-        vsnprintf(m->result.error, sizeof m->result.error, fmt, ap);
-        va_end(ap);
+    uint64_t bc = UINT64_MAX;
+    int bi = INT32_MAX;
+    for (int k = 0; k < n; k++)
+        if (ids[k] != self->id && ids[k] >= 0 && ids[k] < m->n)
+            key_min(&m->v[ids[k]], &bc, &bi);
+    *c = bc, *id = bi;
+}
+
+/* Under m->lock: the parked set waiter u watches its earliest member, or
+ * becomes ready if every one is past it. */
+static void watch_or_release(sim_machine *m, vcpu *u)
+{
+    assert(u->state == V_WAIT_SET && u->watching < 0);
+    uint64_t c;
+    int id;
+    set_min(m, u, u->wait_ids, u->wait_nids, &c, &id);
+    if (may_go_past(m, u, u->wait_t, u->wait_exact, c, id)) {
+        order_set_state(m, u, V_READY);
+        return;
     }
+    u->watching = id;
+    vheap_push(&m->v[id].watchers, u);
+}
+
+/* Under m->lock: the watchers of s whose wait s's clock no longer holds.
+ * The watchers heap is by (time, id): if s holds its earliest, it holds
+ * them all. */
+static void release_watchers(sim_machine *m, vcpu *s)
+{
+    vcpu *u;
+    while ((u = vheap_top(&s->watchers)) &&
+           may_go_past(m, u, u->wait_t, u->wait_exact, clock_of(s), s->id)) {
+        vheap_remove(&s->watchers, u);
+        u->watching = -1;
+        watch_or_release(m, u);
+    }
+}
+
+/* The clock at which running s may let a watcher go on (UINT64_MAX: none). */
+static uint64_t watch_threshold(const sim_machine *m, const vcpu *s)
+{
+    const vcpu *u = vheap_top(&s->watchers);
+    if (!u)
+        return UINT64_MAX;
+    return u->wait_exact ? u->wait_t : window_start(m, u->wait_t);
+}
+
+static void fail_v(sim_machine *m, const char *fmt, va_list ap)
+{
+    if (!m->failed)
+        vsnprintf(m->result.error, sizeof m->result.error, fmt, ap);
     m->failed = 1;
     host_fail(m);
+}
+
+void order_fail(sim_machine *m, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fail_v(m, fmt, ap);
+    va_end(ap);
 }
 
 void order_sleep(vcpu *v)
@@ -284,6 +371,9 @@ void order_sleep(vcpu *v)
 
 void order_schedule(sim_machine *m)
 {
+    /* running clocks moved without the lock: their watchers first */
+    for (int k = 0; k < m->nrunning && m->tokens_free > 0; k++)
+        release_watchers(m, m->running[k]);
     while (m->tokens_free > 0 && !m->failed) {
         /* the ready and the waiters that may go on, smallest (clock, id) */
         vcpu *best = vheap_top(&m->parked[PARK_READY]);
@@ -322,7 +412,11 @@ void order_schedule(sim_machine *m)
         if (q && window_start(m, q->wait_t) < th)
             th = window_start(m, q->wait_t);
     }
-    atomic_store(&m->wake_threshold, th);
+    for (int k = 0; k < m->nrunning; k++) {
+        vcpu *r = m->running[k];
+        uint64_t w = m->tokens_free > 0 ? watch_threshold(m, r) : UINT64_MAX;
+        atomic_store(&r->poke_at, w < th ? w : th);
+    }
 }
 
 void order_park(vcpu *v)
@@ -337,19 +431,33 @@ void order_park(vcpu *v)
     }
 }
 
+void order_refuse(vcpu *v, const char *fmt, ...)
+{
+    sim_machine *m = v->m;
+    va_list ap;
+    va_start(ap, fmt);
+    pthread_mutex_lock(&m->lock);
+    fail_v(m, fmt, ap);
+    host_unlock(m);
+    va_end(ap);
+    longjmp(v->abort_to, 1);
+}
+
+/* What every blocking interaction checks first (simulated runs). */
+static void may_block(vcpu *v)
+{
+    if (v->m->failed)
+        longjmp(v->abort_to, 1);
+    if (v->locks_held)
+        order_refuse(v, "vCPU %d made a blocking interaction while holding a lock", v->id);
+}
+
 static void wait_for_order(vcpu *v, int exact)
 {
     sim_machine *m = v->m;
     if (!m->simulated)
         return;
-    if (m->failed)
-        longjmp(v->abort_to, 1);
-    if (v->locks_held) {
-        pthread_mutex_lock(&m->lock);
-        order_fail(m, "vCPU %d made a blocking interaction while holding a lock", v->id);
-        host_unlock(m);
-        longjmp(v->abort_to, 1);
-    }
+    may_block(v);
     uint64_t t = atomic_load(&v->clock);
     if (may_go(m, v, t, exact))
         return;
@@ -364,3 +472,26 @@ static void wait_for_order(vcpu *v, int exact)
 void order_wait(vcpu *v) { wait_for_order(v, v->m->cfg.sync == SIM_EXACT); }
 
 void order_wait_exact(vcpu *v) { wait_for_order(v, 1); }
+
+void order_wait_among(vcpu *v, const int *ids, int n)
+{
+    sim_machine *m = v->m;
+    if (!m->simulated)
+        return;
+    may_block(v);
+    int exact = m->cfg.sync == SIM_EXACT;
+    uint64_t t = atomic_load(&v->clock), c;
+    int id;
+    set_min(m, v, ids, n, &c, &id);
+    if (may_go_past(m, v, t, exact, c, id))
+        return;
+    pthread_mutex_lock(&m->lock);
+    v->wait_t = t;
+    v->wait_exact = exact;
+    v->wait_ids = ids;
+    v->wait_nids = n;
+    order_set_state(m, v, V_WAIT_SET);
+    watch_or_release(m, v);
+    order_park(v);
+    host_unlock(m);
+}

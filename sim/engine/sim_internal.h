@@ -16,13 +16,15 @@ enum {
     V_RUNNING,    /* holds a token */
     V_WAIT_ORDER, /* at a blocking interaction, waiting for the others */
     V_WAIT_LOCK,  /* waiting for a lock's holder to release it */
+    V_WAIT_SET,   /* at a blocking interaction, waiting for a set of others */
     V_DONE
 };
 
 /* Where a vCPU is while it does not run (order.c keeps one heap each):
  * ready for a token, waiting in window (quantum) or exact order, waiting
- * for a lock. */
-enum { PARK_READY, PARK_QUANTUM, PARK_EXACT, PARK_LOCK, PARK_KINDS };
+ * for a lock, waiting for the other parties of a mailbox or the writers
+ * of a board (a set). */
+enum { PARK_READY, PARK_QUANTUM, PARK_EXACT, PARK_LOCK, PARK_SET, PARK_KINDS };
 
 typedef struct vcpu vcpu;
 
@@ -58,13 +60,18 @@ void fiber_free(fiber *f);
 /* A host thread that runs simulated vCPUs (host.c). */
 typedef struct host_worker host_worker;
 
-/* vCPUs by (clock, id), smallest first (vheap.c). */
+/* vCPUs by (clock, id), smallest first (vheap.c). A vCPU is in at most
+ * one scheduling heap (its place: heap_pos) and one watchers heap (its
+ * place: watch_pos); a watchers heap grows as it needs. */
 typedef struct {
     vcpu **at;
     int n, cap;
+    int watchers; /* the positions are watch_pos, not heap_pos */
 } vheap;
 
 int vheap_init(vheap *h, int cap);
+/* An empty watchers heap, which allocates on its first push. */
+void vheap_init_watchers(vheap *h);
 void vheap_free(vheap *h);
 void vheap_push(vheap *h, vcpu *v);
 void vheap_remove(vheap *h, vcpu *v);
@@ -99,6 +106,16 @@ struct vcpu {
     jmp_buf abort_to;       /* where a vCPU goes when the run is aborted */
     int park;               /* its PARK_ heap while parked, -1 otherwise */
     int heap_pos;           /* its place in that heap, or in m->running */
+    /* V_WAIT_SET: the vCPUs it waits for (a mailbox's parties or a board's
+     * writers, owned by the object) and the one of them it watches now,
+     * the earliest when it parked; in that one's watchers heap at
+     * watch_pos */
+    const int *wait_ids;
+    int wait_nids;
+    int watching;
+    int watch_pos;
+    vheap watchers;          /* the V_WAIT_SET vCPUs watching this one */
+    _Atomic uint64_t poke_at; /* running: a clock at or past this pokes the scheduler */
 };
 
 struct sim_machine {
@@ -135,7 +152,6 @@ struct sim_machine {
     _Atomic int parked_min_id;
     _Atomic int summary_nrunning;
     _Atomic int *summary_running;
-    _Atomic uint64_t wake_threshold; /* a running clock at or past this pokes the scheduler */
     int failed;
     struct timespec t0;
     sim_vcpu_fn fn;
@@ -157,6 +173,14 @@ void order_wait(vcpu *v);
 /* As order_wait, but in exact (time, id) order whatever the sync mode:
  * locks need it to stay mutually exclusive and deterministic. */
 void order_wait_exact(vcpu *v);
+/* As order_wait, but only for the vCPUs ids[0..n) (v itself and ids not
+ * in the machine left out): for an object that only they change, the
+ * lookahead of its declared parties (sim_mailbox_parties,
+ * sim_board_writers). */
+void order_wait_among(vcpu *v, const int *ids, int n);
+/* A simulated vCPU misused an interaction: the run fails with the
+ * message, and v leaves its program. */
+void order_refuse(vcpu *v, const char *fmt, ...) __attribute__((format(printf, 2, 3), noreturn));
 
 /* Whether an interaction stamped (t, from) is visible to a reader at
  * (rt, reader) under the machine's sync mode. */

@@ -1,9 +1,11 @@
 /* vheap.c - parked vCPUs by (clock, id), smallest first: a binary heap
  * with each vCPU's position kept in it, so that a vCPU leaves or moves in
  * O(log P). The scheduler keeps one heap per kind of parked vCPU (see
- * order.c); only it changes them, under the machine's lock. A parked
+ * order.c), and one per vCPU of the vCPUs that watch its clock; only
+ * it changes them, under the machine's lock. A parked
  * vCPU's clock does not change except through vheap_fix. */
 #include "sim_internal.h"
+#include "grow.h"
 
 #include <assert.h>
 #include <stdlib.h>
@@ -15,10 +17,12 @@ static int key_less(const vcpu *a, const vcpu *b)
     return ca < cb || (ca == cb && a->id < b->id);
 }
 
+static int *pos_of(const vheap *h, vcpu *v) { return h->watchers ? &v->watch_pos : &v->heap_pos; }
+
 static void put(vheap *h, int i, vcpu *v)
 {
     h->at[i] = v;
-    v->heap_pos = i;
+    *pos_of(h, v) = i;
 }
 
 static void sift_up(vheap *h, int i)
@@ -53,8 +57,11 @@ int vheap_init(vheap *h, int cap)
     h->at = calloc((size_t)(cap > 0 ? cap : 1), sizeof *h->at);
     h->n = 0;
     h->cap = cap;
+    h->watchers = 0;
     return h->at ? 0 : -1;
 }
+
+void vheap_init_watchers(vheap *h) { *h = (vheap){NULL, 0, 0, 1}; }
 
 void vheap_free(vheap *h)
 {
@@ -65,6 +72,8 @@ void vheap_free(vheap *h)
 
 void vheap_push(vheap *h, vcpu *v)
 {
+    if (h->watchers)
+        RC_GROW_OR_ABORT(h->at, h->n, h->cap, 4);
     assert(h->n < h->cap);
     put(h, h->n++, v);
     sift_up(h, h->n - 1);
@@ -72,22 +81,22 @@ void vheap_push(vheap *h, vcpu *v)
 
 void vheap_remove(vheap *h, vcpu *v)
 {
-    int i = v->heap_pos;
+    int i = *pos_of(h, v);
     assert(i >= 0 && i < h->n && h->at[i] == v);
     vcpu *last = h->at[--h->n];
-    v->heap_pos = -1;
+    *pos_of(h, v) = -1;
     if (last == v)
         return;
     put(h, i, last);
     sift_up(h, i);
-    sift_down(h, last->heap_pos);
+    sift_down(h, *pos_of(h, last));
 }
 
 void vheap_fix(vheap *h, vcpu *v)
 {
-    assert(v->heap_pos >= 0 && v->heap_pos < h->n && h->at[v->heap_pos] == v);
-    sift_up(h, v->heap_pos);
-    sift_down(h, v->heap_pos);
+    assert(*pos_of(h, v) >= 0 && *pos_of(h, v) < h->n && h->at[*pos_of(h, v)] == v);
+    sift_up(h, *pos_of(h, v));
+    sift_down(h, *pos_of(h, v));
 }
 
 vcpu *vheap_top(const vheap *h) { return h->n ? h->at[0] : NULL; }

@@ -462,6 +462,11 @@ int method_init(method_run *mr)
     sim_share(mr->frame, mr->renderers);
     if (!mr->frame || tsched_init(&mr->sched, mr->sh.ntiles, mr->renderers, mr->sh.p.seed))
         return -1;
+    /* Only the display moves the camera, so a renderer's look at it waits
+     * for the display alone (set-up code writes the first one). */
+    int display = mr->renderers;
+    if (sim_board_writers(mr->sh.camera_board, &display, 1))
+        return -1;
     if (mr->scheduling == S_LOCALITY &&
         tsched_locality_init(&mr->sched, mr->nodes, mr->renderer_node, mr->node_hops))
         return -1;
@@ -493,9 +498,13 @@ int method_init(method_run *mr)
         mr->serial_traced = calloc((size_t)mr->renderers + 1, sizeof *mr->serial_traced);
         if (!mr->requests || !mr->serial_traced)
             return -1;
-        for (int i = 0; i < mr->renderers - 1; i++)
-            if (!(mr->requests[i] = sim_mailbox_new()))
+        /* tracer i + 1's requests: the front end posts, the tracer takes */
+        for (int i = 0; i < mr->renderers - 1; i++) {
+            int parties[2] = {0, i + 1};
+            if (!(mr->requests[i] = sim_mailbox_new()) ||
+                sim_mailbox_parties(mr->requests[i], parties, 2))
                 return -1;
+        }
     }
     return 0;
 }
