@@ -8,7 +8,8 @@
  *   (64 vCPUs on origin3800-64) / 1 renderer. Target <= 1.5.
  * scaling_511_over_31: the same, 511 renderers on origin3800-512 over 31 on
  *   origin3800-32, about two 8x8 tiles a renderer each; the median of 5
- *   pairs. Target <= 1.3.
+ *   pairs, the 31-renderer side of each repeated 16 times (see below).
+ *   Target <= 1.3.
  * quantum_*: every metric's relative error in quantum sync against exact,
  *   at several quanta, beside the host seconds each took (8 renderers,
  *   128x128, 2 s of the path: still, then turning). */
@@ -99,20 +100,30 @@ int main(void)
     snprintf(m512set, sizeof m512set, "machine=%s", m512);
     char *r31[] = {"vcpus=31", "width=64", "height=64", "tile_size=8", "duration=0.1"};
     char *r511[] = {"vcpus=511", "width=256", "height=256", "tile_size=8", "duration=0.1", m512set};
-    /* This host's speed drifts by half from one minute to the next: the
-     * pair runs PAIRS times, one after the other, and the median of the
-     * pairs' ratios is the figure (each pair's two runs see about the same
-     * host). */
-    enum { PAIRS = 5 };
+    /* This host's speed drifts by half from one second to the next, in
+     * spells of seconds. So each pair is the 511-renderer run (about 10 s)
+     * and, just before it, the 31-renderer one repeated R31 times (about
+     * as long in all), host seconds per visit over all the repetitions:
+     * both sides of a ratio then see about the same spells. The figure is
+     * the median of PAIRS such ratios. */
+    enum { PAIRS = 5, R31 = 16 };
     double ratio[PAIRS], h31[PAIRS], h511[PAIRS];
     for (int i = 0; i < PAIRS; i++) {
-        run_result s31, s511;
-        if (run(&s, 0, r31, 5, &s31) || run(&s, 0, r511, 6, &s511))
+        double s31 = 0, v31 = 0;
+        for (int k = 0; k < R31; k++) {
+            run_result r;
+            if (run(&s, 0, r31, 5, &r))
+                return 1;
+            s31 += r.host_seconds;
+            v31 += (double)(r.events[C_CLEAR_TILE] ? r.events[C_CLEAR_TILE] : 1);
+            run_result_free(&r);
+        }
+        run_result s511;
+        if (run(&s, 0, r511, 6, &s511))
             return 1;
-        ratio[i] = per_visit(&s511) / per_visit(&s31);
-        h31[i] = s31.host_seconds;
+        ratio[i] = per_visit(&s511) / (s31 / v31);
+        h31[i] = s31 / R31;
         h511[i] = s511.host_seconds;
-        run_result_free(&s31);
         run_result_free(&s511);
     }
     qsort(ratio, PAIRS, sizeof ratio[0], cmp_double);
@@ -120,7 +131,7 @@ int main(void)
     qsort(h511, PAIRS, sizeof h511[0], cmp_double);
     printf("bench: scaling_511_over_31 %.3f x (target <= 1.3; median of %d pairs, %.3f to %.3f)\n",
            ratio[PAIRS / 2], PAIRS, ratio[0], ratio[PAIRS - 1]);
-    printf("bench: sim_host_seconds_31 %.3f s (median)\n", h31[PAIRS / 2]);
+    printf("bench: sim_host_seconds_31 %.3f s (median of the pairs' means)\n", h31[PAIRS / 2]);
     printf("bench: sim_host_seconds_511 %.3f s (median)\n", h511[PAIRS / 2]);
 
     /* exact against quantum */
