@@ -201,6 +201,20 @@ static void free_regions_take_a_cycle(void **state)
 static uint64_t digest[64];
 static int nv;
 
+/* Takes vCPU id's box and folds what came into its digest. */
+static void digest_taken(int id)
+{
+    sim_msg *m = sim_take_all(box[id]);
+    while (m) {
+        sim_msg *next = m->next;
+        uint64_t x;
+        memcpy(&x, m->data, 8);
+        digest[id] = digest[id] * 31 + x + (uint64_t)m->from + m->stamp;
+        sim_msg_free(m);
+        m = next;
+    }
+}
+
 static void chatter(int id, void *arg)
 {
     (void)arg;
@@ -212,38 +226,44 @@ static void chatter(int id, void *arg)
         sim_post(box[dest], &val, sizeof val);
         if (rng_next(&r) % 5 == 0)
             sim_sleep_until(sim_now() + (double)(rng_next(&r) % 3000));
-        sim_msg *m = sim_take_all(box[id]);
-        while (m) {
-            sim_msg *next = m->next;
-            uint64_t x;
-            memcpy(&x, m->data, 8);
-            digest[id] = digest[id] * 31 + x + (uint64_t)m->from + m->stamp;
-            sim_msg_free(m);
-            m = next;
-        }
+        digest_taken(id);
     }
     digest[id] = digest[id] * 31 + (uint64_t)sim_now();
 }
 
-static uint64_t run_chatter(int n, int ht, int sync, uint64_t quantum)
+static sim_board *cam_board;
+
+/* Runs fn on n vCPUs, each with its box (and one board), in sync mode
+ * sync; declare: the boxes' parties are the pairs (2k, 2k + 1) and vCPU 0
+ * alone writes the board. The end clock and every digest, hashed. */
+static uint64_t run_boxes(sim_vcpu_fn fn, int n, int ht, int sync, int declare)
 {
     nv = n;
     memset(digest, 0, sizeof digest);
-    for (int i = 0; i < n; i++)
+    cam_board = sim_board_new(sizeof(uint64_t));
+    int writer = 0;
+    assert_true(!declare || sim_board_writers(cam_board, &writer, 1) == 0);
+    for (int i = 0; i < n; i++) {
         box[i] = sim_mailbox_new();
+        int both[2] = {i, i ^ 1};
+        assert_true(!declare || sim_mailbox_parties(box[i], both, 2) == 0);
+    }
     sim_config c = config(n, ht, 200000);
     c.sync = sync;
-    c.quantum = quantum;
+    c.quantum = 5000;
     sim_machine *m = sim_simulated_new(&c);
-    assert_int_equal(sim_run(m, chatter, NULL), 0);
+    assert_int_equal(sim_run(m, fn, NULL), 0);
     uint64_t h = sim_result_of(m)->end_cycles;
     for (int i = 0; i < n; i++)
         h = h * 1000003 + digest[i];
     sim_free(m);
     for (int i = 0; i < n; i++)
         sim_mailbox_free(box[i]);
+    sim_board_free(cam_board);
     return h;
 }
+
+static uint64_t run_chatter(int n, int ht, int sync) { return run_boxes(chatter, n, ht, sync, 0); }
 
 /* A regression test too: posts once moved the clock before the message
  * was in the box, and a reader could slip past it with 2 host threads. */
@@ -253,16 +273,14 @@ static void same_results_for_any_host_threads(void **state)
     const int sizes[] = {1, 8, 64};
     for (int k = 0; k < 3; k++)
         for (int sync = SIM_EXACT; sync <= SIM_QUANTUM; sync++) {
-            uint64_t ref = run_chatter(sizes[k], 1, sync, 5000);
+            uint64_t ref = run_chatter(sizes[k], 1, sync);
             for (int rep = 0; rep < 4; rep++)
-                assert_true(run_chatter(sizes[k], 2, sync, 5000) == ref);
-            assert_true(run_chatter(sizes[k], 3, sync, 5000) == ref);
+                assert_true(run_chatter(sizes[k], 2, sync) == ref);
+            assert_true(run_chatter(sizes[k], 3, sync) == ref);
         }
 }
 
 /* ---- declared parties and writers: a lookahead, the same results ---- */
-
-static sim_board *cam_board;
 
 /* vCPUs in pairs (2k, 2k + 1) talk only to each other; vCPU 0 alone
  * writes the board that all read. */
@@ -283,43 +301,14 @@ static void pairs(int id, void *arg)
         digest[id] = digest[id] * 31 + b + ver;
         if (rng_next(&r) % 7 == 0)
             digest[id] = digest[id] * 31 + sim_mailbox_pending_bytes(box[partner]);
-        sim_msg *m = sim_take_all(box[id]);
-        while (m) {
-            sim_msg *next = m->next;
-            uint64_t x;
-            memcpy(&x, m->data, 8);
-            digest[id] = digest[id] * 31 + x + (uint64_t)m->from + m->stamp;
-            sim_msg_free(m);
-            m = next;
-        }
+        digest_taken(id);
     }
     digest[id] = digest[id] * 31 + (uint64_t)sim_now();
 }
 
 static uint64_t run_pairs(int n, int ht, int sync, int declare)
 {
-    memset(digest, 0, sizeof digest);
-    cam_board = sim_board_new(sizeof(uint64_t));
-    int writer = 0;
-    assert_true(!declare || sim_board_writers(cam_board, &writer, 1) == 0);
-    for (int i = 0; i < n; i++) {
-        box[i] = sim_mailbox_new();
-        int both[2] = {i, i ^ 1};
-        assert_true(!declare || sim_mailbox_parties(box[i], both, 2) == 0);
-    }
-    sim_config c = config(n, ht, 200000);
-    c.sync = sync;
-    c.quantum = 5000;
-    sim_machine *m = sim_simulated_new(&c);
-    assert_int_equal(sim_run(m, pairs, NULL), 0);
-    uint64_t h = sim_result_of(m)->end_cycles;
-    for (int i = 0; i < n; i++)
-        h = h * 1000003 + digest[i];
-    sim_free(m);
-    for (int i = 0; i < n; i++)
-        sim_mailbox_free(box[i]);
-    sim_board_free(cam_board);
-    return h;
+    return run_boxes(pairs, n, ht, sync, declare);
 }
 
 static void declared_parties_give_the_same_results(void **state)
