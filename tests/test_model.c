@@ -6,6 +6,8 @@
 #include <setjmp.h>
 #include <cmocka.h>
 
+#include <string.h>
+
 #include "cache.h"
 #include "memory.h"
 #include "topology.h"
@@ -54,6 +56,83 @@ static void lru_stream(void **state)
     cache_flush(&c);
     assert_false(cache_holds(&c, 1) || cache_holds(&c, 2));
     cache_free(&c);
+}
+
+/* A reference LRU with a 64-bit time stamp a use, for a long stream. */
+typedef struct {
+    uint64_t line[8], used[8];
+    int valid[8], dirty[8];
+} ref_set;
+
+static void ref_access(ref_set *set, int ways, uint64_t line, int write, uint64_t now,
+                       cache_result *r)
+{
+    *r = (cache_result){0, 0, 0, 0};
+    int victim = -1;
+    for (int w = 0; w < ways; w++)
+        if (set->valid[w] && set->line[w] == line) {
+            set->used[w] = now;
+            set->dirty[w] |= write;
+            r->hit = 1;
+            return;
+        }
+    for (int w = 0; w < ways && victim < 0; w++)
+        if (!set->valid[w])
+            victim = w;
+    for (int w = 0; w < ways && victim < 0; w++) {
+        int least = 1;
+        for (int o = 0; o < ways; o++)
+            least &= set->used[o] >= set->used[w];
+        if (least)
+            victim = w;
+    }
+    if (set->valid[victim]) {
+        r->evicted = 1;
+        r->evicted_line = set->line[victim];
+        r->evicted_dirty = set->dirty[victim];
+    }
+    set->line[victim] = line, set->used[victim] = now;
+    set->valid[victim] = 1, set->dirty[victim] = write;
+}
+
+/* 50,000 accesses to 4 sets, far past the 255 uses a set's recencies
+ * hold before they are renumbered, with invalidations and a flush: every
+ * outcome as a time-stamped LRU gives it, for 1 to 8 ways. */
+static void lru_matches_time_stamps_on_long_streams(void **state)
+{
+    (void)state;
+    for (int ways = 1; ways <= 8; ways *= 2) {
+        cache c;
+        assert_int_equal(cache_init(&c, (uint64_t)4 * ways * 128, (uint32_t)ways, 128), 0);
+        ref_set ref[4] = {0};
+        uint64_t x = 12345;
+        for (uint64_t now = 1; now <= 50000; now++) {
+            x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+            uint64_t line = (x >> 33) % (uint64_t)(4 * ways + 3), op = (x >> 20) % 64;
+            ref_set *set = &ref[line % 4];
+            if (op == 0) { /* another cache wrote it */
+                int held = 0;
+                for (int w = 0; w < ways; w++)
+                    if (set->valid[w] && set->line[w] == line)
+                        set->valid[w] = 0, held = 1;
+                assert_int_equal(cache_invalidate(&c, line), held);
+                continue;
+            }
+            if (now == 30000) { /* a migration */
+                cache_flush(&c);
+                memset(ref, 0, sizeof ref);
+            }
+            cache_result got = cache_access(&c, line * 128, (int)(op & 1)), want;
+            ref_access(set, ways, line, (int)(op & 1), now, &want);
+            assert_int_equal(got.hit, want.hit);
+            assert_int_equal(got.evicted, want.evicted);
+            if (want.evicted) {
+                assert_int_equal(got.evicted_line, want.evicted_line);
+                assert_int_equal(got.evicted_dirty, want.evicted_dirty);
+            }
+        }
+        cache_free(&c);
+    }
 }
 
 static void bad_geometry(void **state)
@@ -359,6 +438,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(lru_stream),
+        cmocka_unit_test(lru_matches_time_stamps_on_long_streams),
         cmocka_unit_test(bad_geometry),
         cmocka_unit_test(hops_and_latency),
         cmocka_unit_test(hops_through_metarouters),
