@@ -3,7 +3,12 @@
  * printed and written in one transaction (see results_db.c). */
 #include "record.h"
 
+#include <libgen.h>
+#include <limits.h>
 #include <stdlib.h>
+#include <string.h>
+
+#include "refcache.h"
 
 void record_hash_hex(const char *config_text, char hash[20])
 {
@@ -15,6 +20,21 @@ void record_run_hash(const run_config *rc, int native, char hash[20])
     char *text = run_config_text(rc, native);
     record_hash_hex(text, hash);
     free(text);
+}
+
+/* Reference images are kept in refcache/ beside a database file (not an
+ * in-memory one): the runs written there, and a parallel sweep's shards,
+ * share them. */
+static void use_refcache_beside(sqlite3 *db)
+{
+    const char *file = db ? sqlite3_db_filename(db, "main") : NULL;
+    char copy[PATH_MAX], dir[PATH_MAX + 16];
+    if (!file || !*file || snprintf(copy, sizeof copy, "%s", file) >= (int)sizeof copy) {
+        refcache_use_dir(NULL);
+        return;
+    }
+    snprintf(dir, sizeof dir, "%s/refcache", dirname(copy));
+    refcache_use_dir(dir);
 }
 
 int record_run(const run_config *rc, scene *given, int native, sqlite3 *db,
@@ -35,6 +55,7 @@ int record_run(const run_config *rc, scene *given, int native, sqlite3 *db,
         free(text);
         return -2; /* bad input */
     }
+    use_refcache_beside(db);
     run_result r;
     int rc_run = run_execute(rc, s, native, frames_dir, &r, err);
     if (rc_run == 0) {

@@ -12,11 +12,13 @@
 #include <unistd.h>
 
 #include "machine.h"
+#include "refcache.h"
 #include "render.h"
 
 /* Error of every recorded frame against the full ray-traced image of the
  * camera at that moment (the same code as `rcsim render`). References
- * are reused while the camera holds still. */
+ * are reused while the camera holds still, and kept for other runs of
+ * the same scene, size and camera (refcache.c). */
 static int frame_errors(const run_config *rc, const scene *s, const method_run *mr,
                         const char *frames_dir, run_result *out, rc_err *err)
 {
@@ -31,7 +33,10 @@ static int frame_errors(const run_config *rc, const scene *s, const method_run *
         const recorded_frame *f = &mr->frames[i];
         camera c = camera_at(mr->path, f->time, rc->width, rc->height);
         if (!have || !camera_equal(&c, &last)) {
-            render_image(s, &c, &ref, render_host_cores(), NULL);
+            if (!refcache_load(rc->scene_path, &c, &ref)) {
+                render_image(s, &c, &ref, render_host_cores(), NULL);
+                refcache_store(rc->scene_path, &c, &ref);
+            }
             last = c;
             have = 1;
         }
