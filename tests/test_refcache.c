@@ -8,6 +8,7 @@
 #include <cmocka.h>
 
 #include <dirent.h>
+#include <sys/stat.h>
 #include <limits.h>
 #include <stdlib.h>
 
@@ -91,7 +92,11 @@ static void a_kept_image_comes_back_only_for_its_key(void **state)
     f = fopen(file, "wb");
     assert_true(f && fwrite(bytes, 1, n - 8, f) == n - 8 && fclose(f) == 0);
     assert_int_equal(refcache_load(sc, &c, &back), 0);
-    refcache_store(sc, &c, &im); /* kept again, whole */
+    /* a FIFO in its place is not read (opening one would block) */
+    assert_int_equal(remove(file), 0);
+    assert_int_equal(mkfifo(file, 0600), 0);
+    assert_int_equal(refcache_load(sc, &c, &back), 0);
+    refcache_store(sc, &c, &im); /* kept again, whole, in its place */
     assert_int_equal(refcache_load(sc, &c, &back), 1);
     free(bytes);
     image_free(&im);

@@ -2,6 +2,7 @@
 #include "refcache.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <pthread.h>
 #include <stdint.h>
@@ -122,6 +123,20 @@ static void ref_path(char *out, size_t n, uint64_t key, const char *suffix)
     snprintf(out, n, "%s/ref-%016llx%s", ref_dir, (unsigned long long)key, suffix);
 }
 
+/* path for reading if it is a regular file: anything else (a FIFO put
+ * there) could block the open or the reads for ever. */
+static FILE *open_regular(const char *path)
+{
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    struct stat st;
+    if (fd < 0)
+        return NULL;
+    FILE *f = fstat(fd, &st) == 0 && S_ISREG(st.st_mode) ? fdopen(fd, "rb") : NULL;
+    if (!f)
+        close(fd);
+    return f;
+}
+
 int refcache_load(const char *scene_path, const camera *c, image *im)
 {
     pthread_mutex_lock(&ref_mu);
@@ -132,7 +147,7 @@ int refcache_load(const char *scene_path, const camera *c, image *im)
     pthread_mutex_unlock(&ref_mu);
     if (!key || im->width != c->width || im->height != c->height)
         return 0;
-    FILE *f = fopen(path, "rb");
+    FILE *f = open_regular(path);
     if (!f)
         return 0;
     ref_header hd;
