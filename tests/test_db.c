@@ -504,6 +504,53 @@ static void full_disk_is_a_clear_error(void **state)
     assert_int_equal(runs, 1);
 }
 
+/* A database that another process holds locked (setting it up, or
+ * writing) when a sweep starts: the sweep's checks wait for the lock, and
+ * the sweep then writes its run. Before, the first look at the file failed
+ * at once with "database is locked" (two_writers_at_once, now and then). */
+static void a_database_locked_by_another_is_waited_for(void **state)
+{
+    (void)state;
+    const char *cfg = strdup(experiment("locked", "method = rtrt\ntile_size = 8\nduration = 0.3\n"
+                                                  "vcpus = 1",
+                                        NULL));
+    char dbp[300];
+    snprintf(dbp, sizeof dbp, "%s", db_file("locked.db"));
+    unlink(dbp);
+    sqlite3 *holder;
+    assert_int_equal(sqlite3_open(dbp, &holder), SQLITE_OK);
+    /* a file with no tables yet, in rollback mode, as a new one is */
+    assert_int_equal(sqlite3_exec(holder, "PRAGMA user_version = 1", NULL, NULL, NULL), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(holder, "BEGIN EXCLUSIVE; PRAGMA user_version = 2", NULL, NULL,
+                                  NULL),
+                     SQLITE_OK);
+    char out[320];
+    snprintf(out, sizeof out, "%s/locked.out", test_dir());
+    pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        int fd = open(out, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        dup2(fd, 1);
+        dup2(fd, 2);
+        execl(rcsim(), rcsim(), "sweep", cfg, "--db", dbp, (char *)NULL);
+        _exit(127);
+    }
+    sleep(1); /* the sweep meets the lock */
+    assert_int_equal(sqlite3_exec(holder, "COMMIT", NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_close(holder);
+    int status;
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+        char *text = read_all(out);
+        fail_msg("the sweep failed:\n%s", text ? text : "");
+    }
+    sqlite3 *db;
+    assert_int_equal(sqlite3_open(dbp, &db), SQLITE_OK);
+    assert_int_equal(dbq_long(db, "SELECT count(*) FROM runs"), 1);
+    sqlite3_close(db);
+    free((void *)cfg);
+}
+
 /* Two processes writing one database at once lose nothing. */
 static void two_writers_at_once(void **state)
 {
@@ -556,6 +603,7 @@ int main(void)
         cmocka_unit_test(sigint_stops_after_the_current_run),
         cmocka_unit_test(unwritable_database_is_a_clear_error),
         cmocka_unit_test(full_disk_is_a_clear_error),
+        cmocka_unit_test(a_database_locked_by_another_is_waited_for),
         cmocka_unit_test(two_writers_at_once),
     };
     return cmocka_run_group_tests(tests, setup, NULL);

@@ -175,23 +175,33 @@ static int has_rcsim_tables(sqlite3 *db, char *why, size_t n)
     return 0;
 }
 
+/* sqlite3_open_v2 with the busy timeout every rcsim connection has: a
+ * reader that finds another process setting the database up (or writing
+ * it) waits for it instead of failing at once. Regression test: test_db
+ * a_database_locked_by_another_is_waited_for (two_writers_at_once lost a
+ * sweep to "database is locked" in the check before anything is written). */
+static int open_waiting(const char *name, sqlite3 **db, int flags)
+{
+    if (sqlite3_open_v2(name, db, flags, NULL) != SQLITE_OK)
+        return -1;
+    sqlite3_busy_timeout(*db, 10000);
+    return 0;
+}
+
 /* Opens path read-only; a WAL database whose folder we may not write
  * (another user's) is opened immutable: no shared-memory file needed. */
 static int open_readonly(const char *path, sqlite3 **db)
 {
-    if (sqlite3_open_v2(path, db, SQLITE_OPEN_READONLY, NULL) == SQLITE_OK &&
+    if (open_waiting(path, db, SQLITE_OPEN_READONLY) == 0 &&
         sqlite3_exec(*db, "SELECT count(*) FROM sqlite_master", NULL, NULL, NULL) == SQLITE_OK)
         return 0;
     int code = sqlite3_errcode(*db);
     sqlite3_close(*db);
     *db = NULL;
     if (code != SQLITE_CANTOPEN && code != SQLITE_READONLY)
-        return sqlite3_open_v2(path, db, SQLITE_OPEN_READONLY, NULL) == SQLITE_OK ? 0 : -1;
+        return open_waiting(path, db, SQLITE_OPEN_READONLY);
     char *uri = sqlite3_mprintf("file:%s?immutable=1", path);
-    int rc = uri && sqlite3_open_v2(uri, db, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, NULL) ==
-                        SQLITE_OK
-                 ? 0
-                 : -1;
+    int rc = uri ? open_waiting(uri, db, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI) : -1;
     sqlite3_free(uri);
     return rc;
 }
@@ -251,14 +261,13 @@ static int open_rw(const char *path, sqlite3 **db, rc_err *err)
     if (make_parent(path, err))
         return -1;
     char why[512];
-    if (sqlite3_open_v2(path, db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, NULL) != SQLITE_OK) {
+    if (open_waiting(path, db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE)) {
         int rc = rc_fail(err, "%s: cannot open the results database: %s", path,
                          db_why(*db, why, sizeof why));
         sqlite3_close(*db);
         *db = NULL;
         return rc;
     }
-    sqlite3_busy_timeout(*db, 10000);
     if (set_up(*db)) {
         rc_fail(err, "%s: cannot set up the results database: %s", path,
                 db_why(*db, why, sizeof why));
@@ -294,7 +303,6 @@ int db_open_readonly(const char *path, sqlite3 **db, rc_err *err)
         *db = NULL;
         return rc;
     }
-    sqlite3_busy_timeout(*db, 10000);
     if (has_rcsim_tables(*db, why, sizeof why)) {
         rc_fail(err, "%s: not an rcsim results database (%s)", path, why);
         sqlite3_close(*db);
