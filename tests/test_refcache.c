@@ -39,12 +39,29 @@ static void fill(image *im, double seed)
         im->px[p] = v3(seed + p, seed * p, 1.0 / (p + seed));
 }
 
+/* A run of the given scene, as a config file loads it (its patch file
+ * resolved). */
+static void run_of(const char *scene_path, const char *name, run_config *rc)
+{
+    char machine[PATH_MAX], text[3 * PATH_MAX];
+    assert_non_null(scene_path);
+    assert_non_null(realpath("configs/machines/origin3800-32.ini", machine));
+    snprintf(text, sizeof text,
+             "[run]\nscene = %s\nmethod = parallel_rc\nvcpus = 1\nwidth = 16\nheight = 12\n"
+             "tile_size = 4\nmachine = %s\nduration = 0.1\n",
+             scene_path, machine);
+    rc_err err;
+    if (run_config_load(write_text(name, text), NULL, 0, rc, &err))
+        fail_msg("%s", err.msg);
+    assert_true(rc->patch_path[0] != '\0');
+}
+
 static void a_kept_image_comes_back_only_for_its_key(void **state)
 {
     (void)state;
     snprintf(refs, sizeof refs, "%s/refs-unit", test_dir());
-    const char *sc = fast_teapot();
-    assert_non_null(sc);
+    run_config rc, other;
+    run_of(fast_teapot(), "refs-unit.ini", &rc);
     camera c = camera_look(v3(0, 1, 5), v3(0, 0, 0), v3(0, 1, 0), 40, 0.01, 16, 12);
     camera moved = camera_look(v3(0, 1, 5.001), v3(0, 0, 0), v3(0, 1, 0), 40, 0.01, 16, 12);
     image im, back;
@@ -54,29 +71,30 @@ static void a_kept_image_comes_back_only_for_its_key(void **state)
     fill(&im, 3);
 
     refcache_use_dir(NULL); /* no folder: nothing kept, nothing found */
-    refcache_store(sc, &c, &im);
-    assert_int_equal(refcache_load(sc, &c, &back), 0);
+    refcache_store(&rc, &c, &im);
+    assert_int_equal(refcache_load(&rc, &c, &back), 0);
     assert_int_equal(count_refs(NULL, 0), 0);
 
     refcache_use_dir(refs);
-    assert_int_equal(refcache_load(sc, &c, &back), 0);
-    refcache_store(sc, &c, &im);
+    assert_int_equal(refcache_load(&rc, &c, &back), 0);
+    refcache_store(&rc, &c, &im);
     char file[PATH_MAX + 300];
     assert_int_equal(count_refs(file, sizeof file), 1);
-    assert_int_equal(refcache_load(sc, &c, &back), 1);
+    assert_int_equal(refcache_load(&rc, &c, &back), 1);
     assert_memory_equal(back.px, im.px, 16 * 12 * sizeof *im.px);
-    assert_int_equal(refcache_load(sc, &moved, &back), 0);
+    assert_int_equal(refcache_load(&rc, &moved, &back), 0);
 
     /* the same scene with one more comment line is another scene */
-    char *text = read_all(sc);
+    char *text = read_all(rc.scene_path);
     assert_non_null(text);
     size_t len = strlen(text);
     char *changed = malloc(len + 32);
     memcpy(changed, text, len);
     strcpy(changed + len, "\n; changed\n");
-    char other[PATH_MAX];
-    snprintf(other, sizeof other, "%s", write_text("teapot-changed.ini", changed));
-    assert_int_equal(refcache_load(other, &c, &back), 0);
+    char changed_path[PATH_MAX];
+    snprintf(changed_path, sizeof changed_path, "%s", write_text("teapot-changed.ini", changed));
+    run_of(changed_path, "refs-changed.ini", &other);
+    assert_int_equal(refcache_load(&other, &c, &back), 0);
     free(changed);
     free(text);
 
@@ -87,17 +105,17 @@ static void a_kept_image_comes_back_only_for_its_key(void **state)
     bytes[n - 5] ^= 0x10;
     FILE *f = fopen(file, "wb");
     assert_true(f && fwrite(bytes, 1, n, f) == n && fclose(f) == 0);
-    assert_int_equal(refcache_load(sc, &c, &back), 0);
+    assert_int_equal(refcache_load(&rc, &c, &back), 0);
     bytes[n - 5] ^= 0x10;
     f = fopen(file, "wb");
     assert_true(f && fwrite(bytes, 1, n - 8, f) == n - 8 && fclose(f) == 0);
-    assert_int_equal(refcache_load(sc, &c, &back), 0);
+    assert_int_equal(refcache_load(&rc, &c, &back), 0);
     /* a FIFO in its place is not read (opening one would block) */
     assert_int_equal(remove(file), 0);
     assert_int_equal(mkfifo(file, 0600), 0);
-    assert_int_equal(refcache_load(sc, &c, &back), 0);
-    refcache_store(sc, &c, &im); /* kept again, whole, in its place */
-    assert_int_equal(refcache_load(sc, &c, &back), 1);
+    assert_int_equal(refcache_load(&rc, &c, &back), 0);
+    refcache_store(&rc, &c, &im); /* kept again, whole, in its place */
+    assert_int_equal(refcache_load(&rc, &c, &back), 1);
     free(bytes);
     image_free(&im);
     image_free(&back);

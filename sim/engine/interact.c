@@ -96,15 +96,6 @@ static int set_has(const vcpu_set *s, int id)
     return s->n == 0 || bsearch(&id, s->ids, (size_t)s->n, sizeof id, int_cmp) != NULL;
 }
 
-/* A simulated v's blocking call on an object with set s. */
-static void wait_for_set(vcpu *v, const vcpu_set *s)
-{
-    if (s->n)
-        order_wait_among(v, s->ids, s->n);
-    else
-        order_wait(v);
-}
-
 /* A simulated v may use the object only if it is in s. */
 static void check_member(vcpu *v, const vcpu_set *s, const char *what)
 {
@@ -281,7 +272,7 @@ sim_msg *sim_take_all(sim_mailbox *mb)
     int simulated = v && v->m->simulated;
     check_member(v, &mb->parties, "mailbox");
     if (simulated)
-        wait_for_set(v, &mb->parties);
+        order_wait_among(v, mb->parties.ids, mb->parties.n);
     stamp now = stamp_now(v);
     pthread_mutex_lock(&mb->mu);
     size_t n = 0;
@@ -341,7 +332,7 @@ size_t sim_mailbox_pending_bytes(sim_mailbox *mb)
         return n;
     }
     check_member(v, &mb->parties, "mailbox");
-    wait_for_set(v, &mb->parties);
+    order_wait_among(v, mb->parties.ids, mb->parties.n);
     size_t n = 0;
     pthread_mutex_lock(&mb->mu);
     for (sim_msg *m = mb->head; m; m = m->next)
@@ -429,7 +420,7 @@ uint64_t sim_board_read(sim_board *b, void *data)
 {
     vcpu *v = sim_self();
     if (v && v->m->simulated)
-        wait_for_set(v, &b->writers);
+        order_wait_among(v, b->writers.ids, b->writers.n);
     pthread_mutex_lock(&b->mu);
     int found = -1;
     for (int i = b->nver - 1; i >= 0 && found < 0; i--)

@@ -452,46 +452,38 @@ static void may_block(vcpu *v)
         order_refuse(v, "vCPU %d made a blocking interaction while holding a lock", v->id);
 }
 
-static void wait_for_order(vcpu *v, int exact)
+/* Blocks v at its clock until the others may no longer make an
+ * interaction it must see: all of them (ids NULL), or the n of ids, for
+ * an object only they change (V_WAIT_SET, watched through one of them). */
+static void wait_for(vcpu *v, int exact, const int *ids, int n)
 {
     sim_machine *m = v->m;
     if (!m->simulated)
         return;
     may_block(v);
-    uint64_t t = atomic_load(&v->clock);
-    if (may_go(m, v, t, exact))
-        return;
-    pthread_mutex_lock(&m->lock);
-    v->wait_t = t;
-    v->wait_exact = exact;
-    order_set_state(m, v, V_WAIT_ORDER);
-    order_park(v);
-    host_unlock(m);
-}
-
-void order_wait(vcpu *v) { wait_for_order(v, v->m->cfg.sync == SIM_EXACT); }
-
-void order_wait_exact(vcpu *v) { wait_for_order(v, 1); }
-
-void order_wait_among(vcpu *v, const int *ids, int n)
-{
-    sim_machine *m = v->m;
-    if (!m->simulated)
-        return;
-    may_block(v);
-    int exact = m->cfg.sync == SIM_EXACT;
     uint64_t t = atomic_load(&v->clock), c;
     int id;
-    set_min(m, v, ids, n, &c, &id);
-    if (may_go_past(m, v, t, exact, c, id))
+    if (ids)
+        set_min(m, v, ids, n, &c, &id);
+    if (ids ? may_go_past(m, v, t, exact, c, id) : may_go(m, v, t, exact))
         return;
     pthread_mutex_lock(&m->lock);
     v->wait_t = t;
     v->wait_exact = exact;
     v->wait_ids = ids;
     v->wait_nids = n;
-    order_set_state(m, v, V_WAIT_SET);
-    watch_or_release(m, v);
+    order_set_state(m, v, ids ? V_WAIT_SET : V_WAIT_ORDER);
+    if (ids)
+        watch_or_release(m, v);
     order_park(v);
     host_unlock(m);
+}
+
+void order_wait(vcpu *v) { wait_for(v, v->m->cfg.sync == SIM_EXACT, NULL, 0); }
+
+void order_wait_exact(vcpu *v) { wait_for(v, 1, NULL, 0); }
+
+void order_wait_among(vcpu *v, const int *ids, int n)
+{
+    wait_for(v, v->m->cfg.sync == SIM_EXACT, n > 0 ? ids : NULL, n);
 }

@@ -176,7 +176,7 @@ void order_wait_exact(vcpu *v);
 /* As order_wait, but only for the vCPUs ids[0..n) (v itself and ids not
  * in the machine left out): for an object that only they change, the
  * lookahead of its declared parties (sim_mailbox_parties,
- * sim_board_writers). */
+ * sim_board_writers). n == 0 (none declared) is order_wait. */
 void order_wait_among(vcpu *v, const int *ids, int n);
 /* A simulated vCPU misused an interaction: the run fails with the
  * message, and v leaves its program. */

@@ -14,7 +14,6 @@
 
 #include "hash.h"
 #include "readfile.h"
-#include "scene.h"
 
 /* A kept image: this header, then width x height pixels as they are in
  * memory (three doubles each: the error is computed against doubles). */
@@ -26,9 +25,6 @@ typedef struct {
 } ref_header;
 
 static const char ref_magic[8] = "rcref01";
-
-/* Scene files are read again for the key: at most this much each. */
-#define REF_MAX_SCENE_FILE ((size_t)1 << 28)
 
 static pthread_mutex_t ref_mu = PTHREAD_MUTEX_INITIALIZER;
 static char ref_dir[PATH_MAX]; /* "" : none */
@@ -68,7 +64,7 @@ static uint64_t hash_file(uint64_t h, const char *path, int *ok)
     char *text;
     size_t len;
     rc_err err;
-    if (read_file(path, REF_MAX_SCENE_FILE, "scene file", &text, &len, &err)) {
+    if (read_file(path, RUN_MAX_INPUT_BYTES, "scene file", &text, &len, &err)) {
         *ok = 0;
         return h;
     }
@@ -77,20 +73,17 @@ static uint64_t hash_file(uint64_t h, const char *path, int *ok)
     return h;
 }
 
-/* The scene config and the file it names, as they are now (0: unread). */
-static uint64_t scene_key(const char *scene_path)
+/* The scene config and the patch file it names (as the run resolved
+ * it), as this process first read them (0: unreadable). */
+static uint64_t scene_key(const run_config *rc)
 {
-    if (memo_key && strcmp(memo_path, scene_path) == 0)
+    if (memo_key && strcmp(memo_path, rc->scene_path) == 0)
         return memo_key;
-    char input[PATH_MAX];
-    rc_err err;
     int ok = 1;
-    uint64_t h = hash_file(HASH_SEED, scene_path, &ok);
-    if (scene_input_file(scene_path, input, (int)sizeof input, &err))
-        ok = 0;
-    else if (input[0])
-        h = hash_file(hash_bytes(h, "\n", 1), input, &ok);
-    if (!ok || snprintf(memo_path, sizeof memo_path, "%s", scene_path) >= (int)sizeof memo_path)
+    uint64_t h = hash_file(HASH_SEED, rc->scene_path, &ok);
+    if (rc->patch_path[0])
+        h = hash_file(hash_bytes(h, "\n", 1), rc->patch_path, &ok);
+    if (!ok || snprintf(memo_path, sizeof memo_path, "%s", rc->scene_path) >= (int)sizeof memo_path)
         return 0;
     memo_key = h | 1;
     return memo_key;
@@ -103,9 +96,9 @@ static uint64_t hash_vec(uint64_t h, vec3 v)
 }
 
 /* Under ref_mu: the image's key, or 0 when it cannot be known. */
-static uint64_t image_key(const char *scene_path, const camera *c)
+static uint64_t image_key(const run_config *rc, const camera *c)
 {
-    uint64_t b = binary_key(), s = scene_key(scene_path);
+    uint64_t b = binary_key(), s = scene_key(rc);
     if (!b || !s)
         return 0;
     uint64_t h = hash_bytes(HASH_SEED, ref_magic, sizeof ref_magic);
@@ -137,10 +130,10 @@ static FILE *open_regular(const char *path)
     return f;
 }
 
-int refcache_load(const char *scene_path, const camera *c, image *im)
+int refcache_load(const run_config *rc, const camera *c, image *im)
 {
     pthread_mutex_lock(&ref_mu);
-    uint64_t key = ref_dir[0] ? image_key(scene_path, c) : 0;
+    uint64_t key = ref_dir[0] ? image_key(rc, c) : 0;
     char path[PATH_MAX + 64];
     if (key)
         ref_path(path, sizeof path, key, "");
@@ -160,10 +153,10 @@ int refcache_load(const char *scene_path, const camera *c, image *im)
     return found;
 }
 
-void refcache_store(const char *scene_path, const camera *c, const image *im)
+void refcache_store(const run_config *rc, const camera *c, const image *im)
 {
     pthread_mutex_lock(&ref_mu);
-    uint64_t key = ref_dir[0] ? image_key(scene_path, c) : 0;
+    uint64_t key = ref_dir[0] ? image_key(rc, c) : 0;
     char path[PATH_MAX + 64], tmp[PATH_MAX + 96];
     if (key) {
         ref_path(path, sizeof path, key, "");

@@ -13,21 +13,21 @@
 #ifndef RC_REFCACHE_H
 #define RC_REFCACHE_H
 
-#include "camera.h"
 #include "image.h"
+#include "run.h"
 
 /* Images are kept in dir (made when first needed) from now on in this
  * process; NULL keeps none. */
 void refcache_use_dir(const char *dir);
 
-/* The kept image of camera c of the scene loaded from scene_path into im
- * (allocated at c's size by the caller): 1 if there is one, whole and
- * checked, else 0 (im then undefined). */
-int refcache_load(const char *scene_path, const camera *c, image *im);
+/* The kept image of camera c of run rc's scene into im (allocated at c's
+ * size by the caller): 1 if there is one, whole and checked, else 0 (im
+ * then undefined). */
+int refcache_load(const run_config *rc, const camera *c, image *im);
 
 /* Keeps im as camera c's image, if a folder is in use; a file appears
  * whole or not at all. Keeping is best effort: a full disk costs only
  * the tracing again. */
-void refcache_store(const char *scene_path, const camera *c, const image *im);
+void refcache_store(const run_config *rc, const camera *c, const image *im);
 
 #endif

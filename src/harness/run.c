@@ -33,9 +33,9 @@ static int frame_errors(const run_config *rc, const scene *s, const method_run *
         const recorded_frame *f = &mr->frames[i];
         camera c = camera_at(mr->path, f->time, rc->width, rc->height);
         if (!have || !camera_equal(&c, &last)) {
-            if (!refcache_load(rc->scene_path, &c, &ref)) {
+            if (!refcache_load(rc, &c, &ref)) {
                 render_image(s, &c, &ref, render_host_cores(), NULL);
-                refcache_store(rc->scene_path, &c, &ref);
+                refcache_store(rc, &c, &ref);
             }
             last = c;
             have = 1;
