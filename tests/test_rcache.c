@@ -372,6 +372,124 @@ static void no_new_points_no_ageing(void **state)
     rc_shared_free(&sh);
 }
 
+/* The display's and the depth test's 3x3 windows, the plain way: every
+ * neighbour inside the tile, in the order dy = -1..1, dx = -1..1. */
+static int reference_hole(const rc_tile *t, int x, int y, float rgb[3])
+{
+    static const double weight[3][3] = {{1, 2, 1}, {2, 0, 2}, {1, 2, 1}};
+    double sum[3] = {0, 0, 0}, wsum = 0;
+    for (int dy = -1; dy <= 1; dy++)
+        for (int dx = -1; dx <= 1; dx++) {
+            int xx = x + dx, yy = y + dy;
+            if ((dx || dy) && xx >= 0 && xx < t->w && yy >= 0 && yy < t->h &&
+                t->pix_point[yy * t->w + xx] >= 0) {
+                const float *c = t->points[t->pix_point[yy * t->w + xx]].rgb;
+                for (int k = 0; k < 3; k++)
+                    sum[k] += c[k] * weight[dy + 1][dx + 1];
+                wsum += weight[dy + 1][dx + 1];
+            }
+        }
+    for (int k = 0; k < 3; k++)
+        rgb[k] = (float)(sum[k] * (1.0 / wsum));
+    return wsum > 0;
+}
+
+static float reference_nearest(const rc_tile *t, int x, int y)
+{
+    float m = t->depth[y * t->w + x];
+    for (int dy = -1; dy <= 1; dy++)
+        for (int dx = -1; dx <= 1; dx++) {
+            int xx = x + dx, yy = y + dy;
+            if (xx >= 0 && xx < t->w && yy >= 0 && yy < t->h && t->depth[yy * t->w + xx] < m)
+                m = t->depth[yy * t->w + xx];
+        }
+    return m;
+}
+
+/* Random clouds with empty regions on tiles of many shapes (1 x 1, a row,
+ * widths that are and are not multiples of 4, the usual 32 x 32): every
+ * pixel the display sends, and every cull of the depth test, bit for bit
+ * as the plain windows give them. Points sit on every pixel of a random
+ * rectangle and on scattered pixels, so holes are inside empty regions,
+ * at their edges and among points. */
+static void windows_match_the_plain_loops(void **state)
+{
+    (void)state;
+    static const int shapes[][2] = {{1, 1}, {1, 7}, {7, 1}, {2, 2}, {3, 5}, {4, 4},
+                                    {5, 9}, {8, 3}, {9, 9}, {13, 6}, {32, 32}};
+    rng r = {99};
+    for (size_t s = 0; s < sizeof shapes / sizeof shapes[0]; s++)
+        for (int round = 0; round < 20; round++) {
+            int w = shapes[s][0], h = shapes[s][1];
+            rc_shared sh;
+            rc_params p = params();
+            p.hole_keep = round % 2;
+            p.hole_color = v3(0.25, 0.5, 0.75);
+            assert_int_equal(rc_shared_init(&sh, &sc, w, h, w > h ? w : h, &p), 0);
+            rc_tile *t = &sh.tiles[0];
+            rc_clear_tile(t);
+            int x0 = (int)(rng_uniform(&r) * w), x1 = x0 + (int)(rng_uniform(&r) * (w - x0));
+            int y0 = (int)(rng_uniform(&r) * h), y1 = y0 + (int)(rng_uniform(&r) * (h - y0));
+            double scatter = round < 10 ? 0.1 : 0.5;
+            for (int y = 0; y < h; y++)
+                for (int x = 0; x < w; x++) {
+                    int inside = x >= x0 && x <= x1 && y >= y0 && y <= y1 && round % 4 != 3;
+                    if (!inside && rng_uniform(&r) >= scatter)
+                        continue;
+                    rc_point *pt = &t->points[t->npoints];
+                    memset(pt, 0, sizeof *pt);
+                    for (int k = 0; k < 3; k++)
+                        pt->rgb[k] = (float)rng_uniform(&r);
+                    pt->age = (uint8_t)(rng_uniform(&r) * 50);
+                    pt->fresh = rng_uniform(&r) < 0.2;
+                    t->depth[y * w + x] = (float)(1 + 9 * rng_uniform(&r));
+                    t->pix_point[y * w + x] = t->npoints++;
+                }
+            display_buffer db;
+            display_buffer_init(&db, sh.display_inbox, w * h + 1);
+            rc_display_tile(&sh, t, &db);
+            int sent = 0;
+            for (int y = 0; y < h; y++)
+                for (int x = 0; x < w; x++) {
+                    int idx = t->pix_point[y * w + x];
+                    float want[3];
+                    if (idx >= 0)
+                        memcpy(want, t->points[idx].rgb, sizeof want);
+                    else if (!reference_hole(t, x, y, want)) {
+                        if (p.hole_keep)
+                            continue;
+                        want[0] = 0.25f, want[1] = 0.5f, want[2] = 0.75f;
+                    }
+                    assert_true(sent < db.count);
+                    assert_int_equal(db.px[sent].index, (uint32_t)(y * w + x));
+                    assert_memory_equal(db.px[sent].rgb, want, sizeof want);
+                    sent++;
+                }
+            assert_int_equal(sent, db.count);
+            display_buffer_free(&db);
+            /* the depth test: which points go, and every priority */
+            int gone[32 * 32], prio[32 * 32];
+            float thr = (float)(1.0 + p.depth_threshold);
+            for (int q = 0; q < w * h; q++) {
+                int idx = t->pix_point[q];
+                gone[q] = idx >= 0 && !t->points[idx].fresh &&
+                          t->depth[q] > reference_nearest(t, q % w, q / w) * thr;
+                prio[q] = idx < 0 || gone[q] ? 255 : t->points[idx].age;
+            }
+            uint64_t culled = t->evicted[EV_OCCLUDED];
+            int expect_culled = 0;
+            rc_depth_test(&sh, t);
+            for (int q = 0; q < w * h; q++) {
+                expect_culled += gone[q];
+                assert_int_equal(t->priority[q], prio[q]);
+                if (gone[q])
+                    assert_int_equal(t->pix_point[q], -1);
+            }
+            assert_int_equal(t->evicted[EV_OCCLUDED] - culled, (uint64_t)expect_culled);
+            rc_shared_free(&sh);
+        }
+}
+
 /* A hole with point-holding neighbours gets their 2/1-weighted average;
  * an isolated hole keeps its old colour (nothing is sent for it). */
 static void hole_filling(void **state)
@@ -444,6 +562,7 @@ int main(void)
         cmocka_unit_test(points_age_out),
         cmocka_unit_test(no_new_points_no_ageing),
         cmocka_unit_test(hole_filling),
+        cmocka_unit_test(windows_match_the_plain_loops),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -33,15 +33,6 @@ void display_buffer_flush(display_buffer *db)
     sim_syscall(); /* handing pixels to the display is where IRIX may migrate */
 }
 
-void display_buffer_push(display_buffer *db, uint32_t index, vec3 rgb)
-{
-    rc_pixel *p = &db->px[db->count++];
-    p->index = index;
-    p->rgb[0] = (float)rgb.x, p->rgb[1] = (float)rgb.y, p->rgb[2] = (float)rgb.z;
-    if (db->count == db->cap)
-        display_buffer_flush(db);
-}
-
 void display_buffer_free(display_buffer *db)
 {
     free(db->px);

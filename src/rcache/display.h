@@ -27,9 +27,17 @@ typedef struct {
 } display_buffer;
 
 void display_buffer_init(display_buffer *db, sim_mailbox *to, int cap);
-void display_buffer_push(display_buffer *db, uint32_t index, vec3 rgb);
 /* Writes the batch into the frame (charged per run of pixels) and posts it. */
 void display_buffer_flush(display_buffer *db);
+/* Inline: a tile's display pushes every pixel of the tile. */
+static inline void display_buffer_push(display_buffer *db, uint32_t index, vec3 rgb)
+{
+    rc_pixel *p = &db->px[db->count++];
+    p->index = index;
+    p->rgb[0] = (float)rgb.x, p->rgb[1] = (float)rgb.y, p->rgb[2] = (float)rgb.z;
+    if (db->count == db->cap)
+        display_buffer_flush(db);
+}
 void display_buffer_free(display_buffer *db);
 
 #endif

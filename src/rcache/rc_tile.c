@@ -78,7 +78,8 @@ typedef struct {
     int cap;
     int32_t *code;     /* projection: pixel in the tile, or a PJ_ outcome;
                         * compaction: a point's new index; display: the
-                        * pixel map with a border (no two of these nest) */
+                        * whole block, as rc_padded's cells and counts
+                        * (no two of these nest) */
     float *depth;      /* projection: the depth the z-buffer would store */
     int32_t *x, *y;    /* projection: the image pixel of a leaving point */
 } rc_scratch;
@@ -190,11 +191,13 @@ void rc_clear_tile(rc_tile *t)
 {
     int n = t->w * t->h;
     sim_region_begin(C_CLEAR_TILE);
-    for (int p = 0; p < n; p++) {
-        t->depth[p] = INFINITY;
-        t->pix_point[p] = -1;
-        t->priority[p] = 0;
-    }
+    /* through a local: a store through t->priority (bytes) may alias the
+     * tile itself, and would make the compiler reload t's pointers */
+    float *restrict depth = t->depth;
+    for (int p = 0; p < n; p++)
+        depth[p] = INFINITY;
+    memset(t->pix_point, 0xff, (size_t)n * sizeof *t->pix_point); /* -1 */
+    memset(t->priority, 0, (size_t)n);
     sim_compute(OP_PIXEL_CLEAR, (uint64_t)n);
     sim_access(t->depth, (size_t)n * sizeof *t->depth, 1);
     sim_access(t->pix_point, (size_t)n * sizeof *t->pix_point, 1);
@@ -465,41 +468,68 @@ void rc_project_points(rc_shared *sh, rc_tile *t, const camera *c)
     sim_region_end(C_PROJECT_POINTS, (uint64_t)processed);
 }
 
+/* The nearest depth in each pixel's 3x3 window inside the tile, as a
+ * minimum of the rows' minima of three (a minimum of depths, which are
+ * never NaN, does not depend on its order). Writes near[0..w*h-1]; row is
+ * w floats of work space. */
+static void nearest_depths(const rc_tile *t, float *restrict row, float *restrict near)
+{
+    const int w = t->w, h = t->h;
+    const float *restrict depth = t->depth;
+    for (int y = 0; y < h; y++) {
+        float *out = &near[y * w];
+        const float *d = &depth[y * w];
+        for (int x = 0; x < w; x++) {
+            float m = d[x];
+            if (x > 0)
+                m = d[x - 1] < m ? d[x - 1] : m; /* not fminf: a libm call */
+            if (x + 1 < w)
+                m = d[x + 1] < m ? d[x + 1] : m;
+            out[x] = m;
+        }
+    }
+    /* then down the columns, one row of the row minima kept aside */
+    for (int y = 0; y < h; y++) {
+        float *here = &near[y * w];
+        const float *below = y + 1 < h ? &near[(y + 1) * w] : here;
+        for (int x = 0; x < w; x++) {
+            float m = here[x] < below[x] ? here[x] : below[x];
+            if (y > 0)
+                m = row[x] < m ? row[x] : m;
+            row[x] = here[x];
+            here[x] = m;
+        }
+    }
+}
+
 void rc_depth_test(rc_shared *sh, rc_tile *t)
 {
     sim_region_begin(C_DEPTH_TEST);
     int w = t->w, h = t->h;
     float thr = (float)(1.0 + sh->p.depth_threshold);
-    for (int y = 0; y < h; y++)
-        for (int x = 0; x < w; x++) {
-            int p = y * w + x;
-            int idx = t->pix_point[p];
-            if (idx < 0) {
-                t->priority[p] = 255; /* a hole: trace here first */
-                continue;
-            }
-            float d = t->depth[p], nearest = d;
-            for (int dy = -1; dy <= 1; dy++)
-                for (int dx = -1; dx <= 1; dx++) {
-                    int xx = x + dx, yy = y + dy;
-                    if (xx >= 0 && xx < w && yy >= 0 && yy < h) {
-                        float dn = t->depth[yy * w + xx];
-                        nearest = dn < nearest ? dn : nearest; /* not fminf: a libm call */
-                    }
-                }
-            if (d > nearest * thr && !t->points[idx].fresh) {
-                /* Seen through a gap in a nearer surface: drop it. A
-                 * fresh point is exempt: its own ray found it the nearest
-                 * surface through this pixel (beside a silhouette the sky
-                 * is farther than its neighbours and still visible). */
-                evict(t, idx, EV_OCCLUDED);
-                t->pix_point[p] = -1;
-                t->priority[p] = 255;
-            } else {
-                /* Older samples are refreshed first (Walter et al. 2002). */
-                t->priority[p] = t->points[idx].age;
-            }
+    /* depths do not change below: evicting a point leaves its pixel's depth */
+    rc_scratch *sc = scratch_for(w * h);
+    float *near = sc->depth;
+    nearest_depths(t, (float *)(void *)sc->x, near);
+    for (int p = 0; p < w * h; p++) {
+        int idx = t->pix_point[p];
+        if (idx < 0) {
+            t->priority[p] = 255; /* a hole: trace here first */
+            continue;
         }
+        if (t->depth[p] > near[p] * thr && !t->points[idx].fresh) {
+            /* Seen through a gap in a nearer surface: drop it. A
+             * fresh point is exempt: its own ray found it the nearest
+             * surface through this pixel (beside a silhouette the sky
+             * is farther than its neighbours and still visible). */
+            evict(t, idx, EV_OCCLUDED);
+            t->pix_point[p] = -1;
+            t->priority[p] = 255;
+        } else {
+            /* Older samples are refreshed first (Walter et al. 2002). */
+            t->priority[p] = t->points[idx].age;
+        }
+    }
     compact(t); /* occluded points go now, whatever runs next */
     sim_compute(OP_DEPTH_TEST_PIXEL, (uint64_t)w * h);
     sim_access(t->depth, (size_t)w * h * sizeof(float), 0);
@@ -602,63 +632,130 @@ void rc_trace_rays(rc_shared *sh, rc_tile *t, const camera *c)
     sim_region_end(C_TRACE_RAYS, (uint64_t)k);
 }
 
+/* ---- display ---- */
+
+/* The tile's pixels with a border, in host scratch, one cell a pixel:
+ * the point's colour and 1, or 0 0 0 0 for a pixel (or border) without a
+ * point. A hole's eight neighbours are then fixed offsets, none outside
+ * the tile, and the fourth lane of a weighted sum of cells is the sum of
+ * the weights. */
+typedef struct {
+    v4f *cell; /* (h + 2) rows of W = w + 2 */
+    int32_t *left; /* (h + 2) rows of W + 1: a row's points left of each column */
+} rc_padded;
+
+static rc_padded pad_tile(const rc_tile *t)
+{
+    const int w = t->w, h = t->h, W = w + 2, ncell = W * (h + 2);
+    /* 16 bytes a scratch entry: one cell, or four counts */
+    rc_scratch *s = scratch_for(ncell + ((W + 1) * (h + 2) + 3) / 4);
+    rc_padded pd = {(v4f *)(void *)s->code, s->code + 4 * (size_t)ncell};
+    const v4f none = {0, 0, 0, 0};
+    for (int q = 0; q < W; q++)
+        pd.cell[q] = pd.cell[(h + 1) * W + q] = none;
+    for (int y = 0; y < h; y++) {
+        v4f *row = &pd.cell[(y + 1) * W];
+        row[0] = row[W - 1] = none;
+        for (int x = 0; x < w; x++) {
+            int idx = t->pix_point[y * w + x];
+            if (idx >= 0) {
+                const float *c = t->points[idx].rgb;
+                row[x + 1] = (v4f){c[0], c[1], c[2], 1};
+            } else {
+                row[x + 1] = none;
+            }
+        }
+    }
+    for (int r = 0; r < h + 2; r++) {
+        const v4f *row = &pd.cell[r * W];
+        int32_t *cnt = &pd.left[r * (W + 1)];
+        cnt[0] = 0;
+        for (int c = 0; c < W; c++)
+            cnt[c + 1] = cnt[c] + (row[c][3] != 0);
+    }
+    return pd;
+}
+
+/* Every pixel of the tile to the display. A pixel with a point shows its
+ * colour. A hole shows the 3x3 weighted average of the neighbours that
+ * have a point, in the order dy = -1..1, dx = -1..1 without the centre
+ * (edge neighbours weigh 2, corners 1): a missing neighbour adds colour 0
+ * and weight 0, which leaves the sums as they were (x + 0 is x for all x
+ * but -0, and no sum starts at or reaches -0: colours are >= 0), so they
+ * are those of a loop over the present neighbours alone. Inside an empty
+ * region, the common case while the camera moves, three subtractions of
+ * row counts say that no neighbour has a point. Returns the holes filtered.
+ * Inlined into a plain and an AVX2 copy (display_pixels chooses). */
+static inline __attribute__((always_inline)) uint64_t
+display_pixels_body(const rc_shared *sh, const rc_tile *t, const rc_padded *pd,
+                    display_buffer *db)
+{
+    const int w = t->w, h = t->h, W = w + 2;
+    const int off[8] = {-W - 1, -W, -W + 1, -1, 1, W - 1, W, W + 1};
+    static const double weight[8] = {1, 2, 1, 2, 2, 1, 2, 1};
+    uint64_t filtered = 0;
+    for (int y = 0; y < h; y++) {
+        const int32_t *above = &pd->left[y * (W + 1)], *here = above + W + 1,
+                      *below = here + W + 1;
+        uint32_t index = (uint32_t)((t->y0 + y) * sh->width + t->x0);
+        for (int x = 0; x < w; x++, index++) {
+            const v4f *at = &pd->cell[(y + 1) * W + x + 1];
+            vec3 rgb;
+            if ((*at)[3] != 0) {
+                rgb = v3((*at)[0], (*at)[1], (*at)[2]);
+            } else {
+                filtered++;
+                /* window columns x..x+2 of the padded rows y..y+2 */
+                int any = above[x + 3] - above[x] + here[x + 3] - here[x] + below[x + 3] - below[x];
+                if (any) {
+                    v4d sum = {0, 0, 0, 0};
+                    for (int k = 0; k < 8; k++)
+                        sum = sum + __builtin_convertvector(at[off[k]], v4d) * weight[k];
+                    rgb = v_mul(v3(sum[0], sum[1], sum[2]), 1.0 / sum[3]);
+                } else if (sh->p.hole_keep) {
+                    continue;
+                } else {
+                    rgb = sh->p.hole_color;
+                }
+            }
+            display_buffer_push(db, index, rgb);
+        }
+    }
+    return filtered;
+}
+
+__attribute__((noinline)) static uint64_t
+display_pixels_plain(const rc_shared *sh, const rc_tile *t, const rc_padded *pd,
+                     display_buffer *db)
+{
+    return display_pixels_body(sh, t, pd, db);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"), noinline)) static uint64_t
+display_pixels_avx2(const rc_shared *sh, const rc_tile *t, const rc_padded *pd,
+                    display_buffer *db)
+{
+    return display_pixels_body(sh, t, pd, db);
+}
+#endif
+
+/* The AVX2 copy where the host has it: the same IEEE operations in the
+ * same order either way, so the same pixels. */
 void rc_display_tile(rc_shared *sh, rc_tile *t, display_buffer *db)
 {
     sim_region_begin(C_DISPLAY_TILE);
-    int w = t->w, h = t->h, W = w + 2;
-    uint64_t filtered = 0;
-    /* The pixel -> point map with a border of -1 (host scratch): a hole's
-     * eight neighbours are then fixed offsets, none outside the tile. */
-    int32_t *pad = scratch_for(W * (h + 2))->code;
-    for (int q = 0; q < W * (h + 2); q++)
-        pad[q] = -1;
-    for (int y = 0; y < h; y++)
-        memcpy(&pad[(y + 1) * W + 1], &t->pix_point[y * w], (size_t)w * sizeof *pad);
-    /* in the order dy = -1..1, dx = -1..1 without the centre: edge
-     * neighbours weigh 2, corners 1 (the centre's 4 never counts: a hole
-     * has no value) */
-    const int off[8] = {-W - 1, -W, -W + 1, -1, 1, W - 1, W, W + 1};
-    static const double weight[8] = {1, 2, 1, 2, 2, 1, 2, 1};
-    static const float no_colour[3] = {0, 0, 0};
-    for (int y = 0; y < h; y++)
-        for (int x = 0; x < w; x++) {
-            const int32_t *at = &pad[(y + 1) * W + x + 1];
-            int idx = *at;
-            vec3 rgb;
-            if (idx >= 0) {
-                const float *c = t->points[idx].rgb;
-                rgb = v3(c[0], c[1], c[2]);
-            } else {
-                /* Hole: 3x3 weighted average of the neighbours that have a
-                 * point. A missing neighbour adds weight 0 and colour 0,
-                 * which leaves both sums as they were (x + 0 is x for all
-                 * x but -0, and no sum starts at or reaches -0: colours
-                 * are >= 0), so the loop needs no jump per neighbour. */
-                vec3 sum = v3(0, 0, 0);
-                double wsum = 0;
-                int any = 0; /* inside an empty region, the common case while moving */
-                for (int k = 0; k < 8; k++)
-                    any |= at[off[k]] >= 0;
-                for (int k = 0; any && k < 8; k++) {
-                    int j = at[off[k]];
-                    double wt = j >= 0 ? weight[k] : 0.0;
-                    const float *c = j >= 0 ? t->points[j].rgb : no_colour;
-                    sum = v_add(sum, v_mul(v3(c[0], c[1], c[2]), wt));
-                    wsum += wt;
-                }
-                filtered++;
-                if (wsum > 0)
-                    rgb = v_mul(sum, 1.0 / wsum);
-                else if (sh->p.hole_keep)
-                    continue;
-                else
-                    rgb = sh->p.hole_color;
-            }
-            display_buffer_push(db, (uint32_t)((t->y0 + y) * sh->width + t->x0 + x), rgb);
-        }
+    rc_padded pd = pad_tile(t);
+    uint64_t filtered;
+#if defined(__x86_64__) && defined(__GNUC__)
+    if (__builtin_cpu_supports("avx2"))
+        filtered = display_pixels_avx2(sh, t, &pd, db);
+    else
+#endif
+        filtered = display_pixels_plain(sh, t, &pd, db);
     sim_compute(OP_PIXEL_FILTER, filtered);
-    sim_compute(OP_PIXEL_SEND, (uint64_t)w * h);
-    sim_region_end(C_DISPLAY_TILE, (uint64_t)w * h);
+    sim_compute(OP_PIXEL_SEND, (uint64_t)t->w * t->h);
+    sim_region_end(C_DISPLAY_TILE, (uint64_t)t->w * t->h);
 }
 
 void rc_visit_tile(rc_shared *sh, rc_tile *t, display_buffer *db)
