@@ -640,16 +640,24 @@ void rc_trace_rays(rc_shared *sh, rc_tile *t, const camera *c)
  * the tile, and the fourth lane of a weighted sum of cells is the sum of
  * the weights. */
 typedef struct {
-    v4f *cell; /* (h + 2) rows of W = w + 2 */
+    v4f *cell;     /* (h + 2) rows of W = w + 2 */
     int32_t *left; /* (h + 2) rows of W + 1: a row's points left of each column */
+    int32_t *mixed; /* the cells of the holes that have a neighbour, scan order */
+    double (*mix)[4]; /* their colours (not v4d: the scratch is 16-byte aligned) */
 } rc_padded;
 
 static rc_padded pad_tile(const rc_tile *t)
 {
     const int w = t->w, h = t->h, W = w + 2, ncell = W * (h + 2);
-    /* 16 bytes a scratch entry: one cell, or four counts */
-    rc_scratch *s = scratch_for(ncell + ((W + 1) * (h + 2) + 3) / 4);
-    rc_padded pd = {(v4f *)(void *)s->code, s->code + 4 * (size_t)ncell};
+    const int ncount = (W + 1) * (h + 2), nmixed = w * h + 4;
+    /* 16 bytes a scratch entry: a cell, four counts or holes, half a colour */
+    rc_scratch *s = scratch_for(ncell + (ncount + 3) / 4 + (nmixed + 3) / 4 + 2 * nmixed);
+    int32_t *block = s->code;
+    rc_padded pd;
+    pd.cell = (v4f *)(void *)block;
+    pd.left = block + 4 * (size_t)ncell;
+    pd.mixed = pd.left + 4 * (size_t)((ncount + 3) / 4);
+    pd.mix = (double(*)[4])(void *)(pd.mixed + 4 * (size_t)((nmixed + 3) / 4));
     const v4f none = {0, 0, 0, 0};
     for (int q = 0; q < W; q++)
         pd.cell[q] = pd.cell[(h + 1) * W + q] = none;
@@ -676,42 +684,112 @@ static rc_padded pad_tile(const rc_tile *t)
     return pd;
 }
 
-/* Every pixel of the tile to the display. A pixel with a point shows its
- * colour. A hole shows the 3x3 weighted average of the neighbours that
- * have a point, in the order dy = -1..1, dx = -1..1 without the centre
- * (edge neighbours weigh 2, corners 1): a missing neighbour adds colour 0
- * and weight 0, which leaves the sums as they were (x + 0 is x for all x
- * but -0, and no sum starts at or reaches -0: colours are >= 0), so they
- * are those of a loop over the present neighbours alone. Inside an empty
- * region, the common case while the camera moves, three subtractions of
- * row counts say that no neighbour has a point. Returns the holes filtered.
- * Inlined into a plain and an AVX2 copy (display_pixels chooses). */
-static inline __attribute__((always_inline)) uint64_t
-display_pixels_body(const rc_shared *sh, const rc_tile *t, const rc_padded *pd,
-                    display_buffer *db)
+/* The holes with a neighbour, in scan order, into pd->mixed; returns how
+ * many. Inside an empty region, the common case while the camera moves,
+ * three subtractions of row counts say that no neighbour has a point. */
+static int find_mixed(const rc_tile *t, rc_padded *pd)
 {
     const int w = t->w, h = t->h, W = w + 2;
-    const int off[8] = {-W - 1, -W, -W + 1, -1, 1, W - 1, W, W + 1};
-    static const double weight[8] = {1, 2, 1, 2, 2, 1, 2, 1};
-    uint64_t filtered = 0;
+    int n = 0;
     for (int y = 0; y < h; y++) {
         const int32_t *above = &pd->left[y * (W + 1)], *here = above + W + 1,
                       *below = here + W + 1;
+        for (int x = 0; x < w; x++) {
+            int q = (y + 1) * W + x + 1;
+            /* window columns x..x+2 of the padded rows y..y+2 */
+            int any = above[x + 3] - above[x] + here[x + 3] - here[x] + below[x + 3] - below[x];
+            if (pd->cell[q][3] == 0 && any)
+                pd->mixed[n++] = q;
+        }
+    }
+    return n;
+}
+
+/* A hole's colour: the 3x3 weighted average of the neighbours that have a
+ * point, in the order dy = -1..1, dx = -1..1 without the centre (edge
+ * neighbours weigh 2, corners 1). A missing neighbour adds colour 0 and
+ * weight 0, which leaves the sums as they were (x + 0 is x for all x but
+ * -0, and no sum starts at or reaches -0: colours are >= 0), so they are
+ * those of a loop over the present neighbours alone. Four holes at a time,
+ * each its own chain of additions, so that they overlap. Inlined into a
+ * plain and an AVX2 copy (mix_holes chooses). */
+static inline __attribute__((always_inline)) void mix_holes_body(rc_padded *pd, int n, int W)
+{
+    const int off[8] = {-W - 1, -W, -W + 1, -1, 1, W - 1, W, W + 1};
+    static const double weight[8] = {1, 2, 1, 2, 2, 1, 2, 1};
+    for (int i = n; i < n + 3; i++)
+        pd->mixed[i] = pd->mixed[n - 1]; /* a short last group repeats its last */
+    for (int i = 0; i < n; i += 4) {
+        const v4f *a = &pd->cell[pd->mixed[i]], *b = &pd->cell[pd->mixed[i + 1]];
+        const v4f *c = &pd->cell[pd->mixed[i + 2]], *d = &pd->cell[pd->mixed[i + 3]];
+        v4d sa = {0, 0, 0, 0}, sb = sa, sc = sa, sd = sa;
+        for (int k = 0; k < 8; k++) {
+            sa = sa + __builtin_convertvector(a[off[k]], v4d) * weight[k];
+            sb = sb + __builtin_convertvector(b[off[k]], v4d) * weight[k];
+            sc = sc + __builtin_convertvector(c[off[k]], v4d) * weight[k];
+            sd = sd + __builtin_convertvector(d[off[k]], v4d) * weight[k];
+        }
+        const v4d inv = 1.0 / (v4d){sa[3], sb[3], sc[3], sd[3]}; /* weights: all > 0 */
+        const v4d ma = sa * inv[0], mb = sb * inv[1], mc = sc * inv[2], md = sd * inv[3];
+        memcpy(pd->mix[i], &ma, sizeof ma);
+        memcpy(pd->mix[i + 1], &mb, sizeof mb);
+        memcpy(pd->mix[i + 2], &mc, sizeof mc);
+        memcpy(pd->mix[i + 3], &md, sizeof md);
+    }
+}
+
+__attribute__((noinline)) static void mix_holes_plain(rc_padded *pd, int n, int W)
+{
+    mix_holes_body(pd, n, W);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"), noinline)) static void mix_holes_avx2(rc_padded *pd, int n, int W)
+{
+    mix_holes_body(pd, n, W);
+}
+#endif
+
+/* The AVX2 copy where the host has it: the same IEEE operations in the
+ * same order either way, so the same colours. */
+static void mix_holes(rc_padded *pd, int n, int W)
+{
+    if (n == 0)
+        return;
+#if defined(__x86_64__) && defined(__GNUC__)
+    if (__builtin_cpu_supports("avx2")) {
+        mix_holes_avx2(pd, n, W);
+        return;
+    }
+#endif
+    mix_holes_plain(pd, n, W);
+}
+
+/* Every pixel of the tile to the display: a pixel with a point shows its
+ * colour, a hole with a neighbour its mix, a hole without one the hole
+ * colour (or nothing, keeping the old). */
+void rc_display_tile(rc_shared *sh, rc_tile *t, display_buffer *db)
+{
+    sim_region_begin(C_DISPLAY_TILE);
+    const int w = t->w, h = t->h, W = w + 2;
+    rc_padded pd = pad_tile(t);
+    const int nmixed = find_mixed(t, &pd);
+    mix_holes(&pd, nmixed, W);
+    uint64_t filtered = 0;
+    int next = 0; /* the next of pd.mixed */
+    for (int y = 0; y < h; y++) {
         uint32_t index = (uint32_t)((t->y0 + y) * sh->width + t->x0);
         for (int x = 0; x < w; x++, index++) {
-            const v4f *at = &pd->cell[(y + 1) * W + x + 1];
+            const int q = (y + 1) * W + x + 1;
+            const v4f *at = &pd.cell[q];
             vec3 rgb;
             if ((*at)[3] != 0) {
                 rgb = v3((*at)[0], (*at)[1], (*at)[2]);
             } else {
                 filtered++;
-                /* window columns x..x+2 of the padded rows y..y+2 */
-                int any = above[x + 3] - above[x] + here[x + 3] - here[x] + below[x + 3] - below[x];
-                if (any) {
-                    v4d sum = {0, 0, 0, 0};
-                    for (int k = 0; k < 8; k++)
-                        sum = sum + __builtin_convertvector(at[off[k]], v4d) * weight[k];
-                    rgb = v_mul(v3(sum[0], sum[1], sum[2]), 1.0 / sum[3]);
+                if (next < nmixed && pd.mixed[next] == q) {
+                    const double *m = pd.mix[next++];
+                    rgb = v3(m[0], m[1], m[2]);
                 } else if (sh->p.hole_keep) {
                     continue;
                 } else {
@@ -721,41 +799,10 @@ display_pixels_body(const rc_shared *sh, const rc_tile *t, const rc_padded *pd,
             display_buffer_push(db, index, rgb);
         }
     }
-    return filtered;
-}
-
-__attribute__((noinline)) static uint64_t
-display_pixels_plain(const rc_shared *sh, const rc_tile *t, const rc_padded *pd,
-                     display_buffer *db)
-{
-    return display_pixels_body(sh, t, pd, db);
-}
-
-#if defined(__x86_64__) && defined(__GNUC__)
-__attribute__((target("avx2"), noinline)) static uint64_t
-display_pixels_avx2(const rc_shared *sh, const rc_tile *t, const rc_padded *pd,
-                    display_buffer *db)
-{
-    return display_pixels_body(sh, t, pd, db);
-}
-#endif
-
-/* The AVX2 copy where the host has it: the same IEEE operations in the
- * same order either way, so the same pixels. */
-void rc_display_tile(rc_shared *sh, rc_tile *t, display_buffer *db)
-{
-    sim_region_begin(C_DISPLAY_TILE);
-    rc_padded pd = pad_tile(t);
-    uint64_t filtered;
-#if defined(__x86_64__) && defined(__GNUC__)
-    if (__builtin_cpu_supports("avx2"))
-        filtered = display_pixels_avx2(sh, t, &pd, db);
-    else
-#endif
-        filtered = display_pixels_plain(sh, t, &pd, db);
+    assert(next == nmixed);
     sim_compute(OP_PIXEL_FILTER, filtered);
-    sim_compute(OP_PIXEL_SEND, (uint64_t)t->w * t->h);
-    sim_region_end(C_DISPLAY_TILE, (uint64_t)t->w * t->h);
+    sim_compute(OP_PIXEL_SEND, (uint64_t)w * h);
+    sim_region_end(C_DISPLAY_TILE, (uint64_t)w * h);
 }
 
 void rc_visit_tile(rc_shared *sh, rc_tile *t, display_buffer *db)
