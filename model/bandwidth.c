@@ -32,7 +32,11 @@ static void estimate(bw_state *s, const bw_params *p)
         double mine = p->concentrated ? (double)s->count[k] : total / p->nodes;
         double rho = (double)p->vcpus * mine * service / (double)p->window;
         rho = rho < 0.95 ? rho : 0.95;
-        s->wait[k] = service * rho / (2.0 * (1.0 - rho));
+        double w = service * rho / (2.0 * (1.0 - rho));
+        /* rounded once here, not at every fetch; the machine config's
+         * ranges keep a wait far below the bound, which keeps the
+         * conversion defined whatever a caller passes */
+        s->wait[k] = w < 1e15 ? (uint64_t)llround(w) : (uint64_t)1e15;
     }
 }
 
@@ -49,8 +53,5 @@ uint64_t bw_fetch(bw_state *s, const bw_params *p, int node, uint64_t now)
         s->start = now - now % p->window;
     }
     s->count[node]++;
-    /* the machine config's ranges keep a wait far below this; the bound
-     * keeps the conversion defined whatever a caller passes */
-    double w = s->wait[node];
-    return w < 1e15 ? (uint64_t)llround(w) : (uint64_t)1e15;
+    return s->wait[node];
 }

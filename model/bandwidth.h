@@ -25,7 +25,7 @@ typedef struct {
 typedef struct {
     uint64_t start;  /* the current window, aligned to multiples of window */
     uint64_t *count; /* lines fetched from each node in it */
-    double *wait;    /* cycles of wait per fetch from each node, from the last window */
+    uint64_t *wait;  /* cycles of wait per fetch from each node, from the last window */
 } bw_state;
 
 int bw_init(bw_state *s, int nodes);

@@ -7,8 +7,12 @@
 #include <stdint.h>
 
 typedef struct {
-    uint64_t *keys; /* line + 1; 0 marks an empty slot */
-    uint64_t *vals;
+    uint64_t key; /* line + 1; 0 marks an empty slot */
+    uint64_t val;
+} linemap_slot;
+
+typedef struct {
+    linemap_slot *slot;
     uint64_t cap, count; /* cap is a power of two */
 } linemap;
 

@@ -53,6 +53,10 @@ struct mem_model {
     bw_params bwp;
     uint64_t outstanding; /* misses one contiguous access keeps in flight at once */
     directory dir;  /* lines accessed under locks */
+    /* nodes x nodes, from topology.c once: the hops and the clean miss
+     * cycles from a node (row) to a home (column), looked up per miss */
+    uint8_t *hops;
+    uint64_t *miss_cycles;
 };
 
 mem_model *mem_model_new(const mem_params *p, int vcpus)
@@ -69,7 +73,11 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
     m->stale = calloc((size_t)vcpus, sizeof *m->stale);
     m->bw = calloc((size_t)vcpus, sizeof *m->bw);
     directory_init(&m->dir);
-    if (!m->l2 || !m->cpu || !m->mig || !m->st || !m->stale || !m->bw) {
+    int nodes = p->topo.nodes;
+    m->hops = calloc((size_t)nodes * (size_t)nodes, sizeof *m->hops);
+    m->miss_cycles = calloc((size_t)nodes * (size_t)nodes, sizeof *m->miss_cycles);
+    if (!m->l2 || !m->cpu || !m->mig || !m->st || !m->stale || !m->bw || !m->hops ||
+        !m->miss_cycles) {
         mem_model_free(m);
         return NULL;
     }
@@ -83,6 +91,13 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
         m->cpu[v] = v % p->cpus; /* vCPU v starts on CPU v, as dplace would put it */
         m->mig[v].state = p->seed * 0x9E3779B97F4A7C15ULL + (uint64_t)v * 7919 + 1;
     }
+    for (int a = 0; a < nodes; a++)
+        for (int b = 0; b < nodes; b++) {
+            int h = topo_hops(&p->topo, a, b);
+            assert(h >= 0 && h <= UINT8_MAX);
+            m->hops[a * nodes + b] = (uint8_t)h;
+            m->miss_cycles[a * nodes + b] = topo_miss_cycles(&p->topo, a, b);
+        }
     double hz = p->topo.clock_hz;
     m->bwp = (bw_params){p->node_bandwidth_gbs * 1e9 / hz, p->line_bytes,
                          (uint64_t)llround(p->bandwidth_window_us * 1e-6 * hz), vcpus,
@@ -104,6 +119,8 @@ void mem_model_free(mem_model *m)
             bw_free(&m->bw[v]);
     }
     directory_free(&m->dir);
+    free(m->hops);
+    free(m->miss_cycles);
     free(m->stale);
     free(m->bw);
     free(m->l2);
@@ -137,14 +154,15 @@ static uint64_t overlapped(const mem_model *m, uint64_t latency, int follows)
 static uint64_t fetch(mem_model *m, int vcpu, int here, int at, uint64_t now, int follows)
 {
     mem_stats *st = &m->st[vcpu];
-    int hops = topo_hops(&m->p.topo, here, at);
+    size_t pair = (size_t)here * (size_t)m->p.topo.nodes + (size_t)at;
+    int hops = m->hops[pair];
     if (hops == 0)
         st->local_misses++;
     else
         st->remote_misses[hops > 4 ? 3 : hops - 1]++;
     uint64_t wait = bw_fetch(&m->bw[vcpu], &m->bwp, at, now);
     st->bandwidth_stall_cycles += wait;
-    return overlapped(m, topo_miss_cycles(&m->p.topo, here, at), follows) + wait;
+    return overlapped(m, m->miss_cycles[pair], follows) + wait;
 }
 
 /* A line held dirty in the cache of a vCPU on node owner_node. */

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "cache.h"
+#include "linemap.h"
 #include "memory.h"
 #include "topology.h"
 
@@ -434,10 +435,57 @@ static void contiguous_lines_overlap(void **state)
     mem_model_free(m);
 }
 
+/* The line map against a plain table: keys in runs (a pixel array's
+ * lines), runs a multiple of the table's size apart (where a hash that
+ * kept only the low bits would pile them up), scattered keys, values
+ * overwritten, zero values, and the table doubling under all of it. */
+static void linemap_matches_a_plain_table(void **state)
+{
+    (void)state;
+    enum { N = 6000 };
+    static uint64_t keys[N], vals[N];
+    int n = 0;
+    for (int i = 0; i < 2000; i++) /* one run of lines */
+        keys[n++] = 1000000 + (uint64_t)i;
+    for (int r = 1; r <= 4; r++) /* runs 2^16 and 2^20 lines apart */
+        for (int i = 0; i < 500; i++)
+            keys[n++] = 1000000 + (uint64_t)r * ((uint64_t)1 << (r % 2 ? 16 : 20)) + (uint64_t)i;
+    uint64_t x = 12345;
+    while (n < N) { /* scattered, line 0 and the largest line among them */
+        x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+        keys[n] = n == 4000 ? 0 : n == 4001 ? UINT64_MAX - 1 : x >> 7;
+        n++;
+    }
+    linemap m;
+    linemap_init(&m);
+    uint64_t v;
+    assert_int_equal(linemap_get(&m, 5, &v), 0); /* empty */
+    for (int round = 0; round < 3; round++)
+        for (int i = 0; i < N; i++) {
+            vals[i] = round == 1 && i % 3 == 0 ? 0 : (uint64_t)i * 7 + (uint64_t)round;
+            linemap_put(&m, keys[i], vals[i]);
+            if (i % 97 == 0) /* every entry so far is there with its value */
+                for (int j = 0; j <= i; j += 13) {
+                    assert_int_equal(linemap_get(&m, keys[j], &v), 1);
+                    assert_int_equal(v, vals[j]);
+                }
+        }
+    assert_int_equal(m.count, N);
+    for (int i = 0; i < N; i++) {
+        assert_int_equal(linemap_get(&m, keys[i], &v), 1);
+        assert_int_equal(v, vals[i]);
+        /* a neighbour of a run's key that was never put is absent */
+        if (i < 2000)
+            assert_int_equal(linemap_get(&m, keys[i] + 2000, &v), 0);
+    }
+    linemap_free(&m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(lru_stream),
+        cmocka_unit_test(linemap_matches_a_plain_table),
         cmocka_unit_test(lru_matches_time_stamps_on_long_streams),
         cmocka_unit_test(bad_geometry),
         cmocka_unit_test(hops_and_latency),

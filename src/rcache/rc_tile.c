@@ -661,9 +661,13 @@ static rc_padded pad_tile(const rc_tile *t)
     const v4f none = {0, 0, 0, 0};
     for (int q = 0; q < W; q++)
         pd.cell[q] = pd.cell[(h + 1) * W + q] = none;
+    for (int c = 0; c <= W; c++) /* the border rows hold no point */
+        pd.left[c] = pd.left[(h + 1) * (W + 1) + c] = 0;
     for (int y = 0; y < h; y++) {
         v4f *row = &pd.cell[(y + 1) * W];
+        int32_t *cnt = &pd.left[(y + 1) * (W + 1)];
         row[0] = row[W - 1] = none;
+        cnt[0] = cnt[1] = 0;
         for (int x = 0; x < w; x++) {
             int idx = t->pix_point[y * w + x];
             if (idx >= 0) {
@@ -672,16 +676,19 @@ static rc_padded pad_tile(const rc_tile *t)
             } else {
                 row[x + 1] = none;
             }
+            cnt[x + 2] = cnt[x + 1] + (idx >= 0);
         }
-    }
-    for (int r = 0; r < h + 2; r++) {
-        const v4f *row = &pd.cell[r * W];
-        int32_t *cnt = &pd.left[r * (W + 1)];
-        cnt[0] = 0;
-        for (int c = 0; c < W; c++)
-            cnt[c + 1] = cnt[c] + (row[c][3] != 0);
+        cnt[W] = cnt[W - 1];
     }
     return pd;
+}
+
+/* Whether the tile's row y and both its neighbours hold no point: then
+ * every pixel of it is a hole with no neighbour. */
+static int row_alone(const rc_padded *pd, int W, int y)
+{
+    const int32_t *last = &pd->left[y * (W + 1) + W]; /* padded row y's total */
+    return last[0] == 0 && last[W + 1] == 0 && last[2 * (W + 1)] == 0;
 }
 
 /* The holes with a neighbour, in scan order, into pd->mixed; returns how
@@ -694,6 +701,8 @@ static int find_mixed(const rc_tile *t, rc_padded *pd)
     for (int y = 0; y < h; y++) {
         const int32_t *above = &pd->left[y * (W + 1)], *here = above + W + 1,
                       *below = here + W + 1;
+        if (row_alone(pd, W, y))
+            continue;
         for (int x = 0; x < w; x++) {
             int q = (y + 1) * W + x + 1;
             /* window columns x..x+2 of the padded rows y..y+2 */
@@ -779,6 +788,10 @@ void rc_display_tile(rc_shared *sh, rc_tile *t, display_buffer *db)
     int next = 0; /* the next of pd.mixed */
     for (int y = 0; y < h; y++) {
         uint32_t index = (uint32_t)((t->y0 + y) * sh->width + t->x0);
+        if (sh->p.hole_keep && row_alone(&pd, W, y)) {
+            filtered += (uint64_t)w; /* nothing to send */
+            continue;
+        }
         for (int x = 0; x < w; x++, index++) {
             const int q = (y + 1) * W + x + 1;
             const v4f *at = &pd.cell[q];
