@@ -130,27 +130,36 @@ static rc_scratch *scratch_for(int n)
 /* Drops dead points and keeps the pixel -> point map pointing right. */
 static void compact(rc_tile *t)
 {
-    int32_t *map = scratch_for(t->npoints)->code; /* a point's index after, or -1 */
-    int n = 0;
-    for (int i = 0; i < t->npoints; i++) {
-        if (t->points[i].dead) {
-            map[i] = -1;
-            continue;
+    /* Locals: a store of a point (it has byte fields) may alias the tile
+     * itself, and would make the compiler reload t's fields. */
+    rc_point *restrict pts = t->points;
+    int32_t *restrict pix = t->pix_point;
+    const int npoints = t->npoints, npix = t->w * t->h;
+    int first = 0; /* points before the first dead one keep their index */
+    while (first < npoints && !pts[first].dead)
+        first++;
+    if (first < npoints) {
+        int32_t *restrict map = scratch_for(npoints)->code; /* a point's index after, or -1 */
+        for (int i = 0; i < first; i++)
+            map[i] = i;
+        int n = first;
+        for (int i = first; i < npoints; i++) {
+            if (pts[i].dead) {
+                map[i] = -1;
+                continue;
+            }
+            map[i] = n;
+            pts[n++] = pts[i];
         }
-        map[i] = n;
-        if (n != i)
-            t->points[n] = t->points[i];
-        n++;
+        for (int p = 0; p < npix; p++)
+            if (pix[p] >= 0) {
+                /* a pixel whose point died has none now (map gives -1) */
+                assert(pix[p] < npoints);
+                pix[p] = map[pix[p]];
+            }
+        t->npoints = n;
     }
-    for (int p = 0; p < t->w * t->h; p++)
-        if (t->pix_point[p] >= 0) {
-            /* a pixel whose point died has none now (map gives -1) */
-            assert(t->pix_point[p] < t->npoints);
-            t->pix_point[p] = map[t->pix_point[p]];
-        }
-    sim_access(t->points, (size_t)t->npoints * sizeof *t->points, 1);
-    assert(n <= t->npoints);
-    t->npoints = n;
+    sim_access(pts, (size_t)npoints * sizeof *pts, 1);
 }
 
 static void evict(rc_tile *t, int i, int why)
