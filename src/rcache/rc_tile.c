@@ -298,6 +298,20 @@ typedef int32_t v4i __attribute__((vector_size(16)));
 typedef uint32_t v4u __attribute__((vector_size(16)));
 typedef float v4f __attribute__((vector_size(16)));
 
+/* A loop with vectors has two copies, one compiled for AVX2, the other
+ * for the baseline; both do the same IEEE operations in the same order
+ * (no fused multiply-adds either way), so the same results. The AVX2 one
+ * runs where the CPU has it: a test of the CPU, not an ifunc, which
+ * sanitizers' runtimes refuse. Elsewhere the "AVX2" copy is a second
+ * plain one, never called. */
+#if defined(__x86_64__) && defined(__GNUC__)
+#define AVX2_TARGET target("avx2")
+static int use_avx2(void) { return __builtin_cpu_supports("avx2"); }
+#else
+#define AVX2_TARGET used
+static int use_avx2(void) { return 0; }
+#endif
+
 /* Works out where each of points 0..n-1 projects, before any z-test: a
  * point's outcome depends on its own position alone. Writes out's arrays.
  * Inlined into a plain and an AVX2 copy (project_outcomes chooses). */
@@ -363,26 +377,18 @@ project_outcomes_plain(const rc_tile *t, const rc_projector *pj, int n, rc_scrat
     project_outcomes_body(t, pj, n, out);
 }
 
-#if defined(__x86_64__) && defined(__GNUC__)
-__attribute__((target("avx2"), noinline)) static void
+__attribute__((AVX2_TARGET, noinline)) static void
 project_outcomes_avx2(const rc_tile *t, const rc_projector *pj, int n, rc_scratch *out)
 {
     project_outcomes_body(t, pj, n, out);
 }
-#endif
 
-/* The AVX2 copy where the host has it: the same IEEE operations in the
- * same order (no fused multiply-adds either way), so the same results;
- * a test of the CPU, not an ifunc, which sanitizers' runtimes refuse. */
 static void project_outcomes(const rc_tile *t, const rc_projector *pj, int n, rc_scratch *out)
 {
-#if defined(__x86_64__) && defined(__GNUC__)
-    if (__builtin_cpu_supports("avx2")) {
+    if (use_avx2())
         project_outcomes_avx2(t, pj, n, out);
-        return;
-    }
-#endif
-    project_outcomes_plain(t, pj, n, out);
+    else
+        project_outcomes_plain(t, pj, n, out);
 }
 
 /* Moves point src, with its outcome, to dst. */
@@ -761,26 +767,19 @@ __attribute__((noinline)) static void mix_holes_plain(rc_padded *pd, int n, int 
     mix_holes_body(pd, n, W);
 }
 
-#if defined(__x86_64__) && defined(__GNUC__)
-__attribute__((target("avx2"), noinline)) static void mix_holes_avx2(rc_padded *pd, int n, int W)
+__attribute__((AVX2_TARGET, noinline)) static void mix_holes_avx2(rc_padded *pd, int n, int W)
 {
     mix_holes_body(pd, n, W);
 }
-#endif
 
-/* The AVX2 copy where the host has it: the same IEEE operations in the
- * same order either way, so the same colours. */
 static void mix_holes(rc_padded *pd, int n, int W)
 {
     if (n == 0)
         return;
-#if defined(__x86_64__) && defined(__GNUC__)
-    if (__builtin_cpu_supports("avx2")) {
+    if (use_avx2())
         mix_holes_avx2(pd, n, W);
-        return;
-    }
-#endif
-    mix_holes_plain(pd, n, W);
+    else
+        mix_holes_plain(pd, n, W);
 }
 
 /* Every pixel of the tile to the display: a pixel with a point shows its
