@@ -25,13 +25,13 @@ int cache_init(cache *c, uint64_t size_bytes, uint32_t ways, uint32_t line_bytes
     /* calloc, not an aligned allocation and a memset: untouched sets stay
      * untouched pages. One set more, to start at a set's alignment (up to
      * a 64-byte line). */
-    size_t n = (size_t)c->sets * ways, set_bytes = (size_t)ways * sizeof(cache_way);
+    size_t n = (size_t)c->sets * ways, set_bytes = (size_t)ways * sizeof *c->way;
     size_t align = set_bytes < 64 ? set_bytes : 64;
-    c->mem = calloc(n + ways, sizeof(cache_way));
+    c->mem = calloc(n + ways, sizeof(uint64_t));
     if (!c->mem)
         return -1;
     uintptr_t p = ((uintptr_t)c->mem + align - 1) & ~(uintptr_t)(align - 1);
-    c->way = (cache_way *)p;
+    c->way = (uint64_t *)p;
     return 0;
 }
 
@@ -42,63 +42,71 @@ void cache_free(cache *c)
     c->way = NULL;
 }
 
+static uint64_t *set_of(const cache *c, uint64_t line)
+{
+    return &c->way[(size_t)(line & (c->sets - 1)) * c->ways];
+}
+
+/* Puts key at the front of a set (most recently used), moving the ways
+ * before position w one back; what was at w is overwritten. */
+static void to_front(uint64_t *way, uint32_t w, uint64_t key)
+{
+    for (; w > 0; w--)
+        way[w] = way[w - 1];
+    way[0] = key;
+}
+
 cache_result cache_access(cache *c, uint64_t addr, int write)
 {
     cache_result r = {0, 0, 0, 0};
-    uint64_t line = addr >> c->line_shift;
-    uint32_t set = (uint32_t)(line & (c->sets - 1));
-    cache_way *way = &c->way[(size_t)set * c->ways];
-    c->clock++;
-    uint32_t victim = 0;
-    for (uint32_t w = 0; w < c->ways; w++) {
-        if (key_line(way[w].key) == line + 1) {
-            way[w].age = c->clock;
-            way[w].key |= (uint64_t)(write != 0);
+    uint64_t line = addr >> c->line_shift, dirty = (uint64_t)(write != 0);
+    uint64_t *way = set_of(c, line);
+    uint32_t w = 0;
+    for (; w < c->ways && way[w]; w++)
+        if (key_line(way[w]) == line + 1) {
             c->hits++;
             r.hit = 1;
+            to_front(way, w, way[w] | dirty);
             return r;
         }
-        /* an empty way first, else the least recently used */
-        if (way[victim].key != 0 && (way[w].key == 0 || way[w].age < way[victim].age))
-            victim = w;
-    }
     c->misses++;
-    if (way[victim].key != 0) {
+    if (w == c->ways) { /* no empty way: the last is the least recently used */
+        uint64_t old = way[--w];
         r.evicted = 1;
-        r.evicted_line = key_line(way[victim].key) - 1;
-        r.evicted_dirty = (int)(way[victim].key & 1);
+        r.evicted_line = key_line(old) - 1;
+        r.evicted_dirty = (int)(old & 1);
         c->evictions++;
-        c->writebacks += way[victim].key & 1;
+        c->writebacks += old & 1;
     }
-    way[victim].key = (line + 1) << 1 | (uint64_t)(write != 0);
-    way[victim].age = c->clock;
+    to_front(way, w, (line + 1) << 1 | dirty);
+    assert(c->ways < 2 || !way[1] || way[0] != way[1]);
     return r;
-}
-
-static cache_way *find(const cache *c, uint64_t line)
-{
-    uint32_t set = (uint32_t)(line & (c->sets - 1));
-    cache_way *way = &c->way[(size_t)set * c->ways];
-    for (uint32_t w = 0; w < c->ways; w++)
-        if (key_line(way[w].key) == line + 1)
-            return &way[w];
-    return NULL;
 }
 
 int cache_invalidate(cache *c, uint64_t line)
 {
-    cache_way *w = find(c, line);
-    if (!w)
-        return 0;
-    w->key = 0;
-    return 1;
+    uint64_t *way = set_of(c, line);
+    for (uint32_t w = 0; w < c->ways && way[w]; w++)
+        if (key_line(way[w]) == line + 1) {
+            /* the ways after it move up, so that empty ways stay last */
+            for (; w + 1 < c->ways; w++)
+                way[w] = way[w + 1];
+            way[c->ways - 1] = 0;
+            return 1;
+        }
+    return 0;
 }
 
-int cache_holds(const cache *c, uint64_t line) { return find(c, line) != NULL; }
+int cache_holds(const cache *c, uint64_t line)
+{
+    const uint64_t *way = set_of(c, line);
+    for (uint32_t w = 0; w < c->ways && way[w]; w++)
+        if (key_line(way[w]) == line + 1)
+            return 1;
+    return 0;
+}
 
 void cache_flush(cache *c)
 {
-    size_t n = (size_t)c->sets * c->ways;
-    for (size_t i = 0; i < n; i++)
-        c->way[i].key = 0;
+    memset(c->way, 0, (size_t)c->sets * c->ways * sizeof *c->way);
 }

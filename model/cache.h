@@ -6,21 +6,17 @@
 
 #include <stdint.h>
 
-/* One way of a set. A set's ways lie together (a 2-way set is 32 bytes,
- * one host cache line): an access touches one line of the host's memory
- * for the model's state, where three arrays (tags, ages, dirty bits) made
- * it three, and 511 vCPUs' caches (1 MiB each) are far beyond the host's. */
+/* A set's ways lie together, most recently used first and empty ways
+ * last, so LRU order is the order of the ways and a way is one word:
+ * (line number + 1) << 1 | dirty, or 0 when empty. A 2-way set is 16
+ * bytes, four to a host cache line: 511 vCPUs' caches (512 KiB each) are
+ * far beyond the host's, and an access touches one host line for the
+ * model's state, often one a neighbouring set has brought in. */
 typedef struct {
-    uint64_t key; /* (line number + 1) << 1 | dirty; 0 = empty */
-    uint64_t age; /* last use, for LRU */
-} cache_way;
-
-typedef struct {
-    cache_way *way;    /* sets * ways, set by set */
+    uint64_t *way;     /* sets * ways, set by set */
     void *mem;         /* what way lies in (aligned to a set) */
     uint32_t sets, ways;
     uint32_t line_shift; /* log2 of the line size */
-    uint64_t clock;      /* use counter (64 bits: no wrap in any run) */
     uint64_t hits, misses, evictions, writebacks;
 } cache;
 

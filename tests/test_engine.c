@@ -788,7 +788,7 @@ static void heap_orders_by_clock_then_id(void **state)
     free(v);
 }
 
-/* memmap_lookup keeps a thread's recent lookups: each change to the map
+/* memmap_lookup keeps a vCPU's recent lookups: each change to the map
  * (placement, sharing, release, a new allocation) must be seen by the
  * next lookup of the same address, never the remembered mapping. */
 static void lookups_see_map_changes(void **state)
@@ -799,32 +799,33 @@ static void lookups_see_map_changes(void **state)
     assert_non_null(b);
     uint64_t va_a, va_b, va;
     int owner, reader;
-    assert_true(memmap_lookup(a + 100, &va_a, &owner, &reader));
+    memmap_recent r = {0};
+    assert_true(memmap_lookup(&r, a + 100, &va_a, &owner, &reader));
     assert_int_equal(owner, 1);
     assert_int_equal(reader, -1);
-    assert_true(memmap_lookup(b, &va_b, &owner, &reader));
+    assert_true(memmap_lookup(&r, b, &va_b, &owner, &reader));
     assert_int_equal(owner, 2);
     assert_true(va_b >= va_a + 4096);
-    assert_true(memmap_lookup(a + 100, &va, &owner, &reader)); /* remembered */
+    assert_true(memmap_lookup(&r, a + 100, &va, &owner, &reader)); /* remembered */
     assert_int_equal(va, va_a);
     sim_place(a, 5);
-    assert_true(memmap_lookup(a + 100, &va, &owner, &reader));
+    assert_true(memmap_lookup(&r, a + 100, &va, &owner, &reader));
     assert_int_equal(owner, 5);
     assert_int_equal(va, va_a);
     sim_share(a, 7);
-    assert_true(memmap_lookup(a, &va, &owner, &reader));
+    assert_true(memmap_lookup(&r, a, &va, &owner, &reader));
     assert_int_equal(reader, 7);
     /* released: no mapping, though the thread looked it up just before */
     uintptr_t freed = (uintptr_t)a;
     sim_release(a);
     char *c = sim_alloc(4096, 3);
     assert_non_null(c);
-    assert_true(memmap_lookup(c, &va, &owner, &reader));
+    assert_true(memmap_lookup(&r, c, &va, &owner, &reader));
     assert_int_equal(owner, 3);
     assert_true(va > va_b); /* a new range, even at a reused host address */
     if (freed - (uintptr_t)c >= 4096) { /* not inside c, had malloc reused it */
         int unused_owner;
-        assert_false(memmap_lookup((const void *)freed, &va, &unused_owner, &reader));
+        assert_false(memmap_lookup(&r, (const void *)freed, &va, &unused_owner, &reader));
     }
     sim_release(b);
     sim_release(c);

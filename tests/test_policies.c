@@ -116,7 +116,8 @@ static void locality_pins_tiles_to_their_lists_node(void **state)
             for (int k = 0; k < 4; k++) {
                 uint64_t va;
                 int owner, reader;
-                assert_true(memmap_lookup(parts[k], &va, &owner, &reader));
+                memmap_recent r = {0};
+                assert_true(memmap_lookup(&r, parts[k], &va, &owner, &reader));
                 assert_int_equal(owner, want);
             }
             if (sched == S_LOCALITY)

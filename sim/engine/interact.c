@@ -225,7 +225,7 @@ void sim_access_written_by(const void *addr, size_t bytes, const sim_msg *m)
     const sim_memory_model *mm = v->m->cfg.memory;
     uint64_t va;
     int owner, reader;
-    if (mm && mm->written_by && memmap_lookup(addr, &va, &owner, &reader))
+    if (mm && mm->written_by && memmap_lookup(&v->recent, addr, &va, &owner, &reader))
         mm->written_by(mm->state, v->id, va, bytes, m->from, m->home);
 }
 

@@ -330,7 +330,7 @@ void sim_access(const void *addr, size_t bytes, int write)
     sim_mem_op op = {.vaddr = 0, .bytes = bytes, .write = write, .owner = -1, .home = -1,
                      .writer = -1, .locked = v->locks_held > 0, .reader = -1, .now = 0};
     uint64_t cycles;
-    if (mm && memmap_lookup(addr, &op.vaddr, &op.owner, &op.reader)) {
+    if (mm && memmap_lookup(&v->recent, addr, &op.vaddr, &op.owner, &op.reader)) {
         op.now = atomic_load(&v->clock);
         cycles = mm->access(mm->state, v->id, &op);
     } else {
@@ -351,7 +351,7 @@ void sim_access_dirty(const void *addr, size_t bytes, int owner)
     sim_mem_op op = {.vaddr = 0, .bytes = bytes, .write = 1, .owner = -1, .home = -1,
                      .writer = owner, .locked = v->locks_held > 0, .reader = -1, .now = 0};
     uint64_t cycles;
-    if (mm && memmap_lookup(addr, &op.vaddr, &op.owner, &op.reader)) {
+    if (mm && memmap_lookup(&v->recent, addr, &op.vaddr, &op.owner, &op.reader)) {
         op.now = atomic_load(&v->clock);
         cycles = mm->access(mm->state, v->id, &op);
     } else {

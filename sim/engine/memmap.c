@@ -18,34 +18,23 @@
 #define VA_ALIGN (16u << 10)
 #define VA_BASE (1ull << 32)
 
-typedef struct {
-    uintptr_t host;
-    size_t bytes;
-    uint64_t va;
-    int owner;
-    int reader; /* see sim_share; -1: not shared */
-} mapping;
+typedef memmap_entry mapping;
 
 static pthread_rwlock_t map_lock = PTHREAD_RWLOCK_INITIALIZER;
 static mapping *maps; /* sorted by host address */
 static int nmaps, capmaps;
 static uint64_t next_va = VA_BASE;
 
-/* A thread's last few lookups, so that a component's accesses find its
- * arrays without the lock and a search of every allocation (16,384 tiles
- * make 65,536): 90% of fig6's lookups at 8x8 tiles hit; the rest are a
- * visit's first touch of a tile's four arrays. Valid while map_gen is
- * what it was when they were taken: every change to the map counts it
- * up, under the write lock. A lookup that sees an old generation while a
- * change is under way gets the map of just before it, as a reader that
- * took the lock first would. */
-#define LOOKUP_CACHE 8
+/* Each vCPU keeps its last few lookups (memmap_recent), so that a
+ * component's accesses find its arrays without the lock and a search of
+ * every allocation (16,384 tiles make 65,536): at 511 renderers one
+ * host thread's cache of them missed 18% of the time, the vCPUs it ran
+ * in turn pushing each other's out. Valid while map_gen is what it was
+ * when they were taken: every change to the map counts it up, under the
+ * write lock. A lookup that sees an old generation while a change is
+ * under way gets the map of just before it, as a reader that took the
+ * lock first would. */
 static _Atomic uint64_t map_gen = 1;
-static _Thread_local struct {
-    uint64_t gen;
-    mapping m[LOOKUP_CACHE];
-    int next;
-} recent;
 
 /* Counts a change to the map (with map_lock held for writing). */
 static void map_changed(void) { atomic_fetch_add(&map_gen, 1); }
@@ -143,12 +132,12 @@ static void found(const mapping *m, uintptr_t h, uint64_t *va, int *owner, int *
     *reader = m->reader;
 }
 
-int memmap_lookup(const void *p, uint64_t *va, int *owner, int *reader)
+int memmap_lookup(memmap_recent *r, const void *p, uint64_t *va, int *owner, int *reader)
 {
     uintptr_t h = (uintptr_t)p;
-    if (recent.gen == atomic_load(&map_gen))
-        for (int k = 0; k < LOOKUP_CACHE; k++) {
-            const mapping *m = &recent.m[k];
+    if (r->gen == atomic_load(&map_gen))
+        for (int k = 0; k < MEMMAP_RECENT; k++) {
+            const mapping *m = &r->e[k];
             if (h - m->host < m->bytes) { /* bytes 0: an empty entry */
                 found(m, h, va, owner, reader);
                 return 1;
@@ -160,12 +149,12 @@ int memmap_lookup(const void *p, uint64_t *va, int *owner, int *reader)
         found(&maps[i], h, va, owner, reader);
         /* the generation cannot move while the read lock is held */
         uint64_t gen = atomic_load(&map_gen);
-        if (recent.gen != gen) {
-            memset(&recent, 0, sizeof recent);
-            recent.gen = gen;
+        if (r->gen != gen) {
+            memset(r, 0, sizeof *r);
+            r->gen = gen;
         }
-        recent.m[recent.next] = maps[i];
-        recent.next = (recent.next + 1) % LOOKUP_CACHE;
+        r->e[r->next] = maps[i];
+        r->next = (r->next + 1) % MEMMAP_RECENT;
     }
     pthread_rwlock_unlock(&map_lock);
     return i >= 0;

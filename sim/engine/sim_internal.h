@@ -81,6 +81,23 @@ vcpu *vheap_top(const vheap *h);
 /* The smallest but one, or NULL. */
 vcpu *vheap_second(const vheap *h);
 
+/* A vCPU's last few memmap lookups (memmap.c): its own, not its host
+ * thread's, because a thread runs hundreds of vCPUs in turn and their
+ * lookups would push each other's out. */
+enum { MEMMAP_RECENT = 8 };
+typedef struct {
+    uintptr_t host;
+    size_t bytes; /* 0: an empty entry */
+    uint64_t va;
+    int owner;
+    int reader; /* see sim_share; -1: not shared */
+} memmap_entry;
+typedef struct {
+    uint64_t gen; /* the map's generation they were taken at */
+    memmap_entry e[MEMMAP_RECENT];
+    int next;
+} memmap_recent;
+
 struct vcpu {
     struct sim_machine *m;
     int id;
@@ -116,6 +133,7 @@ struct vcpu {
     int watch_pos;
     vheap watchers;          /* the V_WAIT_SET vCPUs watching this one */
     _Atomic uint64_t poke_at; /* running: a clock at or past this pokes the scheduler */
+    memmap_recent recent;     /* its last memmap lookups */
 };
 
 struct sim_machine {
@@ -246,8 +264,8 @@ void vcpu_live(vcpu *v);
 void sim_set_self(vcpu *v);
 
 /* The virtual address and owner hint of host pointer p, if it lies in
- * memory from sim_alloc (memmap.c). */
-int memmap_lookup(const void *p, uint64_t *va, int *owner, int *reader);
+ * memory from sim_alloc (memmap.c); r is the looking vCPU's recent. */
+int memmap_lookup(memmap_recent *r, const void *p, uint64_t *va, int *owner, int *reader);
 /* The next address in vCPU vcpu's own arena (only that vCPU calls it). */
 uint64_t memmap_arena(int id, uint64_t bytes);
 
