@@ -79,7 +79,8 @@ cache_result cache_access(cache *c, uint64_t addr, int write)
         c->writebacks += old & 1;
     }
     to_front(way, w, (line + 1) << 1 | dirty);
-    assert(c->ways < 2 || !way[1] || way[0] != way[1]);
+    /* a line is held in one way only */
+    assert(c->ways < 2 || key_line(way[0]) != key_line(way[1]));
     return r;
 }
 
