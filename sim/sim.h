@@ -87,7 +87,6 @@ typedef struct {
                                       * (natively its share of the
                                       * thread's CPU time, cpu_share) */
     uint64_t invocations[SIM_MAX_REGIONS];
-    uint64_t ops[SIM_MAX_OPS];
     uint64_t bytes_read, bytes_written;
     uint64_t messages_sent, lock_acquires;
     /* cycles the memory model charged (its own counters stay with it) */

@@ -306,7 +306,6 @@ void sim_compute(int op, uint64_t n)
     vcpu *v = self;
     if (!v || op < 0 || op >= SIM_MAX_OPS)
         return;
-    v->st->ops[op] += n;
     if (v->region >= 0 && v->region < SIM_MAX_REGIONS)
         v->st->region_ops[v->region][op] += n;
     if (v->m->simulated && n) {
