@@ -831,6 +831,66 @@ static void lookups_see_map_changes(void **state)
     sim_release(c);
 }
 
+/* The map's search against a plain scan: 300 live allocations of 1 to
+ * 2,999 bytes, each looked up at its first and last byte and just
+ * outside both ends (where the answer is another allocation or none),
+ * with no remembered lookups to answer for it; then again after every
+ * other one is released. */
+static int scan_owner(char *const *p, const size_t *bytes, const int *live, int n,
+                      uintptr_t h)
+{
+    for (int k = 0; k < n; k++)
+        if (live[k] && h - (uintptr_t)p[k] < bytes[k])
+            return k;
+    return -1;
+}
+
+static void lookups_find_every_mapping(void **state)
+{
+    (void)state;
+    enum { N = 300 };
+    char *p[N];
+    size_t bytes[N];
+    uint64_t va[N];
+    int live[N];
+    for (int k = 0; k < N; k++) {
+        bytes[k] = 1 + (size_t)(k * 7919 % 2999);
+        p[k] = sim_alloc(bytes[k], k % 5);
+        assert_non_null(p[k]);
+        memmap_recent r = {0};
+        int owner, reader;
+        assert_true(memmap_lookup(&r, p[k], &va[k], &owner, &reader));
+        live[k] = 1;
+    }
+    for (int round = 0; round < 2; round++) {
+        for (int k = 0; k < N; k++) {
+            if (!live[k])
+                continue;
+            uintptr_t at[] = {(uintptr_t)p[k], (uintptr_t)p[k] + bytes[k] - 1,
+                              (uintptr_t)p[k] - 1, (uintptr_t)p[k] + bytes[k]};
+            for (int a = 0; a < 4; a++) {
+                memmap_recent r = {0};
+                uint64_t got;
+                int owner, reader, want = scan_owner(p, bytes, live, N, at[a]);
+                assert_int_equal(memmap_lookup(&r, (const void *)at[a], &got, &owner, &reader),
+                                 want >= 0);
+                if (want >= 0) {
+                    assert_true(got == va[want] + (at[a] - (uintptr_t)p[want]));
+                    assert_int_equal(owner, want % 5);
+                }
+            }
+        }
+        for (int k = 0; k < N; k += 2)
+            if (live[k]) {
+                sim_release(p[k]);
+                live[k] = 0;
+            }
+    }
+    for (int k = 0; k < N; k++)
+        if (live[k])
+            sim_release(p[k]);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -850,6 +910,7 @@ int main(void)
         cmocka_unit_test(locks_in_time_order),
         cmocka_unit_test(heap_orders_by_clock_then_id),
         cmocka_unit_test(lookups_see_map_changes),
+        cmocka_unit_test(lookups_find_every_mapping),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
