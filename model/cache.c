@@ -84,27 +84,31 @@ cache_result cache_access(cache *c, uint64_t addr, int write)
     return r;
 }
 
+/* The way of a set holding line, or -1 (valid ways come first). */
+static int holding_way(const uint64_t *way, uint32_t ways, uint64_t line)
+{
+    for (uint32_t w = 0; w < ways && way[w]; w++)
+        if (key_line(way[w]) == line + 1)
+            return (int)w;
+    return -1;
+}
+
 int cache_invalidate(cache *c, uint64_t line)
 {
     uint64_t *way = set_of(c, line);
-    for (uint32_t w = 0; w < c->ways && way[w]; w++)
-        if (key_line(way[w]) == line + 1) {
-            /* the ways after it move up, so that empty ways stay last */
-            for (; w + 1 < c->ways; w++)
-                way[w] = way[w + 1];
-            way[c->ways - 1] = 0;
-            return 1;
-        }
-    return 0;
+    int w = holding_way(way, c->ways, line);
+    if (w < 0)
+        return 0;
+    /* the ways after it move up, so that empty ways stay last */
+    for (uint32_t k = (uint32_t)w; k + 1 < c->ways; k++)
+        way[k] = way[k + 1];
+    way[c->ways - 1] = 0;
+    return 1;
 }
 
 int cache_holds(const cache *c, uint64_t line)
 {
-    const uint64_t *way = set_of(c, line);
-    for (uint32_t w = 0; w < c->ways && way[w]; w++)
-        if (key_line(way[w]) == line + 1)
-            return 1;
-    return 0;
+    return holding_way(set_of(c, line), c->ways, line) >= 0;
 }
 
 void cache_flush(cache *c)
