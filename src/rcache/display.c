@@ -1,6 +1,7 @@
 /* display.c - the display buffers of display.h. */
 #include "display.h"
 
+#include <assert.h>
 #include <stdlib.h>
 
 void display_buffer_init(display_buffer *db, sim_mailbox *to, int cap)
@@ -31,6 +32,32 @@ void display_buffer_flush(display_buffer *db)
     sim_post(db->to, db->px, (size_t)db->count * sizeof *db->px);
     db->count = 0;
     sim_syscall(); /* handing pixels to the display is where IRIX may migrate */
+}
+
+void display_buffer_push_cells(display_buffer *db, uint32_t index, const float (*cell)[4], int n,
+                               const float *fill)
+{
+    /* Locals: a store of a pixel may alias the buffer's fields. Each cell
+     * is written to the next slot, and counted only if it is sent, so
+     * that a tile's holes cost no branch. */
+    rc_pixel *px = db->px;
+    const int cap = db->cap;
+    int count = db->count;
+    assert(count < cap);
+    for (int x = 0; x < n; x++) {
+        const int shown = cell[x][3] != 0;
+        const float *rgb = shown || !fill ? cell[x] : fill;
+        px[count].index = index + (uint32_t)x;
+        px[count].rgb[0] = rgb[0], px[count].rgb[1] = rgb[1], px[count].rgb[2] = rgb[2];
+        count += shown || fill;
+        if (count == cap) {
+            db->count = count;
+            display_buffer_flush(db);
+            count = db->count;
+            px = db->px;
+        }
+    }
+    db->count = count;
 }
 
 void display_buffer_free(display_buffer *db)

@@ -38,6 +38,11 @@ static inline void display_buffer_push(display_buffer *db, uint32_t index, vec3 
     if (db->count == db->cap)
         display_buffer_flush(db);
 }
+/* A run of n pixels from index on, from cells of colour and a fourth lane:
+ * a cell whose fourth lane is 0 is a hole, sent with the colour fill, or
+ * not sent if fill is NULL. */
+void display_buffer_push_cells(display_buffer *db, uint32_t index, const float (*cell)[4], int n,
+                               const float *fill);
 void display_buffer_free(display_buffer *db);
 
 #endif

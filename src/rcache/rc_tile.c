@@ -678,22 +678,24 @@ static rc_padded pad_tile(const rc_tile *t)
         pd.cell[q] = pd.cell[(h + 1) * W + q] = none;
     for (int c = 0; c <= W; c++) /* the border rows hold no point */
         pd.left[c] = pd.left[(h + 1) * (W + 1) + c] = 0;
+    /* Without a branch on whether a pixel has a point: which pixels do is
+     * a pattern the host's predictor does not learn. */
+    static const float no_rgb[3] = {0, 0, 0};
     for (int y = 0; y < h; y++) {
         v4f *row = &pd.cell[(y + 1) * W];
         int32_t *cnt = &pd.left[(y + 1) * (W + 1)];
+        const int32_t *pix = &t->pix_point[y * w];
         row[0] = row[W - 1] = none;
         cnt[0] = cnt[1] = 0;
+        int32_t count = 0;
         for (int x = 0; x < w; x++) {
-            int idx = t->pix_point[y * w + x];
-            if (idx >= 0) {
-                const float *c = t->points[idx].rgb;
-                row[x + 1] = (v4f){c[0], c[1], c[2], 1};
-            } else {
-                row[x + 1] = none;
-            }
-            cnt[x + 2] = cnt[x + 1] + (idx >= 0);
+            const int has = pix[x] >= 0;
+            const float *c = has ? t->points[pix[x]].rgb : no_rgb;
+            row[x + 1] = (v4f){c[0], c[1], c[2], (float)has};
+            count += has;
+            cnt[x + 2] = count;
         }
-        cnt[W] = cnt[W - 1];
+        cnt[W] = count;
     }
     return pd;
 }
@@ -722,8 +724,8 @@ static int find_mixed(const rc_tile *t, rc_padded *pd)
             int q = (y + 1) * W + x + 1;
             /* window columns x..x+2 of the padded rows y..y+2 */
             int any = above[x + 3] - above[x] + here[x + 3] - here[x] + below[x + 3] - below[x];
-            if (pd->cell[q][3] == 0 && any)
-                pd->mixed[n++] = q;
+            pd->mixed[n] = q; /* kept only if a hole with a neighbour (no branch) */
+            n += (pd->cell[q][3] == 0) & (any != 0);
         }
     }
     return n;
@@ -782,6 +784,26 @@ static void mix_holes(rc_padded *pd, int n, int W)
         mix_holes_plain(pd, n, W);
 }
 
+/* Each mix into its hole's cell, with a fourth lane of 1: from here on a
+ * cell is shown as it is if that lane is not 0. (The mixes were all made
+ * from the cells as they were.) */
+static void place_mixes(rc_padded *pd, int n)
+{
+    for (int i = 0; i < n; i++) {
+        const double *m = pd->mix[i];
+        pd->cell[pd->mixed[i]] = (v4f){(float)m[0], (float)m[1], (float)m[2], 1};
+    }
+}
+
+/* The pixels of the tile holding a point, from its padded rows' counts. */
+static int64_t points_shown(const rc_padded *pd, int W, int h)
+{
+    int64_t n = 0;
+    for (int y = 1; y <= h; y++)
+        n += pd->left[y * (W + 1) + W];
+    return n;
+}
+
 /* Every pixel of the tile to the display: a pixel with a point shows its
  * colour, a hole with a neighbour its mix, a hole without one the hole
  * colour (or nothing, keeping the old). */
@@ -792,35 +814,18 @@ void rc_display_tile(rc_shared *sh, rc_tile *t, display_buffer *db)
     rc_padded pd = pad_tile(t);
     const int nmixed = find_mixed(t, &pd);
     mix_holes(&pd, nmixed, W);
-    uint64_t filtered = 0;
-    int next = 0; /* the next of pd.mixed */
+    place_mixes(&pd, nmixed);
+    const float hole[3] = {(float)sh->p.hole_color.x, (float)sh->p.hole_color.y,
+                           (float)sh->p.hole_color.z};
     for (int y = 0; y < h; y++) {
-        uint32_t index = (uint32_t)((t->y0 + y) * sh->width + t->x0);
-        if (sh->p.hole_keep && row_alone(&pd, W, y)) {
-            filtered += (uint64_t)w; /* nothing to send */
-            continue;
-        }
-        for (int x = 0; x < w; x++, index++) {
-            const int q = (y + 1) * W + x + 1;
-            const v4f *at = &pd.cell[q];
-            vec3 rgb;
-            if ((*at)[3] != 0) {
-                rgb = v3((*at)[0], (*at)[1], (*at)[2]);
-            } else {
-                filtered++;
-                if (next < nmixed && pd.mixed[next] == q) {
-                    const double *m = pd.mix[next++];
-                    rgb = v3(m[0], m[1], m[2]);
-                } else if (sh->p.hole_keep) {
-                    continue;
-                } else {
-                    rgb = sh->p.hole_color;
-                }
-            }
-            display_buffer_push(db, index, rgb);
-        }
+        if (sh->p.hole_keep && row_alone(&pd, W, y))
+            continue; /* nothing to send */
+        const uint32_t index = (uint32_t)((t->y0 + y) * sh->width + t->x0);
+        const float(*row)[4] = (const float(*)[4])(const void *)&pd.cell[(y + 1) * W + 1];
+        display_buffer_push_cells(db, index, row, w, sh->p.hole_keep ? NULL : hole);
     }
-    assert(next == nmixed);
+    /* every hole is filtered, whether it is then sent or kept */
+    const uint64_t filtered = (uint64_t)((int64_t)w * h - points_shown(&pd, W, h));
     sim_compute(OP_PIXEL_FILTER, filtered);
     sim_compute(OP_PIXEL_SEND, (uint64_t)w * h);
     sim_region_end(C_DISPLAY_TILE, (uint64_t)w * h);
