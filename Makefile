@@ -237,14 +237,13 @@ findings: $(BUILD)/rcsim
 	@$(BUILD)/rcsim findings --db $(DB)
 
 # Runs EXPERIMENTS into DB: sequentially, or with JOBS=N on the command
-# line through GNU parallel as one job list (then merged).
+# line through GNU parallel as one job list (then merged). A run that is
+# in two experiments runs once either way; the second copies it (a twin).
 experiments: $(BUILD)/rcsim
 	@if [ "$(origin JOBS)" = "command line" ]; then \
-	  mkdir -p $(SHARDS) && : > $(SHARDS)/jobs.txt; \
-	  for e in $(EXPERIMENTS); do \
-	    $(BUILD)/rcsim sweep configs/experiments/$$e.ini --db $(DB) --set scale=$(SCALE) $(SETS) \
-	      --emit-jobs --shard-dir $(SHARDS) >> $(SHARDS)/jobs.txt || exit 1; \
-	  done; \
+	  mkdir -p $(SHARDS); \
+	  $(BUILD)/rcsim sweep $(foreach e,$(EXPERIMENTS),configs/experiments/$(e).ini) --db $(DB) \
+	    --set scale=$(SCALE) $(SETS) --emit-jobs --shard-dir $(SHARDS) > $(SHARDS)/jobs.txt || exit 1; \
 	  status=0; parallel --jobs $(JOBS) $(PARALLEL_BAR) --joblog $(SHARDS)/joblog \
 	    < $(SHARDS)/jobs.txt > $(SHARDS)/jobs.out || status=1; \
 	  ls $(SHARDS)/*.db >/dev/null 2>&1 && $(BUILD)/rcsim merge $(DB) $(SHARDS)/*.db; \

@@ -131,11 +131,11 @@ static void record_frames(const char *config, const char *db_name, frame_error *
     run_config rc;
     sqlite3 *db;
     rc_err err;
-    int skipped;
+    record_outcome how;
     if (run_config_load(config, NULL, 0, &rc, &err) || db_open(dbp, &db, &err) ||
-        record_run(&rc, NULL, 0, db, NULL, NULL, &skipped, &err))
+        record_run(&rc, NULL, 0, db, NULL, NULL, &how, &err))
         fail_msg("%s", err.msg);
-    assert_int_equal(skipped, 0);
+    assert_int_equal(how, RECORD_RAN);
     *nfe = 0;
     sqlite3_stmt *st;
     assert_int_equal(sqlite3_prepare_v2(db, "select virtual_time, rmse, psnr from frames order by frame",

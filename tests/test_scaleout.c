@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "helpers.h"
+#include "results_db.h"
 
 static char config[PATH_MAX], seq_db[PATH_MAX];
 
@@ -79,8 +80,9 @@ static void kept_columns(sqlite3 *db, const char *table, char *out, size_t n)
 }
 
 /* Every row of every table as text, runs keyed by config hash, in a fixed
- * order: two databases holding the same results give the same string. */
-static char *dump(const char *path)
+ * order: two databases holding the same results give the same string.
+ * With experiment, only that experiment's runs and rows. */
+static char *dump_of(const char *path, const char *experiment)
 {
     sqlite3 *db;
     assert_int_equal(sqlite3_open_v2(path, &db, SQLITE_OPEN_READONLY, NULL), SQLITE_OK);
@@ -92,13 +94,17 @@ static char *dump(const char *path)
         char cols[4096], sql[8192];
         kept_columns(db, tables[t], cols, sizeof cols);
         if (t == 0)
-            snprintf(sql, sizeof sql, "SELECT %s FROM runs t ORDER BY t.config_hash", cols);
+            snprintf(sql, sizeof sql,
+                     "SELECT %s FROM runs t WHERE ?1 IS NULL OR t.experiment = ?1"
+                     " ORDER BY t.config_hash", cols);
         else
             snprintf(sql, sizeof sql,
                      "SELECT r.config_hash, %s FROM %s t JOIN runs r ON r.id = t.run_id"
-                     " ORDER BY r.config_hash, 2", cols, tables[t]);
+                     " WHERE ?1 IS NULL OR r.experiment = ?1 ORDER BY r.config_hash, 2",
+                     cols, tables[t]);
         sqlite3_stmt *st;
         assert_int_equal(sqlite3_prepare_v2(db, sql, -1, &st, NULL), SQLITE_OK);
+        sqlite3_bind_text(st, 1, experiment, -1, SQLITE_STATIC);
         append(&buf, &len, tables[t]);
         append(&buf, &len, "\n");
         while (sqlite3_step(st) == SQLITE_ROW) {
@@ -113,6 +119,11 @@ static char *dump(const char *path)
     }
     sqlite3_close(db);
     return buf;
+}
+
+static char *dump(const char *path)
+{
+    return dump_of(path, NULL);
 }
 
 static long count_runs(const char *path)
@@ -152,8 +163,8 @@ static long lines_of(const char *path)
 static int setup(void **state)
 {
     (void)state;
-    char scene[PATH_MAX], machine[PATH_MAX], text[4 * PATH_MAX];
-    if (!realpath("configs/scenes/teapot.ini", scene) ||
+    char scene_file[PATH_MAX], machine[PATH_MAX], text[4 * PATH_MAX];
+    if (!realpath("configs/scenes/teapot.ini", scene_file) ||
         !realpath("configs/machines/origin3800-32.ini", machine))
         return -1;
     /* past the stop at 1 s in the plain pass; the still span alone in the
@@ -162,7 +173,7 @@ static int setup(void **state)
              "[run]\nscene = %s\nmachine = %s\nsize = 32\nmethod = parallel_rc\n"
              "tile_size = 8\nduration = %s\nvcpus = 1, 2, 3\nscheduling = static, dynamic\n"
              "[display]\nframe_interval = 0.3\n",
-             scene, machine, SAN_SMALL("1.2", "0.4"));
+             scene_file, machine, SAN_SMALL("1.2", "0.4"));
     snprintf(config, sizeof config, "%s", write_text("six.ini", text));
     snprintf(seq_db, sizeof seq_db, "%s", tmp_path("sequential.db"));
     if (sh("%s sweep %s --db %s > /dev/null", rcsim(), config, seq_db) != 0)
@@ -299,6 +310,81 @@ static void killed_job_list_runs_only_the_rest(void **state)
     assert_same_results(seq_db, target);
 }
 
+/* Whether a and b hold the same rows for their experiments ea and eb. */
+static void assert_same_experiment(const char *a, const char *ea, const char *b, const char *eb)
+{
+    char *da = dump_of(a, ea), *db = dump_of(b, eb);
+    if (strcmp(da, db) != 0)
+        fail_msg("%s (%s) and %s (%s) differ:\n%s\n---\n%s", a, ea, b, eb, da, db);
+    free(da);
+    free(db);
+}
+
+/* twin.ini is six.ini under another name: its runs are the same runs
+ * (db_find_twin). One job list for both runs each once, the twin's
+ * command after its original's on one line, and the merged database
+ * holds both experiments, the twins' rows equal to those of twin.ini run
+ * for real. A sequential sweep of twin.ini copies them too. */
+static void twins_run_once(void **state)
+{
+    (void)state;
+    char twin[PATH_MAX], *text = read_all(config);
+    assert_non_null(text);
+    snprintf(twin, sizeof twin, "%s", write_text("twin.ini", text));
+    free(text);
+    const char *real = tmp_path("twin-real.db");
+    unlink(real);
+    assert_int_equal(sh("%s sweep %s --db %s > /dev/null", rcsim(), twin, real), 0);
+    /* as a job list */
+    const char *target = tmp_path("twins.db"), *jobs = tmp_path("jobs-twins.txt");
+    const char *shards = tmp_path("shards-twins"), *log = tmp_path("twins.out");
+    unlink(target);
+    assert_int_equal(sh("%s sweep %s %s --db %s --emit-jobs --shard-dir %s > %s 2> %s",
+                        rcsim(), config, twin, target, shards, jobs, log), 0);
+    char *said = read_all(log);
+    assert_non_null(strstr(said, "six.ini: 6 runs, 6 jobs emitted, 0 twins"));
+    assert_non_null(strstr(said, "twin.ini: 6 runs, 0 jobs emitted, 6 twins joined"));
+    free(said);
+    assert_int_equal(lines_of(jobs), 6);
+    char *list = read_all(jobs);
+    int joined = 0;
+    for (const char *p = list; (p = strstr(p, " && ")); p++)
+        joined++;
+    free(list);
+    assert_int_equal(joined, 6);
+    assert_int_equal(sh("parallel --jobs 2 < %s > %s", jobs, log), 0);
+    said = read_all(log);
+    int copied = 0;
+    for (const char *p = said; (p = strstr(p, "0 run now, 0 already done, 1 copied")); p++)
+        copied++;
+    free(said);
+    assert_int_equal(copied, 6);
+    assert_int_equal(sh("%s merge %s %s/*.db > /dev/null", rcsim(), target, shards), 0);
+    assert_int_equal(count_runs(target), 12);
+    assert_same_experiment(target, "six", seq_db, "six");
+    assert_same_experiment(target, "twin", real, "twin");
+    /* sequentially, into a copy of the sequential database */
+    const char *both = tmp_path("twins-seq.db");
+    assert_int_equal(sh("cp %s %s && %s sweep %s --db %s > %s", seq_db, both, rcsim(), twin,
+                        both, log), 0);
+    said = read_all(log);
+    assert_non_null(strstr(said, "6 runs, 0 run now, 0 already done, 6 copied from a twin"));
+    free(said);
+    assert_same_experiment(both, "twin", real, "twin");
+    /* several configs are one job list; a sweep that runs takes one */
+    const char *none = tmp_path("twins-none.db");
+    unlink(none);
+    assert_int_equal(sh("%s sweep %s %s --db %s 2> %s", rcsim(), config, twin, none, log), 2);
+    said = read_all(log);
+    assert_non_null(strstr(said, "one CONFIG only, unless with --emit-jobs"));
+    free(said);
+    assert_int_equal(access(none, F_OK), -1);
+    /* a native run is never a twin: it measures the host each time */
+    assert_non_null(db_twin_text("[run]\nexperiment = a\nmode = simulated\nvcpus = 2\n"));
+    assert_null(db_twin_text("[run]\nexperiment = a\nmode = native\nvcpus = 2\n"));
+    assert_null(db_twin_text("[run]\nmode = simulated\n"));
+}
+
 /* The same sweep through a one-node Slurm started by the test script. */
 static void slurm_one_node(void **state)
 {
@@ -329,6 +415,7 @@ int main(void)
         cmocka_unit_test(bad_shard_writes_nothing),
         cmocka_unit_test(only_checks_the_hash),
         cmocka_unit_test(killed_job_list_runs_only_the_rest),
+        cmocka_unit_test(twins_run_once),
         cmocka_unit_test(slurm_one_node),
     };
     return cmocka_run_group_tests(tests, setup, NULL);

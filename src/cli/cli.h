@@ -56,19 +56,28 @@ extern const char *cli_program;
 
 /* ---- sweep_emit.c: a sweep as separate shell jobs ---- */
 
-/* What a sweep needs to print its runs as separate jobs. */
+/* One experiment's runs, loaded, in plan order. */
 typedef struct {
     const char *config;
+    const run_config *rcs;
+    int npoints;
+    int pending, twins; /* out: jobs emitted, and runs joined to an earlier job as twins */
+} sweep_experiment;
+
+/* What a sweep needs to print its runs as separate jobs. */
+typedef struct {
+    sweep_experiment *plans; /* the experiments, in order */
+    int nplans;
     char *const *sets; /* the user's --set arguments, repeated in each job */
     int nsets;
-    const run_config *rcs; /* the loaded runs of the plan, in plan order */
-    int npoints;
     int native;
     const char *db_path;   /* runs already here are not emitted */
     const char *shard_dir; /* each job writes shard_dir/STEM-NNNNNN-HASH.db */
 } sweep_job_list;
 
-/* Prints one shell command per pending run; counts them in *pending. */
-int sweep_emit_jobs(const sweep_job_list *jl, FILE *out, int *pending, rc_err *err);
+/* Prints one shell command per pending run, the commands of a run's
+ * twins (db_find_twin) after it on its line, writing to its shard;
+ * counts each plan's jobs and twins. */
+int sweep_emit_jobs(sweep_job_list *jl, FILE *out, rc_err *err);
 
 #endif

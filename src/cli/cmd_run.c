@@ -124,7 +124,7 @@ int cmd_run(int argc, char **argv)
         status = rc_open == -2 ? 2 : 1;
         goto out;
     }
-    int skipped;
+    record_outcome how;
     /* With the progress line on, the run's table waits in memory until
      * the line has ended, so that the two never interleave. */
     progress pg;
@@ -132,7 +132,7 @@ int cmd_run(int argc, char **argv)
     char *table = NULL;
     size_t table_len = 0;
     FILE *out = atomic_load(&pg.stop) ? NULL : open_memstream(&table, &table_len);
-    int rc_run = record_run(&rc, &s, native, db, frames_dir, out ? out : stdout, &skipped, &err);
+    int rc_run = record_run(&rc, &s, native, db, frames_dir, out ? out : stdout, &how, &err);
     progress_stop(&pg);
     if (out) {
         fclose(out);
@@ -145,9 +145,12 @@ int cmd_run(int argc, char **argv)
         fprintf(stderr, "rcsim run: %s\n", err.msg);
         status = rc_run == -2 ? 2 : 1;
     } else {
-        if (skipped)
+        if (how == RECORD_SKIPPED)
             printf("run: already in %s (same config hash); nothing to do\n", db_path);
-        if (skipped && frames_dir)
+        if (how == RECORD_COPIED)
+            printf("run: copied in %s from the same run under another experiment's name (a "
+                   "twin: the same config text but for the name); nothing run\n", db_path);
+        if (how == RECORD_SKIPPED && frames_dir)
             fprintf(stderr, "rcsim run: --frames-dir %s: no frames written, the run did not run "
                             "(it is in %s already; name another --db to run it again)\n",
                     frames_dir, db_path);

@@ -19,7 +19,7 @@
 
 static const char *usage =
     "usage: rcsim sweep CONFIG [--set KEY=VALUE]... [--db FILE] [--jobs N] [--native]\n"
-    "       rcsim sweep CONFIG [--set KEY=VALUE]... [--db FILE] --emit-jobs [--shard-dir DIR]\n"
+    "       rcsim sweep CONFIG... [--set KEY=VALUE]... [--db FILE] --emit-jobs [--shard-dir DIR]\n"
     "       rcsim sweep CONFIG [--set KEY=VALUE]... --only HASH --db SHARD.db\n";
 
 /* SIGINT: the run under way finishes (its transaction commits, or a kill
@@ -81,16 +81,17 @@ static scene *scene_keep(scene_set *ss, const char *path, rc_err *err)
     return &ls->s;
 }
 
-/* Loads each distinct scene of runs first to end-1 (of n); on a bad one
- * reports which run names it and returns -1. */
-static int scenes_load(scene_set *ss, const run_config *rcs, int first, int end, int n,
-                       rc_err *err)
+/* Loads each distinct scene of runs first to end-1 (of n) into ss, which
+ * has room for cap scenes (made on the first call), but those of runs
+ * settled (if not NULL) says need none; on a bad one reports which run
+ * names it and returns -1. */
+static int scenes_load(scene_set *ss, const run_config *rcs, int first, int end, int n, int cap,
+                       const char *settled, rc_err *err)
 {
-    ss->at = calloc((size_t)n, sizeof *ss->at);
-    if (!ss->at)
+    if (!ss->at && !(ss->at = calloc((size_t)cap, sizeof *ss->at)))
         return rc_fail(err, "out of memory");
     for (int p = first; p < end; p++)
-        if (!scene_keep(ss, rcs[p].scene_path, err)) {
+        if (!(settled && settled[p]) && !scene_keep(ss, rcs[p].scene_path, err)) {
             char why[sizeof err->msg];
             snprintf(why, sizeof why, "%s", err->msg);
             return rc_fail(err, "run %d of %d: %s", p + 1, n, why);
@@ -107,7 +108,7 @@ static double now(void)
 
 /* What a sweep has done so far, for its progress line and summary. */
 typedef struct {
-    int total, ran, skipped, failed;
+    int total, ran, skipped, copied, failed;
     double t0;
 } tally;
 
@@ -117,25 +118,28 @@ static void count(tally *t, char outcome)
         t->ran++;
     else if (outcome == 's')
         t->skipped++;
+    else if (outcome == 'c')
+        t->copied++;
     else
         t->failed++;
     if (!isatty(2))
         return;
-    int done = t->ran + t->skipped + t->failed;
+    int done = t->ran + t->skipped + t->copied + t->failed;
     double left = t->ran ? (now() - t->t0) / t->ran * (t->total - done) : 0;
-    fprintf(stderr, "\rsweep: %d/%d runs (%d skipped, %d failed), about %.0f s left   ", done,
-            t->total, t->skipped, t->failed, left);
+    fprintf(stderr, "\rsweep: %d/%d runs (%d skipped, %d copied, %d failed), about %.0f s left   ",
+            done, t->total, t->skipped, t->copied, t->failed, left);
     if (done == t->total)
         fprintf(stderr, "\n");
 }
 
 /* Runs the points k, k+step, ... below end. Each outcome ('r' ran, 's'
- * skipped, 'f' failed) goes to the tally, or down report_fd from a forked
+ * skipped, 'c' copied from a twin, 'f' failed) goes to the tally, or down report_fd from a forked
  * worker to the parent that keeps the tally. A forked worker (scenes
  * NULL) loads each scene the first time one of its runs needs it and
  * keeps it: the room's BVH takes 1.5 s to build. */
-static void worker(const char *config, int end, const run_config *rcs, int k, int step,
-                   int native, const char *db_path, int report_fd, scene_set *scenes, tally *t)
+static void worker(const char *config, int end, const run_config *rcs, const char *settled,
+                   int k, int step, int native, const char *db_path, int report_fd,
+                   scene_set *scenes, tally *t)
 {
     rc_err err = {""};
     sqlite3 *db;
@@ -150,18 +154,19 @@ static void worker(const char *config, int end, const run_config *rcs, int k, in
         db = NULL; /* every run fails, as without a database */
     }
     for (int p = k; p < end && !interrupted; p += step) {
-        int skipped;
+        record_outcome how;
         char outcome = 'f';
-        /* the preloaded scenes hold every run's */
-        scene *s = !db     ? NULL
-                   : scenes ? scene_of(scenes, rcs[p].scene_path)
-                            : scene_keep(&own, rcs[p].scene_path, &err);
+        /* the preloaded scenes hold every unsettled run's; a settled run
+         * needs none (record_run loads it if it has to run after all) */
+        scene *s = !db || settled[p] ? NULL
+                   : scenes          ? scene_of(scenes, rcs[p].scene_path)
+                                     : scene_keep(&own, rcs[p].scene_path, &err);
         if (!db)
             ;
-        else if (!s || record_run(&rcs[p], s, native, db, NULL, NULL, &skipped, &err))
+        else if ((!s && !settled[p]) || record_run(&rcs[p], s, native, db, NULL, NULL, &how, &err))
             fprintf(stderr, "\nrcsim sweep: %s: run %d: %s\n", config, p + 1, err.msg);
         else
-            outcome = skipped ? 's' : 'r';
+            outcome = how == RECORD_SKIPPED ? 's' : how == RECORD_COPIED ? 'c' : 'r';
         if (report_fd >= 0) {
             if (write(report_fd, &outcome, 1) != 1)
                 break;
@@ -176,7 +181,8 @@ static void worker(const char *config, int end, const run_config *rcs, int k, in
 /* jobs forked workers share the points round robin; the parent keeps the
  * tally from what they report through one pipe. */
 static void fork_workers(const char *config, int first, int end, const run_config *rcs,
-                         int jobs, int native, const char *db_path, tally *t)
+                         const char *settled, int jobs, int native, const char *db_path,
+                         tally *t)
 {
     int fds[2];
     if (pipe(fds) != 0) {
@@ -190,7 +196,7 @@ static void fork_workers(const char *config, int first, int end, const run_confi
         if (pid == 0) {
             close(fds[0]);
             nworkers = 0;
-            worker(config, end, rcs, first + k, jobs, native, db_path, fds[1], NULL, t);
+            worker(config, end, rcs, settled, first + k, jobs, native, db_path, fds[1], NULL, t);
             _exit(0);
         }
         if (pid > 0) {
@@ -218,6 +224,27 @@ static void fork_workers(const char *config, int first, int end, const run_confi
     nworkers = 0;
 }
 
+/* Marks in settled the runs first to end-1 that the database at db_path
+ * (if it is one yet) holds already or holds a twin of. */
+static int sweep_settled(const char *db_path, const run_config *rcs, int first, int end,
+                         int native, char *settled, rc_err *err)
+{
+    sqlite3 *db;
+    if (db_open_readonly(db_path, &db, err)) {
+        err->msg[0] = '\0'; /* absent or empty: nothing settled (a bad file is
+                            * refused before any write, by db_check_target) */
+        return 0;
+    }
+    int status = 0;
+    for (int p = first; p < end && !status; p++) {
+        int s = record_settled(&rcs[p], native, db, err);
+        status = s < 0 ? -1 : 0;
+        settled[p] = (char)(s == 1);
+    }
+    db_close(db);
+    return status;
+}
+
 /* The index of the run whose config hash is hash, or -1. */
 static int find_hash(const run_config *rcs, int n, int native, const char *hash)
 {
@@ -235,6 +262,63 @@ static int is_hash(const char *s)
     return strlen(s) == 16 && strspn(s, "0123456789abcdef") == 16;
 }
 
+/* Experiments one --emit-jobs can list (make paper has a dozen). */
+#define MAX_CONFIGS 64
+
+/* --emit-jobs: every config's runs loaded and their scenes checked before
+ * anything is printed, then one job list for all (a run twin to an earlier
+ * one joins its line). Returns the exit code. */
+static int emit_jobs(sweep_job_list *jl, const char *const *configs)
+{
+    rc_err err = {""};
+    int n = 0, total = 0, status = 2;
+    while (configs[n])
+        n++;
+    jl->plans = calloc((size_t)n, sizeof *jl->plans);
+    run_config **rcs = calloc((size_t)n, sizeof *rcs);
+    scene_set scenes = {0};
+    if (!jl->plans || !rcs)
+        goto out;
+    for (int k = 0; k < n; k++, jl->nplans++) {
+        sweep_experiment *pl = &jl->plans[k];
+        pl->config = configs[k];
+        if (sweep_load_runs(configs[k], jl->sets, jl->nsets, &rcs[k], &pl->npoints, &err)) {
+            fprintf(stderr, "rcsim sweep: %s\n", err.msg);
+            goto out;
+        }
+        pl->rcs = rcs[k];
+        total += pl->npoints;
+    }
+    for (int k = 0; k < n; k++) {
+        const sweep_experiment *pl = &jl->plans[k];
+        if (scenes_load(&scenes, pl->rcs, 0, pl->npoints, pl->npoints, total, NULL, &err)) {
+            fprintf(stderr, "rcsim sweep: %s%s%s\n", n > 1 ? pl->config : "", n > 1 ? ": " : "",
+                    err.msg);
+            goto out;
+        }
+    }
+    int bad = sweep_emit_jobs(jl, stdout, &err);
+    if (bad) {
+        fprintf(stderr, "rcsim sweep: %s\n", err.msg);
+        status = bad == -2 ? 2 : 1;
+        goto out;
+    }
+    for (int k = 0; k < n; k++) {
+        const sweep_experiment *pl = &jl->plans[k];
+        fprintf(stderr, "sweep: %s: %d runs, %d jobs emitted, %d twins joined to earlier jobs, "
+                        "%d already in %s\n", pl->config, pl->npoints, pl->pending, pl->twins,
+                pl->npoints - pl->pending - pl->twins, jl->db_path);
+    }
+    status = 0;
+out:
+    scenes_free(&scenes);
+    for (int k = 0; rcs && k < jl->nplans; k++)
+        free(rcs[k]);
+    free(rcs);
+    free(jl->plans);
+    return status;
+}
+
 int cmd_sweep(int argc, char **argv)
 {
     const char *config = NULL, *db_path = DB_DEFAULT_PATH;
@@ -245,6 +329,7 @@ int cmd_sweep(int argc, char **argv)
     rc_err err = {""};
     int status = 2;
     run_config *rcs = NULL;
+    char *settled = NULL; /* a run's: done in the database, or a twin there */
     if (!sets)
         return 1;
     struct sigaction sa;
@@ -259,7 +344,8 @@ int cmd_sweep(int argc, char **argv)
                             {"--db", CLI_VALUE, &db_path},     {"--emit-jobs", CLI_SWITCH, &emit},
                             {"--shard-dir", CLI_VALUE, &shard_dir}, {"--only", CLI_VALUE, &only},
                             {"--jobs", CLI_VALUE, &jobs_text}, {NULL, 0, NULL}};
-    if (cli_parse("sweep", usage, argc, argv, opts, &config, 1))
+    const char *configs[MAX_CONFIGS + 1] = {NULL};
+    if (cli_parse("sweep", usage, argc, argv, opts, configs, MAX_CONFIGS))
         goto out;
     nsets = set.n;
     if (only && !is_hash(only)) {
@@ -271,10 +357,21 @@ int cmd_sweep(int argc, char **argv)
         fprintf(stderr, "rcsim sweep: %s\n", err.msg);
         goto out;
     }
-    if (!config) {
+    if (!configs[0]) {
         fprintf(stderr, "rcsim sweep: CONFIG is required\n%s", usage);
         goto out;
     }
+    if (emit) {
+        sweep_job_list jl = {NULL, 0, sets, nsets, native, db_path, shard_dir};
+        status = emit_jobs(&jl, configs);
+        goto out;
+    }
+    if (configs[1]) {
+        fprintf(stderr, "rcsim sweep: '%s': one CONFIG only, unless with --emit-jobs\n%s",
+                configs[1], usage);
+        goto out;
+    }
+    config = configs[0];
     /* Every run is checked before the first one starts: a bad value
      * anywhere writes nothing. */
     int npoints;
@@ -293,23 +390,12 @@ int cmd_sweep(int argc, char **argv)
         end = first + 1;
     }
     /* and every scene they name, before anything is written (an emitted
-     * job loads only its own run's: the emitting sweep checked them all) */
-    if (scenes_load(&scenes, rcs, first, end, npoints, &err)) {
+     * job loads only its own run's: the emitting sweep checked them all),
+     * but for runs that are done or have a twin to copy */
+    settled = calloc((size_t)npoints, 1);
+    if (!settled || sweep_settled(db_path, rcs, first, end, native, settled, &err) ||
+        scenes_load(&scenes, rcs, first, end, npoints, npoints, settled, &err)) {
         fprintf(stderr, "rcsim sweep: %s\n", err.msg);
-        goto out;
-    }
-    if (emit) {
-        sweep_job_list jl = {config, sets, nsets, rcs, npoints, native, db_path, shard_dir};
-        int pending;
-        int bad = sweep_emit_jobs(&jl, stdout, &pending, &err);
-        if (bad) {
-            fprintf(stderr, "rcsim sweep: %s\n", err.msg);
-            status = bad == -2 ? 2 : 1;
-            goto out;
-        }
-        fprintf(stderr, "sweep: %s: %d runs, %d jobs emitted, %d already in %s\n", config,
-                npoints, pending, npoints - pending, db_path);
-        status = 0;
         goto out;
     }
     int bad_db = db_check_target(db_path, &err);
@@ -318,18 +404,18 @@ int cmd_sweep(int argc, char **argv)
         status = 2;
         goto out;
     }
-    tally t = {end - first, 0, 0, 0, now()};
+    tally t = {end - first, 0, 0, 0, 0, now()};
     if (jobs == 1) {
-        worker(config, end, rcs, first, 1, native, db_path, -1, &scenes, &t);
+        worker(config, end, rcs, settled, first, 1, native, db_path, -1, &scenes, &t);
     } else {
         scenes_free(&scenes); /* Embree's threads do not survive a fork */
-        fork_workers(config, first, end, rcs, (int)jobs, native, db_path, &t);
+        fork_workers(config, first, end, rcs, settled, (int)jobs, native, db_path, &t);
     }
-    int unfinished = t.total - t.ran - t.skipped - t.failed;
+    int unfinished = t.total - t.ran - t.skipped - t.copied - t.failed;
     if (interrupted) {
         fprintf(stderr, "\nrcsim sweep: interrupted: %d of %d runs done (%d now, %d before); "
                         "run the same sweep again to finish it\n",
-                t.ran + t.skipped, t.total, t.ran, t.skipped);
+                t.ran + t.skipped + t.copied, t.total, t.ran + t.copied, t.skipped);
         status = 130;
         goto out;
     }
@@ -337,11 +423,13 @@ int cmd_sweep(int argc, char **argv)
         fprintf(stderr, "rcsim sweep: %s: %d of %d runs did not finish (a worker died); run the "
                         "same sweep again to finish them\n",
                 config, unfinished, t.total);
-    printf("sweep: %s: %d runs, %d run now, %d already done, %d failed, %d unfinished\n", config,
-           t.total, t.ran, t.skipped, t.failed, unfinished);
+    printf("sweep: %s: %d runs, %d run now, %d already done, %d copied from a twin, %d failed, "
+           "%d unfinished\n",
+           config, t.total, t.ran, t.skipped, t.copied, t.failed, unfinished);
     status = t.failed || unfinished ? 1 : 0;
 out:
     scenes_free(&scenes);
+    free(settled);
     free(rcs);
     free(sets);
     return status;

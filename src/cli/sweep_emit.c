@@ -5,13 +5,20 @@
  * the job expands the same sweep and runs the one point with that config
  * hash into a shard database of its own. Naming the run by hash rather
  * than by index means a config edited after the jobs were emitted gives a
- * clear error instead of running some other point. */
+ * clear error instead of running some other point.
+ *
+ * A run whose twin (the same run under another experiment's name,
+ * db_merge.c) is pending too is not run twice: its command follows the
+ * twin's on the same line, `A && B`, with the same shard, where B finds A
+ * done and copies it. */
 #include "cli.h"
 
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
+#include "grow.h"
 #include "record.h"
 #include "results_db.h"
 
@@ -55,46 +62,96 @@ static int open_target(const char *db_path, sqlite3 **db, rc_err *err)
     return 0;
 }
 
-int sweep_emit_jobs(const sweep_job_list *jl, FILE *out, int *pending, rc_err *err)
+/* A pending run: its plan, index and hash, and the text its twins share
+ * (NULL: a native run, never a twin). */
+typedef struct {
+    int plan, p;
+    char hash[20];
+    char *text;
+    int joined; /* already on an earlier run's line */
+} pending_run;
+
+/* The command of one run, without a line end. */
+static void put_command(const sweep_job_list *jl, const pending_run *r, const char *shard,
+                        FILE *out)
+{
+    put_quoted(out, cli_program);
+    fputs(" sweep ", out);
+    put_quoted(out, jl->plans[r->plan].config);
+    for (int k = 0; k < jl->nsets; k++) {
+        fputs(" --set ", out);
+        put_quoted(out, jl->sets[k]);
+    }
+    if (jl->native)
+        fputs(" --native", out);
+    fprintf(out, " --only %s --db ", r->hash);
+    put_quoted(out, shard);
+}
+
+/* The runs of every plan that db does not hold yet, in order. */
+static int collect_pending(const sweep_job_list *jl, sqlite3 *db, pending_run **out, int *n,
+                           rc_err *err)
+{
+    int cap = 0;
+    *out = NULL;
+    *n = 0;
+    for (int k = 0; k < jl->nplans; k++)
+        for (int p = 0; p < jl->plans[k].npoints; p++) {
+            char *text = run_config_text(&jl->plans[k].rcs[p], jl->native);
+            char hash[20];
+            record_hash_hex(text, hash);
+            int done = db ? db_has_run(db, hash, err) : 0;
+            if (done < 0 && strstr(err->msg, "no such table"))
+                done = 0; /* a target without the schema yet holds no runs */
+            if (done) {
+                free(text);
+                if (done < 0)
+                    return -1;
+                continue;
+            }
+            RC_GROW_OR_ABORT(*out, *n, cap, 64);
+            pending_run *r = &(*out)[(*n)++];
+            r->plan = k, r->p = p, r->joined = 0;
+            memcpy(r->hash, hash, sizeof hash);
+            r->text = text;
+        }
+    return 0;
+}
+
+int sweep_emit_jobs(sweep_job_list *jl, FILE *out, rc_err *err)
 {
     sqlite3 *db;
     int bad = open_target(jl->db_path, &db, err);
     if (bad)
         return bad;
-    char stem[256];
-    config_stem(jl->config, stem, sizeof stem);
-    *pending = 0;
-    for (int p = 0; p < jl->npoints; p++) {
-        char hash[20];
-        record_run_hash(&jl->rcs[p], jl->native, hash);
-        int done = db ? db_has_run(db, hash, err) : 0;
-        if (done < 0) {
-            /* a target without the schema yet holds no runs */
-            if (strstr(err->msg, "no such table"))
-                done = 0;
-            else {
-                sqlite3_close(db);
-                return -1;
-            }
-        }
-        if (done)
+    pending_run *runs;
+    int n;
+    int status = collect_pending(jl, db, &runs, &n, err);
+    for (int i = 0; !status && i < n; i++) {
+        if (runs[i].joined)
             continue;
-        put_quoted(out, cli_program);
-        fputs(" sweep ", out);
-        put_quoted(out, jl->config);
-        for (int k = 0; k < jl->nsets; k++) {
-            fputs(" --set ", out);
-            put_quoted(out, jl->sets[k]);
+        char stem[256], shard[1024];
+        config_stem(jl->plans[runs[i].plan].config, stem, sizeof stem);
+        snprintf(shard, sizeof shard, "%s/%s-%06d-%s.db", jl->shard_dir, stem, runs[i].p + 1,
+                 runs[i].hash);
+        put_command(jl, &runs[i], shard, out);
+        jl->plans[runs[i].plan].pending++;
+        /* a twin runs after it, in the same shard, and copies it there */
+        const char *mine = db_twin_text(runs[i].text);
+        for (int j = i + 1; mine && j < n; j++) {
+            const char *theirs = db_twin_text(runs[j].text);
+            if (runs[j].joined || !theirs || strcmp(theirs, mine) != 0)
+                continue;
+            fputs(" && ", out);
+            put_command(jl, &runs[j], shard, out);
+            runs[j].joined = 1;
+            jl->plans[runs[j].plan].twins++;
         }
-        if (jl->native)
-            fputs(" --native", out);
-        char shard[1024];
-        snprintf(shard, sizeof shard, "%s/%s-%06d-%s.db", jl->shard_dir, stem, p + 1, hash);
-        fprintf(out, " --only %s --db ", hash);
-        put_quoted(out, shard);
         fputc('\n', out);
-        (*pending)++;
     }
+    for (int i = 0; i < n; i++)
+        free(runs[i].text);
+    free(runs);
     sqlite3_close(db);
-    return 0;
+    return status;
 }

@@ -1,4 +1,5 @@
-/* db_merge.c - merging shard databases into one results database.
+/* db_merge.c - copying runs between results databases: shards merged
+ * into one, and twins (below).
  *
  * A shard is an ordinary results database written by one job of a sweep
  * that ran elsewhere (GNU parallel, a Slurm array task). Each finished run
@@ -80,6 +81,25 @@ static int exec_ids(sqlite3 *db, const char *sql, sqlite3_int64 a, sqlite3_int64
     return rc == SQLITE_DONE ? 0 : -1;
 }
 
+/* Copies the child rows of run old_id in schema from to run new_id. */
+static int copy_children(sqlite3 *db, const char *from, sqlite3_int64 old_id,
+                         sqlite3_int64 new_id, rc_err *err)
+{
+    char sql[8192];
+    for (int t = 0; t < NCHILD; t++) {
+        char cols[2048];
+        if (column_list(db, "main", child_tables[t], "run_id", cols, sizeof cols) <= 0)
+            return rc_fail(err, "reading the columns of %s", child_tables[t]);
+        snprintf(sql, sizeof sql,
+                 "INSERT INTO main.%s (run_id, %s) SELECT ?, %s FROM %s.%s WHERE run_id = ?",
+                 child_tables[t], cols, cols, from, child_tables[t]);
+        if (exec_ids(db, sql, new_id, old_id))
+            return rc_fail(err, "copying %s of run %lld: %s", child_tables[t],
+                           (long long)old_id, sqlite3_errmsg(db));
+    }
+    return 0;
+}
+
 /* Copies one shard run (old id) and its child rows. */
 static int copy_run(sqlite3 *db, sqlite3_int64 old_id, const char *run_cols, rc_err *err)
 {
@@ -88,19 +108,7 @@ static int copy_run(sqlite3 *db, sqlite3_int64 old_id, const char *run_cols, rc_
              run_cols, run_cols);
     if (exec_ids(db, sql, old_id, -1))
         return rc_fail(err, "copying run %lld: %s", (long long)old_id, sqlite3_errmsg(db));
-    sqlite3_int64 new_id = sqlite3_last_insert_rowid(db);
-    for (int t = 0; t < NCHILD; t++) {
-        char cols[2048];
-        if (column_list(db, "main", child_tables[t], "run_id", cols, sizeof cols) <= 0)
-            return rc_fail(err, "reading the columns of %s", child_tables[t]);
-        snprintf(sql, sizeof sql,
-                 "INSERT INTO main.%s (run_id, %s) SELECT ?, %s FROM shard.%s WHERE run_id = ?",
-                 child_tables[t], cols, cols, child_tables[t]);
-        if (exec_ids(db, sql, new_id, old_id))
-            return rc_fail(err, "copying %s of run %lld: %s", child_tables[t],
-                           (long long)old_id, sqlite3_errmsg(db));
-    }
-    return 0;
+    return copy_children(db, "shard", old_id, sqlite3_last_insert_rowid(db), err);
 }
 
 /* Copies the shard's missing runs in its id order, in one transaction. */
@@ -184,4 +192,109 @@ int db_merge_shard(sqlite3 *db, const char *shard_path, int *added, int *present
     }
     sqlite3_exec(db, "DETACH DATABASE shard", NULL, NULL, NULL);
     return status;
+}
+
+/* ---- twins ----
+ *
+ * Two runs whose config texts differ only in the experiment's name are
+ * the same run: the text holds every value and every input file's
+ * content, and a simulated run is a function of it (DESIGN.md,
+ * determinism). The seed's figures share runs (the teapot at 31
+ * renderers is in figures 4 and 7 and the scheduling table), so the
+ * second is copied from the first, with its own name, text and hash. A
+ * native run measures the host each time and is never copied. */
+
+const char *db_twin_text(const char *config_text)
+{
+    static const char head[] = "[run]\nexperiment = ", mode[] = "mode = simulated\n";
+    if (!config_text || strncmp(config_text, head, sizeof head - 1) != 0)
+        return NULL;
+    const char *nl = strchr(config_text + sizeof head - 1, '\n');
+    return nl && strncmp(nl + 1, mode, sizeof mode - 1) == 0 ? nl + 1 : NULL;
+}
+
+long db_find_twin(sqlite3 *db, const char *config_text, rc_err *err)
+{
+    const char *mine = db_twin_text(config_text);
+    if (!mine)
+        return 0;
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(db, "SELECT id, config_text FROM runs WHERE status = 'done' AND "
+                               "mode = 'simulated' ORDER BY id", -1, &st, NULL) != SQLITE_OK)
+        return rc_fail(err, "results database: looking for a twin: %s", sqlite3_errmsg(db));
+    long id = 0;
+    int rc;
+    while (!id && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+        const char *theirs = db_twin_text((const char *)sqlite3_column_text(st, 1));
+        if (theirs && strcmp(theirs, mine) == 0)
+            id = (long)sqlite3_column_int64(st, 0);
+    }
+    if (!id && rc != SQLITE_DONE)
+        id = rc_fail(err, "results database: looking for a twin: %s", sqlite3_errmsg(db));
+    sqlite3_finalize(st);
+    return id;
+}
+
+/* runs' columns but id, as a select list that takes the experiment, the
+ * config text and the hash from parameters 1 to 3 */
+static int twin_select(const char *cols, char *out, size_t n)
+{
+    static const char *const own[3] = {"experiment", "config_text", "config_hash"};
+    size_t used = 0;
+    out[0] = '\0';
+    for (const char *c = cols; *c;) {
+        size_t len = strcspn(c, ",");
+        const char *param = NULL;
+        for (int k = 0; k < 3; k++)
+            if (strlen(own[k]) == len && strncmp(c, own[k], len) == 0)
+                param = k == 0 ? "?1" : k == 1 ? "?2" : "?3";
+        int w = param ? snprintf(out + used, n - used, "%s%s", used ? ", " : "", param)
+                      : snprintf(out + used, n - used, "%s%.*s", used ? ", " : "", (int)len, c);
+        if (w < 0 || (size_t)w >= n - used)
+            return -1;
+        used += (size_t)w;
+        c += len;
+        c += strspn(c, ", ");
+    }
+    return 0;
+}
+
+long db_copy_twin(sqlite3 *db, long twin, const char *experiment, const char *config_text,
+                  const char *hash_hex, rc_err *err)
+{
+    char cols[2048], select[2048], sql[8192];
+    if (column_list(db, "main", "runs", "id", cols, sizeof cols) <= 0 ||
+        twin_select(cols, select, sizeof select))
+        return rc_fail(err, "results database: reading the columns of runs");
+    if (sqlite3_exec(db, "BEGIN IMMEDIATE", NULL, NULL, NULL) != SQLITE_OK)
+        return rc_fail(err, "results database: begin: %s", sqlite3_errmsg(db));
+    int present = db_has_run(db, hash_hex, err); /* written meanwhile: a skip */
+    if (present != 0) {
+        sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
+        return present == 1 ? 0 : -1;
+    }
+    snprintf(sql, sizeof sql, "INSERT INTO main.runs (%s) SELECT %s FROM main.runs WHERE id = ?4",
+             cols, select);
+    sqlite3_stmt *st;
+    int ok = sqlite3_prepare_v2(db, sql, -1, &st, NULL) == SQLITE_OK;
+    if (ok) {
+        sqlite3_bind_text(st, 1, experiment, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 2, config_text, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 3, hash_hex, -1, SQLITE_STATIC);
+        sqlite3_bind_int64(st, 4, twin);
+        ok = sqlite3_step(st) == SQLITE_DONE && sqlite3_changes(db) == 1;
+        sqlite3_finalize(st);
+    }
+    long id = ok ? (long)sqlite3_last_insert_rowid(db) : -1;
+    if (!ok)
+        rc_fail(err, "results database: copying run %ld: %s", twin, sqlite3_errmsg(db));
+    else if (copy_children(db, "main", twin, id, err) ||
+             sqlite3_exec(db, "COMMIT", NULL, NULL, NULL) != SQLITE_OK)
+        id = -1;
+    if (id < 0) {
+        if (!err->msg[0])
+            rc_fail(err, "results database: commit: %s", sqlite3_errmsg(db));
+        sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
+    }
+    return id;
 }

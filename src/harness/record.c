@@ -1,6 +1,7 @@
 /* record.c - one run from its configuration to its rows in the results
- * database: skipped when its config hash is there already, executed,
- * printed and written in one transaction (see results_db.c). */
+ * database: skipped when its config hash is there already, copied when
+ * a twin is (db_merge.c), else executed, printed and written in one
+ * transaction (see results_db.c). */
 #include "record.h"
 
 #include <libgen.h>
@@ -37,16 +38,48 @@ static void use_refcache_beside(sqlite3 *db)
     refcache_use_dir(dir);
 }
 
-int record_run(const run_config *rc, scene *given, int native, sqlite3 *db,
-                  const char *frames_dir, FILE *out, int *skipped, rc_err *err)
+int record_settled(const run_config *rc, int native, sqlite3 *db, rc_err *err)
 {
     char *text = run_config_text(rc, native);
     char hash[20];
     record_hash_hex(text, hash);
-    *skipped = 0;
+    int done = db_has_run(db, hash, err);
+    if (done == 0) {
+        long twin = db_find_twin(db, text, err);
+        done = twin < 0 ? -1 : twin > 0;
+    }
+    free(text);
+    return done;
+}
+
+/* A twin of the run in db copied in its place: 1 if one was, 0 if there
+ * is none, -1 on error. */
+static int copy_twin(const run_config *rc, sqlite3 *db, const char *text, const char *hash,
+                     record_outcome *how, rc_err *err)
+{
+    long twin = db_find_twin(db, text, err);
+    if (twin <= 0)
+        return (int)twin;
+    long id = db_copy_twin(db, twin, rc->experiment, text, hash, err);
+    if (id < 0)
+        return -1;
+    *how = id == 0 ? RECORD_SKIPPED : RECORD_COPIED; /* 0: written meanwhile */
+    return 1;
+}
+
+int record_run(const run_config *rc, scene *given, int native, sqlite3 *db,
+                  const char *frames_dir, FILE *out, record_outcome *how, rc_err *err)
+{
+    char *text = run_config_text(rc, native);
+    char hash[20];
+    record_hash_hex(text, hash);
+    *how = RECORD_RAN;
     int done = db ? db_has_run(db, hash, err) : 0;
-    if (done < 0 || done == 1) {
-        *skipped = done == 1;
+    if (done == 0 && db && !frames_dir)
+        done = copy_twin(rc, db, text, hash, how, err);
+    else if (done == 1)
+        *how = RECORD_SKIPPED;
+    if (done != 0) {
         free(text);
         return done < 0 ? -1 : 0;
     }
@@ -65,7 +98,7 @@ int record_run(const run_config *rc, scene *given, int native, sqlite3 *db,
         if (id < 0)
             rc_run = -1;
         else if (id == 0)
-            *skipped = 1; /* another process wrote this run meanwhile */
+            *how = RECORD_SKIPPED; /* another process wrote this run meanwhile */
     }
     run_result_free(&r);
     if (!given)

@@ -40,6 +40,20 @@ long db_write_run(sqlite3 *db, const run_config *rc, const scene *s, const run_r
  * them in *added and the runs db already had in *present. */
 int db_merge_shard(sqlite3 *db, const char *shard_path, int *added, int *present, rc_err *err);
 
+/* The part of a run's config text that its twins share: all but the
+ * first line of [run], the experiment's name; NULL for a native run
+ * (never a twin: it measures the host each time). */
+const char *db_twin_text(const char *config_text);
+/* The id of a finished simulated run whose config text is config_text
+ * but for the experiment's name (a twin, db_merge.c), 0 if none, -1 on
+ * error. */
+long db_find_twin(sqlite3 *db, const char *config_text, rc_err *err);
+/* Copies run twin with all its rows as a run of experiment, with its own
+ * config text and hash, in one transaction; returns the new id, 0 if
+ * that hash is there already, -1 on error. */
+long db_copy_twin(sqlite3 *db, long twin, const char *experiment, const char *config_text,
+                  const char *hash_hex, rc_err *err);
+
 /* 0 if shard_path is a results database with db's schema. */
 int db_check_shard(sqlite3 *db, const char *shard_path, rc_err *err);
 
