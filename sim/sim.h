@@ -209,6 +209,11 @@ void sim_mailbox_free(sim_mailbox *mb);
  * out of 0..SIM_MAX_VCPUS-1, or no memory. */
 int sim_mailbox_parties(sim_mailbox *mb, const int *ids, int n);
 void sim_post(sim_mailbox *mb, const void *data, size_t bytes);
+/* The same without the copy: a message with room bytes of data for the
+ * caller to fill, then posted (its first bytes of data, at most room) by
+ * sim_post_msg, which takes it; one never posted goes to sim_msg_free. */
+sim_msg *sim_msg_alloc(size_t room);
+void sim_post_msg(sim_mailbox *mb, sim_msg *m, size_t bytes);
 /* Takes every delivered message (a list, oldest first), or NULL. The
  * caller frees each with sim_msg_free. */
 sim_msg *sim_take_all(sim_mailbox *mb);

@@ -43,6 +43,8 @@ static sim_mailbox *box[64];
 static double end_clock[64];
 static int seen[64][4];
 static uint64_t seen_stamp[64][4];
+static size_t seen_bytes[64][4]; /* of the last message taken, and its first word */
+static uint64_t seen_word[64][4];
 
 static int take_count(int id, int slot)
 {
@@ -51,6 +53,9 @@ static int take_count(int id, int slot)
     while (m) {
         sim_msg *next = m->next;
         seen_stamp[id][slot] = m->stamp;
+        seen_bytes[id][slot] = m->bytes;
+        if (m->bytes >= 8)
+            memcpy(&seen_word[id][slot], m->data, 8);
         n++;
         sim_msg_free(m);
         m = next;
@@ -75,7 +80,11 @@ static void three(int id, void *arg)
         sim_region_begin(0);
         sim_compute(0, 5);         /* 205 */
         sim_region_end(0, 5);
-        sim_post(box[2], &x, 8);   /* stamped 205, then 215 */
+        /* filled in place, in room for more than it sends: posted and
+         * charged as sim_post's copy would be */
+        sim_msg *out = sim_msg_alloc(64);
+        memcpy(out->data, &x, 8);
+        sim_post_msg(box[2], out, 8); /* stamped 205, then 215 */
     } else {
         sim_sleep_until(300);      /* 300 */
         take_count(2, 0);          /* the post of 205 */
@@ -116,6 +125,10 @@ static void hand_computed_clocks(void **state)
         assert_int_equal(seen_stamp[1][1], 100);
         assert_int_equal(seen[2][0], 1);
         assert_int_equal(seen_stamp[2][0], 205);
+        assert_int_equal(seen_bytes[2][0], 8);
+        assert_int_equal(seen_word[2][0], 42);
+        assert_int_equal(seen_bytes[1][1], 8);
+        assert_int_equal(seen_word[1][1], 42);
         assert_int_equal(r->end_cycles, 307);
         assert_true(r->elapsed == 307);
         assert_true(r->per_vcpu[1].busy_seconds == 215 - 170); /* slept 30 -> 200 */

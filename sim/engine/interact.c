@@ -150,13 +150,19 @@ int sim_mailbox_parties(sim_mailbox *mb, const int *ids, int n)
     return set_declare(&mb->parties, ids, n);
 }
 
-void sim_post(sim_mailbox *mb, const void *data, size_t bytes)
+sim_msg *sim_msg_alloc(size_t room)
 {
-    vcpu *v = sim_self();
-    check_member(v, &mb->parties, "mailbox");
-    sim_msg *m = malloc(sizeof *m + bytes);
+    sim_msg *m = malloc(sizeof *m + room);
     if (!m)
         abort(); /* a lost message would silently lose points */
+    m->bytes = room;
+    return m;
+}
+
+/* Stamps m (bytes of it filled) and puts it in mb: v's post, checked. */
+static void post(vcpu *v, sim_mailbox *mb, sim_msg *m, size_t bytes)
+{
+    assert(bytes <= m->bytes); /* no more than its room */
     stamp s = stamp_now(v);
     m->next = NULL;
     m->from = s.from;
@@ -165,7 +171,6 @@ void sim_post(sim_mailbox *mb, const void *data, size_t bytes)
     m->bytes = bytes;
     m->va = 0;
     m->home = -1;
-    memcpy(m->data, data, bytes);
     uint64_t copy_cycles = 0;
     if (v && v->m->simulated && v->m->cfg.memory) {
         /* The buffer is the sender's: it lives on the sender's node, at an
@@ -194,6 +199,22 @@ void sim_post(sim_mailbox *mb, const void *data, size_t bytes)
         if (copy_cycles)
             charge_memory(v, copy_cycles);
     }
+}
+
+void sim_post(sim_mailbox *mb, const void *data, size_t bytes)
+{
+    vcpu *v = sim_self();
+    check_member(v, &mb->parties, "mailbox");
+    sim_msg *m = sim_msg_alloc(bytes);
+    memcpy(m->data, data, bytes);
+    post(v, mb, m, bytes);
+}
+
+void sim_post_msg(sim_mailbox *mb, sim_msg *m, size_t bytes)
+{
+    vcpu *v = sim_self();
+    check_member(v, &mb->parties, "mailbox");
+    post(v, mb, m, bytes);
 }
 
 void sim_access_msg(const sim_msg *m)

@@ -4,15 +4,21 @@
 #include <assert.h>
 #include <stdlib.h>
 
+/* An empty batch: a message the pixels are written into (rc_pixel needs
+ * no more than the 8-byte alignment of a message's data). */
+static void new_batch(display_buffer *db)
+{
+    db->msg = sim_msg_alloc((size_t)db->cap * sizeof *db->px);
+    db->px = (rc_pixel *)(void *)db->msg->data;
+}
+
 void display_buffer_init(display_buffer *db, sim_mailbox *to, int cap)
 {
     db->cap = cap > 0 ? cap : 1;
     db->count = 0;
     db->to = to;
     db->frame = NULL;
-    db->px = malloc((size_t)db->cap * sizeof *db->px);
-    if (!db->px)
-        abort();
+    new_batch(db);
 }
 
 void display_buffer_flush(display_buffer *db)
@@ -29,7 +35,8 @@ void display_buffer_flush(display_buffer *db)
                    1);
         i = j;
     }
-    sim_post(db->to, db->px, (size_t)db->count * sizeof *db->px);
+    sim_post_msg(db->to, db->msg, (size_t)db->count * sizeof *db->px);
+    new_batch(db);
     db->count = 0;
     sim_syscall(); /* handing pixels to the display is where IRIX may migrate */
 }
@@ -62,6 +69,7 @@ void display_buffer_push_cells(display_buffer *db, uint32_t index, const float (
 
 void display_buffer_free(display_buffer *db)
 {
-    free(db->px);
+    sim_msg_free(db->msg);
+    db->msg = NULL;
     db->px = NULL;
 }

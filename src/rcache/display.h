@@ -17,7 +17,8 @@ typedef struct {
 
 /* Per-vCPU buffer of pixels on their way to the display. */
 typedef struct {
-    rc_pixel *px;
+    sim_msg *msg; /* the next batch, filled in place and posted as it is */
+    rc_pixel *px; /* its data */
     int count, cap;
     sim_mailbox *to;
     /* The global pixel array the flush writes (the seed's renderers write
