@@ -133,10 +133,11 @@ static void count(tally *t, char outcome)
 }
 
 /* Runs the points k, k+step, ... below end. Each outcome ('r' ran, 's'
- * skipped, 'c' copied from a twin, 'f' failed) goes to the tally, or down report_fd from a forked
- * worker to the parent that keeps the tally. A forked worker (scenes
- * NULL) loads each scene the first time one of its runs needs it and
- * keeps it: the room's BVH takes 1.5 s to build. */
+ * skipped, 'c' copied from a twin, 'f' failed) goes to the tally, or
+ * down report_fd from a forked worker to the parent that keeps the
+ * tally. A forked worker (scenes NULL) loads each scene the first time
+ * one of its unsettled runs needs it and keeps it: the room's BVH takes
+ * 1.5 s to build. */
 static void worker(const char *config, int end, const run_config *rcs, const char *settled,
                    int k, int step, int native, const char *db_path, int report_fd,
                    scene_set *scenes, tally *t)
