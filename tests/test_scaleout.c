@@ -342,8 +342,8 @@ static void twins_run_once(void **state)
     assert_int_equal(sh("%s sweep %s %s --db %s --emit-jobs --shard-dir %s > %s 2> %s",
                         rcsim(), config, twin, target, shards, jobs, log), 0);
     char *said = read_all(log);
-    assert_non_null(strstr(said, "six.ini: 6 runs, 6 jobs emitted, 0 twins"));
-    assert_non_null(strstr(said, "twin.ini: 6 runs, 0 jobs emitted, 6 twins joined"));
+    assert_non_null(strstr(said, "six.ini: 6 runs, 6 jobs emitted, 0 joined"));
+    assert_non_null(strstr(said, "twin.ini: 6 runs, 0 jobs emitted, 6 joined to an earlier job"));
     free(said);
     assert_int_equal(lines_of(jobs), 6);
     char *list = read_all(jobs);

@@ -61,7 +61,8 @@ typedef struct {
     const char *config;
     const run_config *rcs;
     int npoints;
-    int pending, twins; /* out: jobs emitted, and runs joined to an earlier job as twins */
+    int pending, twins; /* out: jobs emitted, and runs joined to an earlier job's line (the
+                         * same run listed again, or its twin) */
 } sweep_experiment;
 
 /* What a sweep needs to print its runs as separate jobs. */

@@ -284,7 +284,8 @@ static int emit_jobs(sweep_job_list *jl, const char *const *configs)
         sweep_experiment *pl = &jl->plans[k];
         pl->config = configs[k];
         if (sweep_load_runs(configs[k], jl->sets, jl->nsets, &rcs[k], &pl->npoints, &err)) {
-            fprintf(stderr, "rcsim sweep: %s\n", err.msg);
+            fprintf(stderr, "rcsim sweep: %s%s%s\n", n > 1 ? configs[k] : "", n > 1 ? ": " : "",
+                    err.msg);
             goto out;
         }
         pl->rcs = rcs[k];
@@ -306,9 +307,9 @@ static int emit_jobs(sweep_job_list *jl, const char *const *configs)
     }
     for (int k = 0; k < n; k++) {
         const sweep_experiment *pl = &jl->plans[k];
-        fprintf(stderr, "sweep: %s: %d runs, %d jobs emitted, %d twins joined to earlier jobs, "
-                        "%d already in %s\n", pl->config, pl->npoints, pl->pending, pl->twins,
-                pl->npoints - pl->pending - pl->twins, jl->db_path);
+        fprintf(stderr, "sweep: %s: %d runs, %d jobs emitted, %d joined to an earlier job (the "
+                        "same run or its twin), %d already in %s\n", pl->config, pl->npoints,
+                pl->pending, pl->twins, pl->npoints - pl->pending - pl->twins, jl->db_path);
     }
     status = 0;
 out:
