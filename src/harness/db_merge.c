@@ -213,23 +213,47 @@ const char *db_twin_text(const char *config_text)
     return nl && strncmp(nl + 1, mode, sizeof mode - 1) == 0 ? nl + 1 : NULL;
 }
 
-long db_find_twin(sqlite3 *db, const char *config_text, rc_err *err)
+/* The finished simulated runs whose key columns (method, vCPUs, size,
+ * scheduling, ...) are rc's: a twin has them all, and the texts of the
+ * others are not read (a database may hold thousands of runs). */
+static sqlite3_stmt *twin_candidates(sqlite3 *db, const run_config *rc)
+{
+    run_key_value keys[RUN_KEY_COLUMNS_MAX];
+    int n = run_key_columns(rc, keys);
+    char sql[2048] = "SELECT id, config_text FROM runs WHERE status = 'done' AND "
+                     "mode = 'simulated'";
+    for (int k = 0; k < n; k++)
+        snprintf(sql + strlen(sql), sizeof sql - strlen(sql), " AND %s = ?", keys[k].name);
+    snprintf(sql + strlen(sql), sizeof sql - strlen(sql), " ORDER BY id");
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
+        return NULL;
+    for (int k = 0; k < n; k++)
+        if (keys[k].text)
+            sqlite3_bind_text(st, k + 1, keys[k].text, -1, SQLITE_TRANSIENT);
+        else if (keys[k].is_real)
+            sqlite3_bind_double(st, k + 1, keys[k].real); /* a NaN matches none */
+        else
+            sqlite3_bind_int64(st, k + 1, keys[k].integer);
+    return st;
+}
+
+long db_find_twin(sqlite3 *db, const run_config *rc, const char *config_text, rc_err *err)
 {
     const char *mine = db_twin_text(config_text);
     if (!mine)
         return 0;
-    sqlite3_stmt *st;
-    if (sqlite3_prepare_v2(db, "SELECT id, config_text FROM runs WHERE status = 'done' AND "
-                               "mode = 'simulated' ORDER BY id", -1, &st, NULL) != SQLITE_OK)
+    sqlite3_stmt *st = twin_candidates(db, rc);
+    if (!st)
         return rc_fail(err, "results database: looking for a twin: %s", sqlite3_errmsg(db));
     long id = 0;
-    int rc;
-    while (!id && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+    int step;
+    while (!id && (step = sqlite3_step(st)) == SQLITE_ROW) {
         const char *theirs = db_twin_text((const char *)sqlite3_column_text(st, 1));
         if (theirs && strcmp(theirs, mine) == 0)
             id = (long)sqlite3_column_int64(st, 0);
     }
-    if (!id && rc != SQLITE_DONE)
+    if (!id && step != SQLITE_DONE)
         id = rc_fail(err, "results database: looking for a twin: %s", sqlite3_errmsg(db));
     sqlite3_finalize(st);
     return id;

@@ -45,7 +45,7 @@ int record_settled(const run_config *rc, int native, sqlite3 *db, rc_err *err)
     record_hash_hex(text, hash);
     int done = db_has_run(db, hash, err);
     if (done == 0) {
-        long twin = db_find_twin(db, text, err);
+        long twin = db_find_twin(db, rc, text, err);
         done = twin < 0 ? -1 : twin > 0;
     }
     free(text);
@@ -57,7 +57,7 @@ int record_settled(const run_config *rc, int native, sqlite3 *db, rc_err *err)
 static int copy_twin(const run_config *rc, sqlite3 *db, const char *text, const char *hash,
                      record_outcome *how, rc_err *err)
 {
-    long twin = db_find_twin(db, text, err);
+    long twin = db_find_twin(db, rc, text, err);
     if (twin <= 0)
         return (int)twin;
     long id = db_copy_twin(db, twin, rc->experiment, text, hash, err);

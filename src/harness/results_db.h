@@ -45,9 +45,9 @@ int db_merge_shard(sqlite3 *db, const char *shard_path, int *added, int *present
  * (never a twin: it measures the host each time). */
 const char *db_twin_text(const char *config_text);
 /* The id of a finished simulated run whose config text is config_text
- * but for the experiment's name (a twin, db_merge.c), 0 if none, -1 on
- * error. */
-long db_find_twin(sqlite3 *db, const char *config_text, rc_err *err);
+ * (rc's) but for the experiment's name (a twin, db_merge.c), 0 if none,
+ * -1 on error. */
+long db_find_twin(sqlite3 *db, const run_config *rc, const char *config_text, rc_err *err);
 /* Copies run twin with all its rows as a run of experiment, with its own
  * config text and hash, in one transaction; returns the new id, 0 if
  * that hash is there already, -1 on error. */
