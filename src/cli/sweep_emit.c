@@ -62,13 +62,14 @@ static int open_target(const char *db_path, sqlite3 **db, rc_err *err)
     return 0;
 }
 
-/* A pending run: its plan, index and hash, and the text its twins share
- * (NULL: a native run, never a twin). */
+/* A pending run: its plan, index and hash, its config text, and the part
+ * of it its twins share (NULL: a native run, never a twin). */
 typedef struct {
     int plan, p;
     char hash[20];
     char *text;
-    int joined; /* already on an earlier run's line */
+    const char *twin; /* in text (db_twin_text) */
+    int joined;       /* already on an earlier run's line */
 } pending_run;
 
 /* The command of one run, without a line end. */
@@ -114,6 +115,7 @@ static int collect_pending(const sweep_job_list *jl, sqlite3 *db, pending_run **
             r->plan = k, r->p = p, r->joined = 0;
             memcpy(r->hash, hash, sizeof hash);
             r->text = text;
+            r->twin = db_twin_text(text);
         }
     return 0;
 }
@@ -137,10 +139,8 @@ int sweep_emit_jobs(sweep_job_list *jl, FILE *out, rc_err *err)
         put_command(jl, &runs[i], shard, out);
         jl->plans[runs[i].plan].pending++;
         /* a twin runs after it, in the same shard, and copies it there */
-        const char *mine = db_twin_text(runs[i].text);
-        for (int j = i + 1; mine && j < n; j++) {
-            const char *theirs = db_twin_text(runs[j].text);
-            if (runs[j].joined || !theirs || strcmp(theirs, mine) != 0)
+        for (int j = i + 1; runs[i].twin && j < n; j++) {
+            if (runs[j].joined || !runs[j].twin || strcmp(runs[j].twin, runs[i].twin) != 0)
                 continue;
             fputs(" && ", out);
             put_command(jl, &runs[j], shard, out);

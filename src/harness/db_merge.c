@@ -21,10 +21,20 @@
 static const char *const child_tables[] = {"components", "frames", "vcpus"};
 #define NCHILD 3
 
-/* The comma-separated column names of schema.table, leaving out skip
- * (NULL: none). Returns the number of columns, or -1. */
-static int column_list(sqlite3 *db, const char *schema, const char *table, const char *skip,
-                       char *out, size_t n)
+/* Whether name is one of the NULL-terminated names (none if NULL). */
+static int listed(const char *name, const char *const *names)
+{
+    for (; names && *names; names++)
+        if (strcmp(name, *names) == 0)
+            return 1;
+    return 0;
+}
+
+/* The comma-separated column names of schema.table, leaving out those
+ * skip lists (NULL-terminated; NULL: none). Returns the number of
+ * columns, or -1. */
+static int column_list(sqlite3 *db, const char *schema, const char *table,
+                       const char *const *skip, char *out, size_t n)
 {
     char sql[200];
     snprintf(sql, sizeof sql, "PRAGMA %s.table_info(%s)", schema, table);
@@ -36,7 +46,7 @@ static int column_list(sqlite3 *db, const char *schema, const char *table, const
     out[0] = '\0';
     while (sqlite3_step(st) == SQLITE_ROW) {
         const char *name = (const char *)sqlite3_column_text(st, 1);
-        if (skip && strcmp(name, skip) == 0)
+        if (listed(name, skip))
             continue;
         int w = snprintf(out + used, n - used, "%s%s", count ? ", " : "", name);
         if (w < 0 || (size_t)w >= n - used) {
@@ -88,7 +98,8 @@ static int copy_children(sqlite3 *db, const char *from, sqlite3_int64 old_id,
     char sql[8192];
     for (int t = 0; t < NCHILD; t++) {
         char cols[2048];
-        if (column_list(db, "main", child_tables[t], "run_id", cols, sizeof cols) <= 0)
+        if (column_list(db, "main", child_tables[t], (const char *const[]){"run_id", NULL}, cols,
+                        sizeof cols) <= 0)
             return rc_fail(err, "reading the columns of %s", child_tables[t]);
         snprintf(sql, sizeof sql,
                  "INSERT INTO main.%s (run_id, %s) SELECT ?, %s FROM %s.%s WHERE run_id = ?",
@@ -115,7 +126,8 @@ static int copy_run(sqlite3 *db, sqlite3_int64 old_id, const char *run_cols, rc_
 static int copy_missing(sqlite3 *db, int *added, int *present, rc_err *err)
 {
     char run_cols[2048];
-    if (column_list(db, "main", "runs", "id", run_cols, sizeof run_cols) <= 0)
+    if (column_list(db, "main", "runs", (const char *const[]){"id", NULL}, run_cols,
+                    sizeof run_cols) <= 0)
         return rc_fail(err, "reading the columns of runs");
     sqlite3_stmt *st;
     if (sqlite3_prepare_v2(db,
@@ -259,36 +271,13 @@ long db_find_twin(sqlite3 *db, const run_config *rc, const char *config_text, rc
     return id;
 }
 
-/* runs' columns but id, as a select list that takes the experiment, the
- * config text and the hash from parameters 1 to 3 */
-static int twin_select(const char *cols, char *out, size_t n)
-{
-    static const char *const own[3] = {"experiment", "config_text", "config_hash"};
-    size_t used = 0;
-    out[0] = '\0';
-    for (const char *c = cols; *c;) {
-        size_t len = strcspn(c, ",");
-        const char *param = NULL;
-        for (int k = 0; k < 3; k++)
-            if (strlen(own[k]) == len && strncmp(c, own[k], len) == 0)
-                param = k == 0 ? "?1" : k == 1 ? "?2" : "?3";
-        int w = param ? snprintf(out + used, n - used, "%s%s", used ? ", " : "", param)
-                      : snprintf(out + used, n - used, "%s%.*s", used ? ", " : "", (int)len, c);
-        if (w < 0 || (size_t)w >= n - used)
-            return -1;
-        used += (size_t)w;
-        c += len;
-        c += strspn(c, ", ");
-    }
-    return 0;
-}
-
 long db_copy_twin(sqlite3 *db, long twin, const char *experiment, const char *config_text,
                   const char *hash_hex, rc_err *err)
 {
-    char cols[2048], select[2048], sql[8192];
-    if (column_list(db, "main", "runs", "id", cols, sizeof cols) <= 0 ||
-        twin_select(cols, select, sizeof select))
+    /* the twin's own three columns from parameters 1 to 3, the rest as they are */
+    static const char *const own[] = {"id", "experiment", "config_text", "config_hash", NULL};
+    char cols[2048], sql[8192];
+    if (column_list(db, "main", "runs", own, cols, sizeof cols) <= 0)
         return rc_fail(err, "results database: reading the columns of runs");
     if (sqlite3_exec(db, "BEGIN IMMEDIATE", NULL, NULL, NULL) != SQLITE_OK)
         return rc_fail(err, "results database: begin: %s", sqlite3_errmsg(db));
@@ -297,8 +286,9 @@ long db_copy_twin(sqlite3 *db, long twin, const char *experiment, const char *co
         sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
         return present == 1 ? 0 : -1;
     }
-    snprintf(sql, sizeof sql, "INSERT INTO main.runs (%s) SELECT %s FROM main.runs WHERE id = ?4",
-             cols, select);
+    snprintf(sql, sizeof sql,
+             "INSERT INTO main.runs (experiment, config_text, config_hash, %s)"
+             " SELECT ?1, ?2, ?3, %s FROM main.runs WHERE id = ?4", cols, cols);
     sqlite3_stmt *st;
     int ok = sqlite3_prepare_v2(db, sql, -1, &st, NULL) == SQLITE_OK;
     if (ok) {

@@ -38,33 +38,27 @@ static void use_refcache_beside(sqlite3 *db)
     refcache_use_dir(dir);
 }
 
+/* Whether db holds the run (text, hash) already: 1 if it does, else 0
+ * with *twin (unless twin is NULL: not looked for) the id of a twin to
+ * copy, 0 if none; -1 on error. */
+static int lookup(const run_config *rc, sqlite3 *db, const char *text, const char *hash,
+                  long *twin, rc_err *err)
+{
+    int done = db_has_run(db, hash, err);
+    if (done == 0 && twin && (*twin = db_find_twin(db, rc, text, err)) < 0)
+        done = -1;
+    return done;
+}
+
 int record_settled(const run_config *rc, int native, sqlite3 *db, rc_err *err)
 {
     char *text = run_config_text(rc, native);
     char hash[20];
     record_hash_hex(text, hash);
-    int done = db_has_run(db, hash, err);
-    if (done == 0) {
-        long twin = db_find_twin(db, rc, text, err);
-        done = twin < 0 ? -1 : twin > 0;
-    }
+    long twin = 0;
+    int done = lookup(rc, db, text, hash, &twin, err);
     free(text);
-    return done;
-}
-
-/* A twin of the run in db copied in its place: 1 if one was, 0 if there
- * is none, -1 on error. */
-static int copy_twin(const run_config *rc, sqlite3 *db, const char *text, const char *hash,
-                     record_outcome *how, rc_err *err)
-{
-    long twin = db_find_twin(db, rc, text, err);
-    if (twin <= 0)
-        return (int)twin;
-    long id = db_copy_twin(db, twin, rc->experiment, text, hash, err);
-    if (id < 0)
-        return -1;
-    *how = id == 0 ? RECORD_SKIPPED : RECORD_COPIED; /* 0: written meanwhile */
-    return 1;
+    return done < 0 ? -1 : done || twin > 0;
 }
 
 int record_run(const run_config *rc, scene *given, int native, sqlite3 *db,
@@ -74,11 +68,17 @@ int record_run(const run_config *rc, scene *given, int native, sqlite3 *db,
     char hash[20];
     record_hash_hex(text, hash);
     *how = RECORD_RAN;
-    int done = db ? db_has_run(db, hash, err) : 0;
-    if (done == 0 && db && !frames_dir)
-        done = copy_twin(rc, db, text, hash, how, err);
-    else if (done == 1)
+    long twin = 0;
+    /* a run asked for its frames runs: a copy would write none */
+    int done = db ? lookup(rc, db, text, hash, frames_dir ? NULL : &twin, err) : 0;
+    if (done == 1)
         *how = RECORD_SKIPPED;
+    else if (done == 0 && twin > 0) {
+        /* copied in its place; 0: another process wrote the run meanwhile */
+        long id = db_copy_twin(db, twin, rc->experiment, text, hash, err);
+        done = id < 0 ? -1 : 1;
+        *how = id == 0 ? RECORD_SKIPPED : RECORD_COPIED;
+    }
     if (done != 0) {
         free(text);
         return done < 0 ? -1 : 0;
