@@ -372,6 +372,42 @@ static void no_new_points_no_ageing(void **state)
     rc_shared_free(&sh);
 }
 
+/* A point is fresh while the camera that traced it is the one that
+ * projects it (its ray went through its pixel); a projection by any other
+ * camera ends that. Five points: a block of four and a last one alone,
+ * which projection handles apart. Their ages and other flags stay. */
+static void fresh_until_the_camera_moves(void **state)
+{
+    (void)state;
+    rc_shared sh;
+    rc_params p = params();
+    assert_int_equal(rc_shared_init(&sh, &sc, 4, 4, 4, &p), 0);
+    camera c = camera_at(&sc.path, 0, 4, 4), moved = c;
+    moved.near *= 1.0001; /* another camera, the same pixels */
+    assert_false(camera_equal(&c, &moved));
+    rc_tile *t = &sh.tiles[0];
+    for (int k = 0; k < 5; k++)
+        add_point(t, &c, 0.5 + k % 4, 0.5 + k / 4, 1.0)->age = (uint8_t)(10 + k);
+    rc_clear_tile(t);
+    rc_project_points(&sh, t, &c); /* the tile's first camera */
+    for (int k = 0; k < 5; k++)
+        t->points[k].fresh = 1; /* as if traced just now */
+    const camera *cams[] = {&c, &c, &moved, &c};
+    const int fresh_after[] = {1, 1, 0, 0};
+    for (int v = 0; v < 4; v++) {
+        rc_clear_tile(t);
+        rc_project_points(&sh, t, cams[v]);
+        assert_int_equal(t->npoints, 5);
+        for (int k = 0; k < 5; k++) {
+            assert_int_equal(t->points[k].fresh, fresh_after[v]);
+            assert_int_equal(t->points[k].age, 10 + k); /* nothing new: no ageing */
+            assert_int_equal(t->points[k].hidden, 0);
+            assert_int_equal(t->points[k].dead, 0);
+        }
+    }
+    rc_shared_free(&sh);
+}
+
 /* The display's and the depth test's 3x3 windows, the plain way: every
  * neighbour inside the tile, in the order dy = -1..1, dx = -1..1. */
 static int reference_hole(const rc_tile *t, int x, int y, float rgb[3])
@@ -561,6 +597,7 @@ int main(void)
         cmocka_unit_test(projection_agrees_with_the_scalar_rule),
         cmocka_unit_test(points_age_out),
         cmocka_unit_test(no_new_points_no_ageing),
+        cmocka_unit_test(fresh_until_the_camera_moves),
         cmocka_unit_test(hole_filling),
         cmocka_unit_test(windows_match_the_plain_loops),
     };

@@ -75,13 +75,17 @@ extern const char *const evict_names[EV_COUNT + 1];
 #define AGE_TARGET 128
 #define AGE_HIDDEN_FACTOR 2
 
+/* A point of a cloud. The position and the four bytes of state come
+ * first, 16 bytes together: projection loads them as one vector a point
+ * and ages the point in the same pass (rc_tile.c); the colour, which
+ * only the display reads, comes after. */
 typedef struct {
     float pos[3];
-    float rgb[3];
     uint8_t age;
     uint8_t dead;   /* marked for removal at the next compaction */
     uint8_t hidden; /* lost its pixel's z-test at the last projection */
     uint8_t fresh;  /* traced with the camera of the tile's last projection */
+    float rgb[3];
 } rc_point;
 
 /* One pixel sent to the display. */
