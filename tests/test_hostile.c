@@ -174,6 +174,15 @@ static void machines_no_hardware_could_be(void **state)
     run_refused(kept(base_config("e4.ini", m2, NULL)), NULL, "page_bytes", "smaller than a line");
     free(m);
     free(m2);
+    /* the model's 4-byte tags: 512 CPUs, but a way of 64 KB names the
+     * addresses of 125 vCPUs only, 124 renderers and the display */
+    char big[PATH_MAX];
+    assert_non_null(realpath("configs/machines/origin3800-512.ini", big));
+    m = variant("tags.ini", kept(read_all(big)), "l2_bytes = 8388608", "l2_bytes = 1048576");
+    m2 = variant("tags2.ini", kept(read_all(m)), "l2_ways = 2", "l2_ways = 16");
+    run_refused(kept(base_config("e5.ini", m2, NULL)), "vcpus=200", "vcpus", "at most 124");
+    free(m);
+    free(m2);
 }
 
 static void recording_is_bounded(void **state)

@@ -19,7 +19,9 @@ static void lru_stream(void **state)
 {
     (void)state;
     cache c;
-    assert_int_equal(cache_init(&c, 512, 2, 128), 0);
+    /* the tags of a 2-set cache name lines below 2^31 only */
+    assert_int_equal(cache_init(&c, 512, 2, 128, SIM_VADDR_LIMIT(1)), -1);
+    assert_int_equal(cache_init(&c, 512, 2, 128, (uint64_t)1 << 32), 0);
     assert_int_equal(c.sets, 2);
     struct {
         uint64_t addr;
@@ -104,7 +106,8 @@ static void lru_matches_time_stamps_on_long_streams(void **state)
     (void)state;
     for (int ways = 1; ways <= 8; ways *= 2) {
         cache c;
-        assert_int_equal(cache_init(&c, (uint64_t)4 * ways * 128, (uint32_t)ways, 128), 0);
+        uint64_t bytes = (uint64_t)4 * ways * 128;
+        assert_int_equal(cache_init(&c, bytes, (uint32_t)ways, 128, (uint64_t)1 << 32), 0);
         ref_set ref[4] = {0};
         uint64_t x = 12345;
         for (uint64_t now = 1; now <= 50000; now++) {
@@ -140,11 +143,17 @@ static void bad_geometry(void **state)
 {
     (void)state;
     cache c;
-    assert_int_equal(cache_init(&c, 3 << 20, 2, 128), -1);  /* size not a power of two */
-    assert_int_equal(cache_init(&c, 1 << 20, 3, 128), -1);  /* ways */
-    assert_int_equal(cache_init(&c, 1 << 20, 2, 100), -1);  /* line */
-    assert_int_equal(cache_init(&c, 128, 2, 128), -1);      /* smaller than one set */
-    assert_int_equal(cache_init(&c, 8 << 20, 2, 128), 0);   /* the R12000's L2 */
+    const uint64_t all = SIM_VADDR_LIMIT(SIM_MAX_VCPUS);
+    assert_int_equal(cache_init(&c, 3 << 20, 2, 128, all), -1); /* size not a power of two */
+    assert_int_equal(cache_init(&c, 1 << 20, 3, 128, all), -1); /* ways */
+    assert_int_equal(cache_init(&c, 1 << 20, 2, 100, all), -1); /* line */
+    assert_int_equal(cache_init(&c, 128, 2, 128, all), -1);     /* smaller than one set */
+    /* 4-byte ways: 2^31 - 1 tags of sets x line bytes each */
+    assert_int_equal(cache_addr_limit(1 << 20, 2, 128), (uint64_t)((1u << 31) - 1) << 19);
+    assert_int_equal(cache_init(&c, 1 << 20, 2, 128, all), -1); /* too few sets to tag it all */
+    assert_int_equal(cache_init(&c, 1 << 20, 2, 128, SIM_VADDR_LIMIT(200)), 0);
+    cache_free(&c);
+    assert_int_equal(cache_init(&c, 8 << 20, 2, 128, all), 0); /* the R12000's L2 */
     assert_int_equal(c.sets, 32768);
     cache_free(&c);
 }

@@ -7,6 +7,7 @@
  * style placement can put each on its own node (a model with larger pages
  * would see allocations share them); sim_access finds the range by the
  * host pointer. */
+#include <assert.h>
 #include <pthread.h>
 #include <stdatomic.h>
 #include <stdlib.h>
@@ -70,6 +71,7 @@ void *sim_alloc(size_t bytes, int owner)
     }
     maps[i] = (mapping){(uintptr_t)p, bytes ? bytes : 1, next_va, owner, -1};
     next_va += ((bytes ? bytes : 1) + VA_ALIGN - 1) / VA_ALIGN * VA_ALIGN;
+    assert(next_va <= (uint64_t)2 << 40); /* below vCPU 0's arena */
     map_changed();
     pthread_rwlock_unlock(&map_lock);
     return p;
@@ -169,5 +171,7 @@ uint64_t memmap_arena(int id, uint64_t bytes)
     uint64_t base = (uint64_t)(id + 2) << 40;
     uint64_t va = base + arena_next[id];
     arena_next[id] += (bytes + 127) / 128 * 128;
+    /* below the next vCPU's arena, so below SIM_VADDR_LIMIT(id + 1) */
+    assert(arena_next[id] <= (uint64_t)1 << 40);
     return va;
 }

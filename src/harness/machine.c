@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cache.h"
 #include "config.h"
 #include "memory.h"
 #include "rcache.h"
@@ -263,6 +264,16 @@ double machine_model_bytes(const run_machine *m, int vcpus)
 {
     /* tags, ages and a dirty bit a line, a vCPU */
     return (double)vcpus * (double)(m->memory.l2_bytes / m->memory.line_bytes) * 17;
+}
+
+int machine_tag_vcpus(const run_machine *m)
+{
+    const mem_params *p = &m->memory;
+    uint64_t room = cache_addr_limit(p->l2_bytes, p->l2_ways, p->line_bytes);
+    int v = SIM_MAX_VCPUS;
+    while (v > 0 && SIM_VADDR_LIMIT(v) > room)
+        v--;
+    return v;
 }
 
 void machine_sim_config(const run_machine *m, sim_config *sc) { *sc = m->sim; }
