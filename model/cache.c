@@ -31,8 +31,8 @@ int cache_init(cache *c, uint64_t size_bytes, uint32_t ways, uint32_t line_bytes
                uint64_t addr_limit)
 {
     memset(c, 0, sizeof *c);
-    if (!pow2(size_bytes) || !pow2(ways) || !pow2(line_bytes) ||
-        size_bytes < (uint64_t)ways * line_bytes || addr_limit == 0)
+    /* the geometry's checks are cache_addr_limit's: 0 for a bad one */
+    if (addr_limit == 0 || addr_limit > cache_addr_limit(size_bytes, ways, line_bytes))
         return -1;
     c->ways = ways;
     c->sets = (uint32_t)(size_bytes / ((uint64_t)ways * line_bytes));
@@ -43,8 +43,6 @@ int cache_init(cache *c, uint64_t size_bytes, uint32_t ways, uint32_t line_bytes
     /* sets x ways x line = size, and sets a power of two (the set index
      * is the line's low bits) */
     assert(pow2(c->sets) && (uint64_t)c->sets * ways * line_bytes == size_bytes);
-    if (addr_limit > cache_addr_limit(size_bytes, ways, line_bytes))
-        return -1;
     c->max_line = (addr_limit - 1) >> c->line_shift;
     assert((c->max_line >> c->set_shift) + 1 <= UINT32_MAX >> 1);
     /* calloc, not an aligned allocation and a memset: untouched sets stay

@@ -83,7 +83,8 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
     }
     for (int v = 0; v < vcpus; v++) {
         linemap_init(&m->stale[v]);
-        if (cache_init(&m->l2[v], p->l2_bytes, p->l2_ways, p->line_bytes, SIM_VADDR_LIMIT(vcpus)) ||
+        uint64_t limit = SIM_VADDR_LIMIT(vcpus); /* the tags name every address */
+        if (cache_init(&m->l2[v], p->l2_bytes, p->l2_ways, p->line_bytes, limit) ||
             bw_init(&m->bw[v], p->topo.nodes)) {
             mem_model_free(m);
             return NULL;

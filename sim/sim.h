@@ -177,10 +177,11 @@ void sim_share(void *p, int reader);
 /* Starts a new address space: call before a run's first sim_alloc. */
 void sim_memory_reset(void);
 /* Every virtual address that sim_alloc or a vCPU's own arena hands out in
- * a run of vcpus vCPUs is below this (sim_alloc's below 2^41; then vCPU
- * v's arena of 2^40 bytes at (v + 2) << 40), so that a memory model can
- * size its tags by it. */
-#define SIM_VADDR_LIMIT(vcpus) ((uint64_t)((vcpus) + 2) << 40)
+ * a run of vcpus vCPUs is below SIM_VADDR_LIMIT(vcpus), so that a memory
+ * model can size its tags by it: sim_alloc's lie below two arenas' bytes,
+ * then vCPU v's arena starts at (v + 2) arenas. */
+#define SIM_ARENA_BYTES ((uint64_t)1 << 40)
+#define SIM_VADDR_LIMIT(vcpus) ((uint64_t)((vcpus) + 2) * SIM_ARENA_BYTES)
 
 /* A system-call point (a display flush, an allocation): where the OS may
  * move the process to another CPU. */
