@@ -590,6 +590,74 @@ static void million_ties_break_by_id_and_sequence(void **state)
     }
 }
 
+/* Three senders whose posts interleave in virtual time, and (each waits on
+ * a board before it posts) in host time too, 150 messages in all: enough
+ * that a take merges the senders' runs instead of sorting them. The reader must get every message
+ * once, in stamp order (time, then sender, then sequence), with each
+ * sender's own messages in the order it sent them. */
+#define MERGE_SENDERS 3
+#define MERGE_EACH 50
+
+static int merge_ok, merge_switches;
+static long merge_got;
+
+static void interleave(int id, void *arg)
+{
+    (void)arg;
+    if (id > 0) {
+        sim_compute(0, (uint64_t)id);
+        for (uint64_t i = 0; i < MERGE_EACH; i++) {
+            uint64_t val;
+            sim_board_read(cam_board, &val); /* a wait: posts arrive interleaved */
+            sim_post(box[0], &i, sizeof i);
+            sim_compute(0, 7);
+        }
+        return;
+    }
+    sim_sleep_until(100000);
+    sim_msg *m = sim_take_all(box[0]);
+    uint64_t next_of[MERGE_SENDERS + 1] = {0}, last_t = 0, last_seq = 0;
+    int last_from = -1;
+    merge_ok = 1;
+    merge_got = 0;
+    merge_switches = 0;
+    while (m) {
+        sim_msg *next = m->next;
+        uint64_t i;
+        memcpy(&i, m->data, sizeof i);
+        int later = m->stamp > last_t ||
+                    (m->stamp == last_t && (m->from > last_from ||
+                                            (m->from == last_from && m->seq > last_seq)));
+        if ((merge_got > 0 && !later) || m->from < 1 || m->from > MERGE_SENDERS ||
+            i != next_of[m->from]++)
+            merge_ok = 0;
+        merge_switches += merge_got > 0 && m->from != last_from;
+        last_t = m->stamp, last_from = m->from, last_seq = m->seq;
+        merge_got++;
+        sim_msg_free(m);
+        m = next;
+    }
+}
+
+static void take_merges_senders_in_stamp_order(void **state)
+{
+    (void)state;
+    for (int ht = 1; ht <= 2; ht++) {
+        box[0] = sim_mailbox_new();
+        cam_board = sim_board_new(sizeof(uint64_t));
+        sim_config c = config(MERGE_SENDERS + 1, ht, 10);
+        sim_machine *m = sim_simulated_new(&c);
+        assert_int_equal(sim_run(m, interleave, NULL), 0);
+        assert_int_equal(merge_got, (long)MERGE_SENDERS * MERGE_EACH);
+        assert_true(merge_ok);
+        /* interleaved, not one sender after another */
+        assert_true(merge_switches > MERGE_EACH);
+        sim_free(m);
+        sim_mailbox_free(box[0]);
+        sim_board_free(cam_board);
+    }
+}
+
 /* ---- long runs and idle vCPUs ---- */
 
 static void long_and_idle(int id, void *arg)
@@ -917,6 +985,7 @@ int main(void)
         cmocka_unit_test(fibers_switch_and_keep_their_stacks),
         cmocka_unit_test(vcpus_share_the_host_threads),
         cmocka_unit_test(million_ties_break_by_id_and_sequence),
+        cmocka_unit_test(take_merges_senders_in_stamp_order),
         cmocka_unit_test(trillion_cycles_and_idle_vcpus),
         cmocka_unit_test(clocks_never_wrap),
         cmocka_unit_test(blocked_forever_is_an_error),

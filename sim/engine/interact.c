@@ -250,11 +250,93 @@ void sim_access_written_by(const void *addr, size_t bytes, const sim_msg *m)
         mm->written_by(mm->state, v->id, va, bytes, m->from, m->home);
 }
 
+static int msg_less(const sim_msg *x, const sim_msg *y)
+{
+    stamp sx = {x->stamp, x->from, x->seq}, sy = {y->stamp, y->from, y->seq};
+    return stamp_less(&sx, &sy);
+}
+
 static int msg_cmp(const void *a, const void *b)
 {
     const sim_msg *x = *(sim_msg *const *)a, *y = *(sim_msg *const *)b;
-    stamp sx = {x->stamp, x->from, x->seq}, sy = {y->stamp, y->from, y->seq};
-    return stamp_less(&sx, &sy) ? -1 : stamp_less(&sy, &sx) ? 1 : 0;
+    return msg_less(x, y) ? -1 : msg_less(y, x) ? 1 : 0;
+}
+
+/* Merges the sorted runs a[0..na) and b[0..nb) into out, a first on a tie
+ * (so that equal stamps keep their order, as a stable sort does). */
+static void merge_runs(sim_msg **a, size_t na, sim_msg **b, size_t nb, sim_msg **out)
+{
+    size_t i = 0, j = 0, k = 0;
+    while (i < na && j < nb)
+        out[k++] = msg_less(b[j], a[i]) ? b[j++] : a[i++];
+    while (i < na)
+        out[k++] = a[i++];
+    while (j < nb)
+        out[k++] = b[j++];
+}
+
+/* Puts got[0..n) in stamp order. Each sender's messages arrive in its own
+ * stamp order (it posts them one after another), so they are put sender by
+ * sender, keeping that order, and the senders' runs merged two at a time:
+ * n log k steps for k senders, where a frameless display takes some 10^5
+ * messages from 31 senders at once. The order is the same as a sort's:
+ * stamps differ but for set-up posts, which keep their arrival order
+ * either way. */
+static void order_by_stamp(sim_msg **got, size_t n)
+{
+    int hi = -1;
+    for (size_t i = 0; i < n; i++)
+        hi = got[i]->from > hi ? got[i]->from : hi;
+    size_t nb = (size_t)hi + 2; /* senders -1..hi */
+    size_t *start = calloc(nb + 1, sizeof *start);
+    sim_msg **tmp = malloc(n * sizeof *tmp);
+    if (!start || !tmp)
+        abort();
+    for (size_t i = 0; i < n; i++)
+        start[got[i]->from + 2]++;
+    for (size_t b = 1; b <= nb; b++)
+        start[b] += start[b - 1];
+    /* start[b] is where sender b - 1's run begins; fill, then each is
+     * start[b]..start[b + 1] */
+    size_t *fill = malloc(nb * sizeof *fill);
+    if (!fill)
+        abort();
+    memcpy(fill, start, nb * sizeof *fill);
+    for (size_t i = 0; i < n; i++)
+        tmp[fill[got[i]->from + 1]++] = got[i];
+    free(fill);
+    size_t k = 0; /* the runs, as their starts, and their end at start[k] */
+    for (size_t b = 0; b < nb; b++) {
+        if (start[b + 1] == start[b])
+            continue;
+#ifndef NDEBUG
+        for (size_t i = start[b] + 1; i < start[b + 1]; i++)
+            assert(!msg_less(tmp[i], tmp[i - 1])); /* a sender's posts, in its order */
+#endif
+        start[k++] = start[b];
+    }
+    start[k] = n;
+    sim_msg **src = tmp, **dst = got;
+    while (k > 1) {
+        size_t m = 0;
+        for (size_t r = 0; r < k; r += 2) {
+            size_t a = start[r], b = r + 1 < k ? start[r + 1] : n;
+            size_t e = r + 2 <= k ? start[r + 2] : n;
+            if (r + 1 < k)
+                merge_runs(&src[a], b - a, &src[b], e - b, &dst[a]);
+            else
+                memcpy(&dst[a], &src[a], (e - a) * sizeof *dst);
+            start[m++] = a;
+        }
+        start[m] = n;
+        k = m;
+        sim_msg **t = src;
+        src = dst, dst = t;
+    }
+    if (src != got)
+        memcpy(got, src, n * sizeof *got);
+    free(start);
+    free(tmp);
 }
 
 /* Drops take records every vCPU already sees (stamped before seen). The
@@ -296,22 +378,15 @@ sim_msg *sim_take_all(sim_mailbox *mb)
         order_wait_among(v, mb->parties.ids, mb->parties.n);
     stamp now = stamp_now(v);
     pthread_mutex_lock(&mb->mu);
-    size_t n = 0;
-    for (sim_msg *m = mb->head; m; m = m->next)
-        n += visible(v, m->stamp, m->from);
-    if (n == 0) {
-        pthread_mutex_unlock(&mb->mu);
-        return NULL;
-    }
-    sim_msg **got = malloc(n * sizeof *got);
-    if (!got)
-        abort();
-    size_t k = 0;
+    /* one walk over the list: its nodes are cold in the host's caches */
+    sim_msg **got = NULL;
+    int k = 0, capgot = 0;
     sim_msg *keep = NULL, *keep_tail = NULL;
     for (sim_msg *m = mb->head; m;) {
         sim_msg *next = m->next;
         m->next = NULL;
         if (visible(v, m->stamp, m->from)) {
+            RC_GROW_OR_ABORT(got, k, capgot, 64);
             got[k++] = m;
             mb->untaken_bytes -= m->bytes;
             if (simulated)
@@ -325,15 +400,21 @@ sim_msg *sim_take_all(sim_mailbox *mb)
         }
         m = next;
     }
-    /* every message counted visible was taken, and only those */
-    assert(k == n);
     mb->head = keep;
     mb->tail = keep_tail;
+    if (k == 0) { /* nothing visible: the list is as it was */
+        pthread_mutex_unlock(&mb->mu);
+        return NULL;
+    }
     if (simulated && mb->nlog > mb->prune_at)
         prune_log(mb, order_seen_by_all(v->m));
     pthread_mutex_unlock(&mb->mu);
     /* Host arrival order is an accident; the stamp order is not. */
-    qsort(got, n, sizeof *got, msg_cmp);
+    size_t n = (size_t)k;
+    if (n < 32)
+        qsort(got, n, sizeof *got, msg_cmp);
+    else
+        order_by_stamp(got, n);
     for (size_t i = 0; i + 1 < n; i++)
         got[i]->next = got[i + 1];
     sim_msg *first = got[0];
