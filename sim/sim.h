@@ -176,12 +176,14 @@ void sim_place(void *p, int owner);
 void sim_share(void *p, int reader);
 /* Starts a new address space: call before a run's first sim_alloc. */
 void sim_memory_reset(void);
-/* Every virtual address that sim_alloc or a vCPU's own arena hands out in
- * a run of vcpus vCPUs is below SIM_VADDR_LIMIT(vcpus), so that a memory
- * model can size its tags by it: sim_alloc's lie below two arenas' bytes,
- * then vCPU v's arena starts at (v + 2) arenas. */
+/* The virtual address space: sim_alloc's addresses lie below
+ * SIM_ARENA_BASE(0), then vCPU v's own arena (its message buffers) of
+ * SIM_ARENA_BYTES starts at SIM_ARENA_BASE(v). So every address of a run
+ * of vcpus vCPUs is below SIM_VADDR_LIMIT(vcpus), and a memory model can
+ * size its tags by it. */
 #define SIM_ARENA_BYTES ((uint64_t)1 << 40)
-#define SIM_VADDR_LIMIT(vcpus) ((uint64_t)((vcpus) + 2) * SIM_ARENA_BYTES)
+#define SIM_ARENA_BASE(v) ((uint64_t)((v) + 2) * SIM_ARENA_BYTES)
+#define SIM_VADDR_LIMIT(vcpus) SIM_ARENA_BASE(vcpus)
 
 /* A system-call point (a display flush, an allocation): where the OS may
  * move the process to another CPU. */

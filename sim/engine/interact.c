@@ -411,7 +411,7 @@ sim_msg *sim_take_all(sim_mailbox *mb)
     pthread_mutex_unlock(&mb->mu);
     /* Host arrival order is an accident; the stamp order is not. */
     size_t n = (size_t)k;
-    if (n < 32)
+    if (n < 32) /* a few (a tile's inbox): not worth the merge's three arrays */
         qsort(got, n, sizeof *got, msg_cmp);
     else
         order_by_stamp(got, n);

@@ -71,7 +71,7 @@ void *sim_alloc(size_t bytes, int owner)
     }
     maps[i] = (mapping){(uintptr_t)p, bytes ? bytes : 1, next_va, owner, -1};
     next_va += ((bytes ? bytes : 1) + VA_ALIGN - 1) / VA_ALIGN * VA_ALIGN;
-    assert(next_va <= 2 * SIM_ARENA_BYTES); /* below vCPU 0's arena */
+    assert(next_va <= SIM_ARENA_BASE(0)); /* below vCPU 0's arena */
     map_changed();
     pthread_rwlock_unlock(&map_lock);
     return p;
@@ -163,15 +163,14 @@ int memmap_lookup(memmap_recent *r, const void *p, uint64_t *va, int *owner, int
 }
 
 /* Per-vCPU arenas for memory a vCPU makes during the run (message
- * buffers): vCPU v's addresses start at (v + 2) arenas (sim.h) and follow
- * only its own allocations, so they do not depend on how the host
+ * buffers): vCPU v's addresses start at SIM_ARENA_BASE(v) (sim.h) and
+ * follow only its own allocations, so they do not depend on how the host
  * interleaved the vCPUs. Line-aligned; never reused within a run. */
 uint64_t memmap_arena(int id, uint64_t bytes)
 {
-    uint64_t base = (uint64_t)(id + 2) * SIM_ARENA_BYTES;
-    uint64_t va = base + arena_next[id];
+    uint64_t va = SIM_ARENA_BASE(id) + arena_next[id];
     arena_next[id] += (bytes + 127) / 128 * 128;
-    /* below the next vCPU's arena, so below SIM_VADDR_LIMIT(id + 1) */
+    /* below the next vCPU's arena, SIM_ARENA_BASE(id + 1) */
     assert(arena_next[id] <= SIM_ARENA_BYTES);
     return va;
 }

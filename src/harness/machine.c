@@ -262,7 +262,10 @@ int machine_hops(const run_machine *m, int node_a, int node_b)
 
 double machine_model_bytes(const run_machine *m, int vcpus)
 {
-    /* tags, ages and a dirty bit a line, a vCPU */
+    /* 17 bytes a line, a vCPU: a tag and an age of 8 bytes and a dirty
+     * bit, as a way once was; an upper estimate now that a way is 4 bytes
+     * (cache.h), kept so that the host-memory check accepts no run it
+     * refused before */
     return (double)vcpus * (double)(m->memory.l2_bytes / m->memory.line_bytes) * 17;
 }
 
