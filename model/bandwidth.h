@@ -22,10 +22,20 @@ typedef struct {
     int concentrated;       /* 1: every vCPU's pages sit where this one's do */
 } bw_params;
 
+/* A window's work is over the nodes it fetched from, not over all of them
+ * (a 512-CPU Origin has 128 nodes, and a vCPU fetches from a few). */
 typedef struct {
-    uint64_t start;  /* the current window, aligned to multiples of window */
-    uint64_t *count; /* lines fetched from each node in it */
-    uint64_t *wait;  /* cycles of wait per fetch from each node, from the last window */
+    uint64_t start;     /* the current window, aligned to multiples of window */
+    uint64_t *count;    /* lines fetched from each node in it */
+    int *fetched;       /* those nodes, nfetched of them, in first-fetch order */
+    int nfetched;
+    /* cycles of wait per fetch, from the last window: concentrated, each
+     * node's in wait (nonzero only for the nwaiting nodes in waiting, the
+     * last window's fetched); spread, every node's is even_wait */
+    uint64_t *wait;
+    int *waiting;
+    int nwaiting;
+    uint64_t even_wait;
 } bw_state;
 
 int bw_init(bw_state *s, int nodes);

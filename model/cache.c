@@ -4,6 +4,7 @@
 #include <assert.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 
 static int pow2(uint64_t x) { return x && !(x & (x - 1)); }
 
@@ -27,8 +28,9 @@ uint64_t cache_addr_limit(uint64_t size_bytes, uint32_t ways, uint32_t line_byte
     return span > UINT64_MAX / tags ? UINT64_MAX : tags * span;
 }
 
-int cache_init(cache *c, uint64_t size_bytes, uint32_t ways, uint32_t line_bytes,
-               uint64_t addr_limit)
+/* One cache's geometry, without storage; -1 if cache_addr_limit refuses. */
+static int shape(cache *c, uint64_t size_bytes, uint32_t ways, uint32_t line_bytes,
+                 uint64_t addr_limit)
 {
     memset(c, 0, sizeof *c);
     /* the geometry's checks are cache_addr_limit's: 0 for a bad one */
@@ -45,22 +47,53 @@ int cache_init(cache *c, uint64_t size_bytes, uint32_t ways, uint32_t line_bytes
     assert(pow2(c->sets) && (uint64_t)c->sets * ways * line_bytes == size_bytes);
     c->max_line = (addr_limit - 1) >> c->line_shift;
     assert((c->max_line >> c->set_shift) + 1 <= UINT32_MAX >> 1);
-    /* calloc, not an aligned allocation and a memset: untouched sets stay
-     * untouched pages. One set more, to start at a set's alignment (up to
-     * a 64-byte line). */
-    size_t n = (size_t)c->sets * ways, set_bytes = (size_t)ways * sizeof *c->way;
-    size_t align = set_bytes < 64 ? set_bytes : 64;
-    c->mem = calloc(n + ways, sizeof *c->way);
-    if (!c->mem)
+    return 0;
+}
+
+enum { HUGE_PAGE = 2 << 20 };
+
+int cache_init(cache *c, int n, uint64_t size_bytes, uint32_t ways, uint32_t line_bytes,
+               uint64_t addr_limit)
+{
+    assert(n >= 1);
+    if (shape(&c[0], size_bytes, ways, line_bytes, addr_limit))
         return -1;
-    uintptr_t p = ((uintptr_t)c->mem + align - 1) & ~(uintptr_t)(align - 1);
-    c->way = (uint32_t *)p;
+    /* All n caches' tags in one anonymous mapping: its pages are zero, and
+     * untouched ones cost nothing. Where it spans huge pages it asks for
+     * them: an access looks up one set among 511 vCPUs' 256 KiB of tags,
+     * which with 4 KiB pages is a TLB miss and a page walk as well as a
+     * cache miss on the host. Each cache starts on a 64-byte boundary (a
+     * set is at most that aligned: ways x 4 bytes, up to a 64-byte line). */
+    size_t tags = (size_t)c[0].sets * ways * sizeof *c->way;
+    size_t stride = (tags + 63) / 64 * 64, bytes = stride * (size_t)n;
+    size_t pad = bytes >= HUGE_PAGE ? HUGE_PAGE : 0;
+    void *map = mmap(NULL, bytes + pad, PROT_READ | PROT_WRITE,
+                     MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+    if (map == MAP_FAILED) {
+        c[0].way = NULL;
+        return -1;
+    }
+    uintptr_t base = (uintptr_t)map;
+    if (pad) {
+        base = (base + HUGE_PAGE - 1) & ~(uintptr_t)(HUGE_PAGE - 1);
+#ifdef MADV_HUGEPAGE
+        madvise((void *)base, bytes, MADV_HUGEPAGE); /* a hint: 4 KiB pages work too */
+#endif
+    }
+    for (int i = 0; i < n; i++) {
+        if (i > 0)
+            c[i] = c[0];
+        c[i].way = (uint32_t *)(base + (size_t)i * stride);
+    }
+    c[0].mem = map;
+    c[0].mem_bytes = bytes + pad;
     return 0;
 }
 
 void cache_free(cache *c)
 {
-    free(c->mem);
+    if (c->mem)
+        munmap(c->mem, c->mem_bytes);
     c->mem = NULL;
     c->way = NULL;
 }

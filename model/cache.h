@@ -4,6 +4,7 @@
 #ifndef RC_CACHE_H
 #define RC_CACHE_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 /* A set's ways lie together, most recently used first and empty ways
@@ -15,7 +16,9 @@
  * model's state, often one a neighbouring set has brought in. */
 typedef struct {
     uint32_t *way;       /* sets * ways, set by set */
-    void *mem;           /* what way lies in (aligned to a set) */
+    void *mem;           /* the mapping way lies in; set in the first cache of
+                          * those cache_init made together, NULL in the rest */
+    size_t mem_bytes;
     uint32_t sets, ways;
     uint32_t line_shift; /* log2 of the line size */
     uint32_t set_shift;  /* log2 of sets */
@@ -23,11 +26,14 @@ typedef struct {
     uint64_t hits, misses, evictions, writebacks;
 } cache;
 
-/* size, ways and line must be powers of two with size >= ways * line;
- * every address asked about is below addr_limit, whose tags must fit a
- * way. Returns 0, or -1 if any of that fails (or memory ran out). */
-int cache_init(cache *c, uint64_t size_bytes, uint32_t ways, uint32_t line_bytes,
+/* Sets up n caches of one geometry, c[0] to c[n - 1], whose tags share one
+ * mapping (one for each of n vCPUs). size, ways and line must be powers of
+ * two with size >= ways * line; every address asked about is below
+ * addr_limit, whose tags must fit a way. Returns 0, or -1 if any of that
+ * fails (or memory ran out). */
+int cache_init(cache *c, int n, uint64_t size_bytes, uint32_t ways, uint32_t line_bytes,
                uint64_t addr_limit);
+/* Frees the tags of the caches that cache_init made with c (the first). */
 void cache_free(cache *c);
 /* The highest addr_limit that cache_init accepts for that geometry (0 if
  * the geometry is refused). */

@@ -81,11 +81,15 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
         mem_model_free(m);
         return NULL;
     }
+    /* the tags name every address */
+    uint64_t limit = SIM_VADDR_LIMIT(vcpus);
+    if (cache_init(m->l2, vcpus, p->l2_bytes, p->l2_ways, p->line_bytes, limit)) {
+        mem_model_free(m);
+        return NULL;
+    }
     for (int v = 0; v < vcpus; v++) {
         linemap_init(&m->stale[v]);
-        uint64_t limit = SIM_VADDR_LIMIT(vcpus); /* the tags name every address */
-        if (cache_init(&m->l2[v], p->l2_bytes, p->l2_ways, p->line_bytes, limit) ||
-            bw_init(&m->bw[v], p->topo.nodes)) {
+        if (bw_init(&m->bw[v], p->topo.nodes)) {
             mem_model_free(m);
             return NULL;
         }
@@ -111,9 +115,9 @@ void mem_model_free(mem_model *m)
 {
     if (!m)
         return;
+    if (m->l2)
+        cache_free(m->l2);
     for (int v = 0; v < m->vcpus; v++) {
-        if (m->l2)
-            cache_free(&m->l2[v]);
         if (m->stale)
             linemap_free(&m->stale[v]);
         if (m->bw)

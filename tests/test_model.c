@@ -20,8 +20,8 @@ static void lru_stream(void **state)
     (void)state;
     cache c;
     /* the tags of a 2-set cache name lines below 2^31 only */
-    assert_int_equal(cache_init(&c, 512, 2, 128, SIM_VADDR_LIMIT(1)), -1);
-    assert_int_equal(cache_init(&c, 512, 2, 128, (uint64_t)1 << 32), 0);
+    assert_int_equal(cache_init(&c, 1, 512, 2, 128, SIM_VADDR_LIMIT(1)), -1);
+    assert_int_equal(cache_init(&c, 1, 512, 2, 128, (uint64_t)1 << 32), 0);
     assert_int_equal(c.sets, 2);
     struct {
         uint64_t addr;
@@ -107,7 +107,7 @@ static void lru_matches_time_stamps_on_long_streams(void **state)
     for (int ways = 1; ways <= 8; ways *= 2) {
         cache c;
         uint64_t bytes = (uint64_t)4 * ways * 128;
-        assert_int_equal(cache_init(&c, bytes, (uint32_t)ways, 128, (uint64_t)1 << 32), 0);
+        assert_int_equal(cache_init(&c, 1, bytes, (uint32_t)ways, 128, (uint64_t)1 << 32), 0);
         ref_set ref[4] = {0};
         uint64_t x = 12345;
         for (uint64_t now = 1; now <= 50000; now++) {
@@ -144,18 +144,46 @@ static void bad_geometry(void **state)
     (void)state;
     cache c;
     const uint64_t all = SIM_VADDR_LIMIT(SIM_MAX_VCPUS);
-    assert_int_equal(cache_init(&c, 3 << 20, 2, 128, all), -1); /* size not a power of two */
-    assert_int_equal(cache_init(&c, 1 << 20, 3, 128, all), -1); /* ways */
-    assert_int_equal(cache_init(&c, 1 << 20, 2, 100, all), -1); /* line */
-    assert_int_equal(cache_init(&c, 128, 2, 128, all), -1);     /* smaller than one set */
+    assert_int_equal(cache_init(&c, 1, 3 << 20, 2, 128, all), -1); /* size not a power of two */
+    assert_int_equal(cache_init(&c, 1, 1 << 20, 3, 128, all), -1); /* ways */
+    assert_int_equal(cache_init(&c, 1, 1 << 20, 2, 100, all), -1); /* line */
+    assert_int_equal(cache_init(&c, 1, 128, 2, 128, all), -1);     /* smaller than one set */
     /* 4-byte ways: 2^31 - 1 tags of sets x line bytes each */
     assert_int_equal(cache_addr_limit(1 << 20, 2, 128), (uint64_t)((1u << 31) - 1) << 19);
-    assert_int_equal(cache_init(&c, 1 << 20, 2, 128, all), -1); /* too few sets to tag it all */
-    assert_int_equal(cache_init(&c, 1 << 20, 2, 128, SIM_VADDR_LIMIT(200)), 0);
+    assert_int_equal(cache_init(&c, 1, 1 << 20, 2, 128, all), -1); /* too few sets to tag it all */
+    assert_int_equal(cache_init(&c, 1, 1 << 20, 2, 128, SIM_VADDR_LIMIT(200)), 0);
     cache_free(&c);
-    assert_int_equal(cache_init(&c, 8 << 20, 2, 128, all), 0); /* the R12000's L2 */
+    assert_int_equal(cache_init(&c, 1, 8 << 20, 2, 128, all), 0); /* the R12000's L2 */
     assert_int_equal(c.sets, 32768);
     cache_free(&c);
+}
+
+/* Caches made together (one per vCPU) share a mapping but not their tags:
+ * a line in one is in no other, each keeps its own LRU, and each flush
+ * empties only its own. Geometries whose tags span huge pages and whose
+ * tags are smaller than a 64-byte line both lay out apart. */
+static void caches_made_together_are_apart(void **state)
+{
+    (void)state;
+    const uint64_t sizes[2] = {8 << 20, 256};
+    for (int g = 0; g < 2; g++) {
+        enum { N = 5 };
+        cache c[N];
+        assert_int_equal(cache_init(c, N, sizes[g], 2, 128, (uint64_t)1 << 32), 0);
+        for (int i = 0; i < N; i++) {
+            assert_int_equal(c[i].sets, c[0].sets);
+            assert_int_equal((uintptr_t)c[i].way % 8, 0); /* a set is aligned */
+            cache_access(&c[i], (uint64_t)i << 7, 1); /* line i in cache i */
+        }
+        for (int i = 0; i < N; i++)
+            for (int l = 0; l < N; l++)
+                assert_int_equal(cache_holds(&c[i], (uint64_t)l), l == i);
+        cache_flush(&c[2]);
+        assert_false(cache_holds(&c[2], 2));
+        assert_true(cache_holds(&c[1], 1) && cache_holds(&c[3], 3));
+        assert_null(c[1].mem); /* the first cache holds the mapping */
+        cache_free(c);
+    }
 }
 
 /* 16 nodes, 4 to a router: routers 0..3 in a hypercube (2 dimensions). */
@@ -388,6 +416,17 @@ static void shared_array_written_from_the_owner(void **state)
     mem_model_free(m);
 }
 
+/* 32 vCPUs on origin16 at 3.2 GB/s a node, with a window of 50 us. */
+static mem_model *queueing_model(int placement)
+{
+    mem_params p = origin16(placement, 0);
+    p.node_bandwidth_gbs = 3.2;
+    p.bandwidth_window_us = 50;
+    mem_model *m = mem_model_new(&p, 32);
+    assert_non_null(m);
+    return m;
+}
+
 /* Queueing: 3.2 GB/s at 400 MHz is 8 bytes a cycle, 16 cycles a line; a
  * window of 50 us is 20,000 cycles. 200 fetches in one window by one of 32
  * vCPUs: with first touch all 32 load its node, rho = 32 x 200 x 16 /
@@ -400,10 +439,7 @@ static void bandwidth_queueing(void **state)
     const int placements[2] = {PLACE_FIRST_TOUCH, PLACE_ROUND_ROBIN};
     const uint64_t expect[2] = {152, 4};
     for (int k = 0; k < 2; k++) {
-        mem_params p = origin16(placements[k], 0);
-        p.node_bandwidth_gbs = 3.2;
-        p.bandwidth_window_us = 50;
-        mem_model *m = mem_model_new(&p, 32);
+        mem_model *m = queueing_model(placements[k]);
         sim_memory_model h = mem_model_hooks(m);
         sim_mem_op op = {.vaddr = 0, .bytes = 8, .write = 0, .owner = -1, .home = 0, .writer = -1,
                          .locked = 0, .reader = -1, .now = 0};
@@ -416,6 +452,43 @@ static void bandwidth_queueing(void **state)
         assert_int_equal(mem_model_stats(m, 0)->bandwidth_stall_cycles, expect[k]);
         op.vaddr = 901u << 20, op.now = 100000;
         assert_int_equal(h.access(h.state, 0, &op), 120);
+        mem_model_free(m);
+    }
+}
+
+/* A wait follows the window just ended, node by node: with first touch a
+ * node fetched from two windows ago but not in the last has none; spread,
+ * a node not fetched from at all has the mean wait. 200 fetches from node
+ * 0 in the first window, then 200 from node 1 in the second (its first
+ * fetch waits as node 1 did in the first window), then one from each in
+ * the third. Waits as in bandwidth_queueing: 152 and 4 cycles. */
+static uint64_t stall_of(sim_memory_model h, mem_model *m, int home, uint64_t now, int *k)
+{
+    uint64_t before = mem_model_stats(m, 0)->bandwidth_stall_cycles;
+    sim_mem_op op = {.vaddr = (uint64_t)++*k << 20, .bytes = 8, .write = 0, .owner = -1,
+                     .home = home, .writer = -1, .locked = 0, .reader = -1, .now = now};
+    h.access(h.state, 0, &op);
+    return mem_model_stats(m, 0)->bandwidth_stall_cycles - before;
+}
+
+static void bandwidth_waits_by_node(void **state)
+{
+    (void)state;
+    const int placements[2] = {PLACE_FIRST_TOUCH, PLACE_ROUND_ROBIN};
+    /* per placement: node 1's first fetch in the second window, then node
+     * 0 and node 1 in the third */
+    const uint64_t expect[2][3] = {{0, 0, 152}, {4, 4, 4}};
+    for (int p_ = 0; p_ < 2; p_++) {
+        mem_model *m = queueing_model(placements[p_]);
+        sim_memory_model h = mem_model_hooks(m);
+        int k = 0;
+        for (int i = 0; i < 200; i++)
+            assert_int_equal(stall_of(h, m, 0, (uint64_t)i * 10, &k), 0);
+        assert_int_equal(stall_of(h, m, 1, 20000, &k), expect[p_][0]);
+        for (int i = 1; i < 200; i++)
+            stall_of(h, m, 1, 20000 + (uint64_t)i * 10, &k);
+        assert_int_equal(stall_of(h, m, 0, 40000, &k), expect[p_][1]);
+        assert_int_equal(stall_of(h, m, 1, 40010, &k), expect[p_][2]);
         mem_model_free(m);
     }
 }
@@ -497,6 +570,7 @@ int main(void)
         cmocka_unit_test(linemap_matches_a_plain_table),
         cmocka_unit_test(lru_matches_time_stamps_on_long_streams),
         cmocka_unit_test(bad_geometry),
+        cmocka_unit_test(caches_made_together_are_apart),
         cmocka_unit_test(hops_and_latency),
         cmocka_unit_test(hops_through_metarouters),
         cmocka_unit_test(intervention_within_a_node),
@@ -507,6 +581,7 @@ int main(void)
         cmocka_unit_test(shared_array_written_by_another),
         cmocka_unit_test(shared_array_written_from_the_owner),
         cmocka_unit_test(bandwidth_queueing),
+        cmocka_unit_test(bandwidth_waits_by_node),
         cmocka_unit_test(contiguous_lines_overlap),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
