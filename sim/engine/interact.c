@@ -110,9 +110,21 @@ typedef struct {
     size_t bytes;
 } take_record;
 
+/* A message in a mailbox, or one a take got: its stamp and size beside
+ * it, so that a take and a pending-bytes query read one array and never
+ * the messages, whose headers are scattered over the host's memory and
+ * cold (a frameless display takes some 10^5 at once, and a walk down a
+ * list of them waited on each miss in turn). */
+typedef struct {
+    stamp s;
+    size_t bytes;
+    sim_msg *m;
+} queued_msg;
+
 struct sim_mailbox {
     pthread_mutex_t mu;
-    sim_msg *head, *tail; /* not yet taken, in host arrival order */
+    queued_msg *q; /* not yet taken, in host arrival order */
+    int nq, capq;
     size_t untaken_bytes;
     take_record *log;     /* taken messages, for pending-bytes queries */
     int nlog, caplog;
@@ -134,11 +146,9 @@ void sim_mailbox_free(sim_mailbox *mb)
 {
     if (!mb)
         return;
-    for (sim_msg *m = mb->head; m;) {
-        sim_msg *next = m->next;
-        free(m);
-        m = next;
-    }
+    for (int i = 0; i < mb->nq; i++)
+        free(mb->q[i].m);
+    free(mb->q);
     free(mb->log);
     free(mb->parties.ids);
     pthread_mutex_destroy(&mb->mu);
@@ -184,11 +194,8 @@ static void post(vcpu *v, sim_mailbox *mb, sim_msg *m, size_t bytes)
         copy_cycles = mm->access(mm->state, v->id, &op);
     }
     pthread_mutex_lock(&mb->mu);
-    if (mb->tail)
-        mb->tail->next = m;
-    else
-        mb->head = m;
-    mb->tail = m;
+    RC_GROW_OR_ABORT(mb->q, mb->nq, mb->capq, 64);
+    mb->q[mb->nq++] = (queued_msg){s, bytes, m};
     mb->untaken_bytes += bytes;
     pthread_mutex_unlock(&mb->mu);
     /* Only now may the clock move on: a reader that sees this vCPU past
@@ -250,25 +257,20 @@ void sim_access_written_by(const void *addr, size_t bytes, const sim_msg *m)
         mm->written_by(mm->state, v->id, va, bytes, m->from, m->home);
 }
 
-static int msg_less(const sim_msg *x, const sim_msg *y)
+static int taken_cmp(const void *a, const void *b)
 {
-    stamp sx = {x->stamp, x->from, x->seq}, sy = {y->stamp, y->from, y->seq};
-    return stamp_less(&sx, &sy);
-}
-
-static int msg_cmp(const void *a, const void *b)
-{
-    const sim_msg *x = *(sim_msg *const *)a, *y = *(sim_msg *const *)b;
-    return msg_less(x, y) ? -1 : msg_less(y, x) ? 1 : 0;
+    const stamp *x = &((const queued_msg *)a)->s, *y = &((const queued_msg *)b)->s;
+    return stamp_less(x, y) ? -1 : stamp_less(y, x) ? 1 : 0;
 }
 
 /* Merges the sorted runs a[0..na) and b[0..nb) into out, a first on a tie
  * (so that equal stamps keep their order, as a stable sort does). */
-static void merge_runs(sim_msg **a, size_t na, sim_msg **b, size_t nb, sim_msg **out)
+static void merge_runs(const queued_msg *a, size_t na, const queued_msg *b, size_t nb,
+                       queued_msg *out)
 {
     size_t i = 0, j = 0, k = 0;
     while (i < na && j < nb)
-        out[k++] = msg_less(b[j], a[i]) ? b[j++] : a[i++];
+        out[k++] = stamp_less(&b[j].s, &a[i].s) ? b[j++] : a[i++];
     while (i < na)
         out[k++] = a[i++];
     while (j < nb)
@@ -282,18 +284,18 @@ static void merge_runs(sim_msg **a, size_t na, sim_msg **b, size_t nb, sim_msg *
  * messages from 31 senders at once. The order is the same as a sort's:
  * stamps differ but for set-up posts, which keep their arrival order
  * either way. */
-static void order_by_stamp(sim_msg **got, size_t n)
+static void order_by_stamp(queued_msg *got, size_t n)
 {
     int hi = -1;
     for (size_t i = 0; i < n; i++)
-        hi = got[i]->from > hi ? got[i]->from : hi;
+        hi = got[i].s.from > hi ? got[i].s.from : hi;
     size_t nb = (size_t)hi + 2; /* senders -1..hi */
     size_t *start = calloc(nb + 1, sizeof *start);
-    sim_msg **tmp = malloc(n * sizeof *tmp);
+    queued_msg *tmp = malloc(n * sizeof *tmp);
     if (!start || !tmp)
         abort();
     for (size_t i = 0; i < n; i++)
-        start[got[i]->from + 2]++;
+        start[got[i].s.from + 2]++;
     for (size_t b = 1; b <= nb; b++)
         start[b] += start[b - 1];
     /* start[b] is where sender b - 1's run begins; fill, then each is
@@ -303,7 +305,7 @@ static void order_by_stamp(sim_msg **got, size_t n)
         abort();
     memcpy(fill, start, nb * sizeof *fill);
     for (size_t i = 0; i < n; i++)
-        tmp[fill[got[i]->from + 1]++] = got[i];
+        tmp[fill[got[i].s.from + 1]++] = got[i];
     free(fill);
     size_t k = 0; /* the runs, as their starts, and their end at start[k] */
     for (size_t b = 0; b < nb; b++) {
@@ -311,12 +313,12 @@ static void order_by_stamp(sim_msg **got, size_t n)
             continue;
 #ifndef NDEBUG
         for (size_t i = start[b] + 1; i < start[b + 1]; i++)
-            assert(!msg_less(tmp[i], tmp[i - 1])); /* a sender's posts, in its order */
+            assert(!stamp_less(&tmp[i].s, &tmp[i - 1].s)); /* a sender's posts, in its order */
 #endif
         start[k++] = start[b];
     }
     start[k] = n;
-    sim_msg **src = tmp, **dst = got;
+    queued_msg *src = tmp, *dst = got;
     while (k > 1) {
         size_t m = 0;
         for (size_t r = 0; r < k; r += 2) {
@@ -330,7 +332,7 @@ static void order_by_stamp(sim_msg **got, size_t n)
         }
         start[m] = n;
         k = m;
-        sim_msg **t = src;
+        queued_msg *t = src;
         src = dst, dst = t;
     }
     if (src != got)
@@ -355,7 +357,7 @@ static void prune_log(sim_mailbox *mb, uint64_t seen)
     mb->prune_at = mb->nlog > 128 ? 2 * mb->nlog : 256;
 }
 
-static void log_take(const sim_machine *mc, sim_mailbox *mb, const sim_msg *m, stamp taken)
+static void log_take(const sim_machine *mc, sim_mailbox *mb, const queued_msg *e, stamp taken)
 {
     /* the takes come in stamp order (see prune_log), window order at least */
     assert(mb->nlog == 0 ||
@@ -364,9 +366,9 @@ static void log_take(const sim_machine *mc, sim_mailbox *mb, const sim_msg *m, s
                 : mb->log[mb->nlog - 1].taken.t <= taken.t));
     RC_GROW_OR_ABORT(mb->log, mb->nlog, mb->caplog, 64);
     take_record *r = &mb->log[mb->nlog++];
-    r->posted = (stamp){m->stamp, m->from, m->seq};
+    r->posted = e->s;
     r->taken = taken;
-    r->bytes = m->bytes;
+    r->bytes = e->bytes;
 }
 
 sim_msg *sim_take_all(sim_mailbox *mb)
@@ -378,31 +380,23 @@ sim_msg *sim_take_all(sim_mailbox *mb)
         order_wait_among(v, mb->parties.ids, mb->parties.n);
     stamp now = stamp_now(v);
     pthread_mutex_lock(&mb->mu);
-    /* one walk over the list: its nodes are cold in the host's caches */
-    sim_msg **got = NULL;
-    int k = 0, capgot = 0;
-    sim_msg *keep = NULL, *keep_tail = NULL;
-    for (sim_msg *m = mb->head; m;) {
-        sim_msg *next = m->next;
-        m->next = NULL;
-        if (visible(v, m->stamp, m->from)) {
+    /* what it sees to got, the rest kept in their order */
+    queued_msg *got = NULL;
+    int k = 0, capgot = 0, kept = 0;
+    for (int i = 0; i < mb->nq; i++) {
+        const queued_msg e = mb->q[i];
+        if (visible(v, e.s.t, e.s.from)) {
             RC_GROW_OR_ABORT(got, k, capgot, 64);
-            got[k++] = m;
-            mb->untaken_bytes -= m->bytes;
+            got[k++] = e;
+            mb->untaken_bytes -= e.bytes;
             if (simulated)
-                log_take(v->m, mb, m, now);
+                log_take(v->m, mb, &e, now);
         } else {
-            if (keep_tail)
-                keep_tail->next = m;
-            else
-                keep = m;
-            keep_tail = m;
+            mb->q[kept++] = e;
         }
-        m = next;
     }
-    mb->head = keep;
-    mb->tail = keep_tail;
-    if (k == 0) { /* nothing visible: the list is as it was */
+    mb->nq = kept;
+    if (k == 0) { /* nothing visible: the box is as it was */
         pthread_mutex_unlock(&mb->mu);
         return NULL;
     }
@@ -412,12 +406,13 @@ sim_msg *sim_take_all(sim_mailbox *mb)
     /* Host arrival order is an accident; the stamp order is not. */
     size_t n = (size_t)k;
     if (n < 32) /* a few (a tile's inbox): not worth the merge's three arrays */
-        qsort(got, n, sizeof *got, msg_cmp);
+        qsort(got, n, sizeof *got, taken_cmp);
     else
         order_by_stamp(got, n);
     for (size_t i = 0; i + 1 < n; i++)
-        got[i]->next = got[i + 1];
-    sim_msg *first = got[0];
+        got[i].m->next = got[i + 1].m;
+    got[n - 1].m->next = NULL;
+    sim_msg *first = got[0].m;
     free(got);
     return first;
 }
@@ -437,9 +432,9 @@ size_t sim_mailbox_pending_bytes(sim_mailbox *mb)
     order_wait_among(v, mb->parties.ids, mb->parties.n);
     size_t n = 0;
     pthread_mutex_lock(&mb->mu);
-    for (sim_msg *m = mb->head; m; m = m->next)
-        if (visible(v, m->stamp, m->from))
-            n += m->bytes;
+    for (int i = 0; i < mb->nq; i++)
+        if (visible(v, mb->q[i].s.t, mb->q[i].s.from))
+            n += mb->q[i].bytes;
     /* taken, but by a take this vCPU cannot see yet: still pending */
     for (int i = 0; i < mb->nlog; i++) {
         const take_record *r = &mb->log[i];
