@@ -823,8 +823,8 @@ static int find_mixed(const rc_tile *t, rc_padded *pd)
     for (int y = 0; y < h; y++) {
         const int32_t *above = &pd->left[y * (W + 1)], *here = above + W + 1,
                       *below = here + W + 1;
-        if (row_alone(pd, W, y))
-            continue;
+        if (row_alone(pd, W, y) || here[W] == w)
+            continue; /* no point near any hole, or no hole */
         for (int x = 0; x < w; x++) {
             int q = (y + 1) * W + x + 1;
             /* window columns x..x+2 of the padded rows y..y+2 */
