@@ -61,6 +61,17 @@ ifeq ($(SAN),tsan)
   SANFLAGS := -fsanitize=thread
 endif
 
+# Link-time optimisation of rcsim and the benchmarks, where the hot calls
+# cross files: the memory model's per-line cache_access (model/cache.c,
+# from memory.c) and the engine's per-operation calls from the render
+# cache. Inlined, a 31-renderer run took about 9% less host time (two
+# builds run at once, in turns; README "Benchmarks"); the results are the
+# same bit for bit (IEEE arithmetic, -ffp-contract=off, either way). Fat
+# objects, so that the test programs link the same objects' plain code
+# without the cost of an optimising link each. Not in sanitizer builds.
+LTO := $(if $(SAN),,-flto=auto -ffat-lto-objects)
+LTO_LINK := $(if $(LTO),-flto=auto $(CFLAGS))
+
 PACKAGES := gcc make libembree-dev libsqlite3-dev sqlite3 gnuplot-nox libpng-dev \
             libinih-dev libcmocka-dev libboost-context-dev povray-examples parallel
 
@@ -90,7 +101,7 @@ deps:
 	fi
 
 $(BUILD)/rcsim: $(APP_OBJ) | deps
-	$(CC) $(SANFLAGS) -o $@ $^ $(LDLIBS)
+	$(CC) $(SANFLAGS) $(LTO_LINK) -o $@ $^ $(LDLIBS)
 
 # The version the database records (git describe): only results_db.o
 # carries it, and it is rebuilt whenever the describe changes.
@@ -113,7 +124,7 @@ $(BUILD)/obj/src/harness/machine.o: INC = $(INC_harness) -Imodel
 
 $(BUILD)/obj/%.o: %.c $(BUILD)/layers.ok | deps
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) $(INC) $(CFLAGS) $(WARN) $(SANFLAGS) -c -o $@ $<
+	$(CC) $(CPPFLAGS) $(INC) $(CFLAGS) $(LTO) $(WARN) $(SANFLAGS) -c -o $@ $<
 
 # No include names a folder: that would see past a layer's include paths.
 $(BUILD)/layers.ok: $(foreach d,$(LAYERS),$(wildcard $(d)/*.[ch])) sim/sim.h
@@ -129,7 +140,7 @@ $(BUILD)/tests/%: tests/%.c $(LIB_OBJ) | deps
 
 $(BUILD)/bench/%: tests/bench/%.c $(LIB_OBJ) | deps
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) $(INC_tests) $(CFLAGS) $(WARN) -o $@ $< $(LIB_OBJ) $(LDLIBS)
+	$(CC) $(CPPFLAGS) $(INC_tests) $(CFLAGS) $(LTO_LINK) $(WARN) -o $@ $< $(LIB_OBJ) $(LDLIBS)
 
 # The tests run from the repository root and find the binary under test in
 # RCSIM (the CLI tests run it as a user would). TEST_JOBS programs run at

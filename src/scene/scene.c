@@ -72,8 +72,8 @@ static int load_bezier(cfg_file *cf, scene *s, double scale, rc_err *err)
         cfg_long(cf, "bezier", "subdivision_depth", 0, 3, 0, 8, &depth, err) ||
         material_key(cf, "bezier", s, &s->bezier_material, err))
         return -1;
-    bezier_patch *patches;
-    int n;
+    bezier_patch *patches = NULL; /* set by patch_load (initialised for the */
+    int n = 0;                    /* optimising link, which cannot tell) */
     if (patch_load(path, &patches, &n, err))
         return -1;
     int rc = 0;
