@@ -24,6 +24,7 @@
 #include <unistd.h>
 
 #if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/asan_interface.h>
 #include <sanitizer/common_interface_defs.h>
 #define FIBER_ASAN 1
 #endif
@@ -160,6 +161,14 @@ void fiber_free(fiber *f)
 #ifdef FIBER_TSAN
     if (f->map && f->tsan)
         __tsan_destroy_fiber(f->tsan);
+#endif
+#ifdef FIBER_ASAN
+    /* A fiber that left for good (fiber_exit) never unwound its frames,
+     * so ASan's shadow of its stack still marks their redzones; the
+     * shadow outlives the unmapping, and memory mapped there later (the
+     * model's tags) would be reported as a stack overflow. */
+    if (f->map)
+        __asan_unpoison_memory_region(f->map, f->map_bytes);
 #endif
     if (f->map)
         munmap(f->map, f->map_bytes);
