@@ -69,10 +69,8 @@ int cache_init(cache *c, int n, uint64_t size_bytes, uint32_t ways, uint32_t lin
     size_t pad = bytes >= HUGE_PAGE ? HUGE_PAGE : 0;
     void *map = mmap(NULL, bytes + pad, PROT_READ | PROT_WRITE,
                      MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
-    if (map == MAP_FAILED) {
-        c[0].way = NULL;
-        return -1;
-    }
+    if (map == MAP_FAILED)
+        return -1; /* c[0] as shape left it: no storage, nothing to free */
     uintptr_t base = (uintptr_t)map;
     if (pad) {
         base = (base + HUGE_PAGE - 1) & ~(uintptr_t)(HUGE_PAGE - 1);

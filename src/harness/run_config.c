@@ -231,8 +231,8 @@ static int cross_checks(cfg_file *cf, run_config *rc, rc_err *err)
         return cfg_bad_key(cf, "run", "vcpus", err,
                        "%d vCPUs have more addresses than the model's tags of %s's L2 can "
                        "name: at most %d renderers with its l2_bytes and l2_ways (an l2_bytes / "
-                       "l2_ways of 1 MB or more allows all 1024 vCPUs)",
-                       rc->vcpus + 1, rc->machine_name, rc->machine_tag_vcpus - 1);
+                       "l2_ways of 1 MB or more allows all %d vCPUs)",
+                       rc->vcpus + 1, rc->machine_name, rc->machine_tag_vcpus - 1, SIM_MAX_VCPUS);
     /* the model's caches, for every vCPU */
     double tag_bytes = (double)(rc->vcpus + 1) * rc->machine_model_bytes;
     if (tag_bytes > RUN_MAX_MODEL_BYTES)
