@@ -912,6 +912,44 @@ static void lookups_see_map_changes(void **state)
     sim_release(c);
 }
 
+/* A vCPU's remembered lookups answer as the map does: more arrays than
+ * it remembers (so entries are replaced, the last one found among them),
+ * each looked up at its first byte, inside, and one past its end (another
+ * array or none), in runs on one array and in turns over all of them. */
+static void lookups_remembered_answer_as_the_map(void **state)
+{
+    (void)state;
+    enum { N = MEMMAP_RECENT + 5, BYTES = 1000 };
+    char *p[N];
+    uint64_t va[N];
+    for (int k = 0; k < N; k++) {
+        p[k] = sim_alloc(BYTES, k);
+        assert_non_null(p[k]);
+        memmap_recent fresh = {0};
+        int owner, reader;
+        assert_true(memmap_lookup(&fresh, p[k], &va[k], &owner, &reader));
+    }
+    memmap_recent r = {0};
+    for (int step = 0; step < 6 * N; step++) {
+        /* a run of three on one array, then the next in a stride of 7 */
+        int k = (step / 3) * 7 % N;
+        const size_t at[] = {0, 1 + (size_t)step * 37 % (BYTES - 1), BYTES};
+        uintptr_t h = (uintptr_t)p[k] + at[step % 3];
+        uint64_t got, want_va = 0;
+        int owner, reader, want = -1;
+        for (int j = 0; j < N; j++)
+            if (h - (uintptr_t)p[j] < BYTES)
+                want = j, want_va = va[j] + (h - (uintptr_t)p[j]);
+        assert_int_equal(memmap_lookup(&r, (const void *)h, &got, &owner, &reader), want >= 0);
+        if (want >= 0) {
+            assert_true(got == want_va);
+            assert_int_equal(owner, want);
+        }
+    }
+    for (int k = 0; k < N; k++)
+        sim_release(p[k]);
+}
+
 /* The map's search against a plain scan: 300 live allocations of 1 to
  * 2,999 bytes, each looked up at its first and last byte and just
  * outside both ends (where the answer is another allocation or none),
@@ -992,6 +1030,7 @@ int main(void)
         cmocka_unit_test(locks_in_time_order),
         cmocka_unit_test(heap_orders_by_clock_then_id),
         cmocka_unit_test(lookups_see_map_changes),
+        cmocka_unit_test(lookups_remembered_answer_as_the_map),
         cmocka_unit_test(lookups_find_every_mapping),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

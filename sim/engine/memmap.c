@@ -137,14 +137,19 @@ static void found(const mapping *m, uintptr_t h, uint64_t *va, int *owner, int *
 int memmap_lookup(memmap_recent *r, const void *p, uint64_t *va, int *owner, int *reader)
 {
     uintptr_t h = (uintptr_t)p;
-    if (r->gen == atomic_load(&map_gen))
-        for (int k = 0; k < MEMMAP_RECENT; k++) {
-            const mapping *m = &r->e[k];
-            if (h - m->host < m->bytes) { /* bytes 0: an empty entry */
-                found(m, h, va, owner, reader);
+    if (r->gen == atomic_load(&map_gen)) {
+        assert(r->last >= 0 && r->last < MEMMAP_RECENT);
+        if (h - r->host[r->last] < r->bytes[r->last]) { /* bytes 0: an empty entry */
+            found(&r->e[r->last], h, va, owner, reader);
+            return 1;
+        }
+        for (int k = 0; k < MEMMAP_RECENT; k++)
+            if (h - r->host[k] < r->bytes[k]) {
+                r->last = k;
+                found(&r->e[k], h, va, owner, reader);
                 return 1;
             }
-        }
+    }
     pthread_rwlock_rdlock(&map_lock);
     int i = find(h);
     if (i >= 0) {
@@ -155,7 +160,10 @@ int memmap_lookup(memmap_recent *r, const void *p, uint64_t *va, int *owner, int
             memset(r, 0, sizeof *r);
             r->gen = gen;
         }
+        r->host[r->next] = maps[i].host;
+        r->bytes[r->next] = maps[i].bytes;
         r->e[r->next] = maps[i];
+        r->last = r->next;
         r->next = (r->next + 1) % MEMMAP_RECENT;
     }
     pthread_rwlock_unlock(&map_lock);

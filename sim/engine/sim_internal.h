@@ -83,8 +83,10 @@ vcpu *vheap_second(const vheap *h);
 
 /* A vCPU's last few memmap lookups (memmap.c): its own, not its host
  * thread's, because a thread runs hundreds of vCPUs in turn and their
- * lookups would push each other's out. */
-enum { MEMMAP_RECENT = 8 };
+ * lookups would push each other's out. 16: a renderer's visit of its
+ * tiles touches more arrays than 8 (four a tile, two tiles or more, the
+ * display's array), and with 8 a lookup missed 12% of the time. */
+enum { MEMMAP_RECENT = 16 };
 typedef struct {
     uintptr_t host;
     size_t bytes; /* 0: an empty entry */
@@ -94,8 +96,13 @@ typedef struct {
 } memmap_entry;
 typedef struct {
     uint64_t gen; /* the map's generation they were taken at */
+    /* each entry's host range, apart from the rest, so that a scan reads
+     * four lines (bytes 0: empty) */
+    uintptr_t host[MEMMAP_RECENT];
+    size_t bytes[MEMMAP_RECENT];
     memmap_entry e[MEMMAP_RECENT];
     int next;
+    int last; /* the entry found last: runs of accesses to one array are common */
 } memmap_recent;
 
 struct vcpu {
