@@ -148,6 +148,11 @@ static int holding_way(const uint32_t *way, uint32_t ways, uint32_t tag)
     return -1;
 }
 
+void cache_prefetch(const cache *c, uint64_t addr)
+{
+    __builtin_prefetch(set_of(c, addr >> c->line_shift), 1);
+}
+
 int cache_invalidate(cache *c, uint64_t line)
 {
     uint32_t *way = set_of(c, line);

@@ -54,5 +54,7 @@ int cache_invalidate(cache *c, uint64_t line);
 int cache_holds(const cache *c, uint64_t line);
 /* Empties the cache (a process migrated to another CPU). */
 void cache_flush(cache *c);
+/* Asks the host to load the set addr falls in: a hint, no state changes. */
+void cache_prefetch(const cache *c, uint64_t addr);
 
 #endif

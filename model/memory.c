@@ -280,9 +280,15 @@ static int node_of(void *state, int vcpu)
     return topo_node_of_cpu(&m->p.topo, m->cpu[vcpu]);
 }
 
+static void prefetch(void *state, int vcpu, uint64_t vaddr)
+{
+    mem_model *m = state;
+    cache_prefetch(&m->l2[vcpu], vaddr);
+}
+
 sim_memory_model mem_model_hooks(mem_model *m)
 {
-    sim_memory_model h = {m, access, written_by, syscall_point, node_of};
+    sim_memory_model h = {m, access, written_by, syscall_point, node_of, prefetch};
     return h;
 }
 

@@ -60,6 +60,9 @@ typedef struct {
     void (*syscall)(void *state, int vcpu);
     /* the node vCPU `vcpu` runs on now (asked only by that vCPU) */
     int (*node_of)(void *state, int vcpu);
+    /* optional (NULL: none): the hint of sim_prefetch, which must change
+     * nothing the model computes */
+    void (*prefetch)(void *state, int vcpu, uint64_t vaddr);
 } sim_memory_model;
 
 typedef struct {
@@ -143,6 +146,10 @@ void sim_sleep_until(double t); /* wait (idle) until the clock reads t */
 
 void sim_compute(int op, uint64_t n);
 void sim_access(const void *addr, size_t bytes, int write);
+/* A hint that the caller will access the line of addr soon: the memory
+ * model may start loading its own state for it (on a many-vCPU run that
+ * state is cold on the host). It changes no clock, counter or result. */
+void sim_prefetch(const void *addr);
 
 /* A write to memory that vCPU owner holds dirty in its cache: it wrote
  * these lines last and nobody has read them since. The lines come from

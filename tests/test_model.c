@@ -258,6 +258,40 @@ static uint64_t acc(sim_memory_model *h, int vcpu, uint64_t addr, int write, int
     return h->access(h->state, vcpu, &op);
 }
 
+/* The prefetch hint changes nothing: two models given the same accesses
+ * (hits, misses and evictions in a few sets), one of them also hinted
+ * before each access at the line it is about to touch, at others, and
+ * at lines it never touches, answer every access alike and end with the
+ * same counters. */
+static void prefetch_changes_nothing(void **state)
+{
+    (void)state;
+    mem_params p = origin16(PLACE_ROUND_ROBIN, 0);
+    mem_model *plain = mem_model_new(&p, 2), *hinted = mem_model_new(&p, 2);
+    sim_memory_model a = mem_model_hooks(plain), b = mem_model_hooks(hinted);
+    assert_non_null(b.prefetch);
+    const uint64_t set_span = 4u << 20; /* 8 MB, 2 ways: lines this far apart share a set */
+    uint64_t x = 12345;
+    for (int i = 0; i < 400; i++) {
+        x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+        uint64_t addr = (x >> 33) % 5 * set_span + (x >> 20) % 4 * 128;
+        int write = (int)(x >> 60) & 1, vcpu = (int)(x >> 62) & 1;
+        b.prefetch(b.state, vcpu, addr);
+        b.prefetch(b.state, vcpu, addr + 7 * set_span);
+        b.prefetch(b.state, 1 - vcpu, addr + 128);
+        assert_int_equal(acc(&a, vcpu, addr, write, 3), acc(&b, vcpu, addr, write, 3));
+    }
+    for (int v = 0; v < 2; v++) {
+        uint64_t sa[MEM_STAT_COUNT], sb[MEM_STAT_COUNT];
+        mem_model_stat_values(plain, v, sa);
+        mem_model_stat_values(hinted, v, sb);
+        assert_memory_equal(sa, sb, sizeof sa);
+        assert_true(sa[0] > 0 && sa[1] + sa[2] > 0); /* hits and misses both */
+    }
+    mem_model_free(plain);
+    mem_model_free(hinted);
+}
+
 /* Page homes for a known pattern: pages 0..5 of an allocation, with and
  * without an owner. */
 static void placement_homes(void **state)
@@ -574,6 +608,7 @@ int main(void)
         cmocka_unit_test(hops_and_latency),
         cmocka_unit_test(hops_through_metarouters),
         cmocka_unit_test(intervention_within_a_node),
+        cmocka_unit_test(prefetch_changes_nothing),
         cmocka_unit_test(placement_homes),
         cmocka_unit_test(remote_latency_through_the_model),
         cmocka_unit_test(migration_empties_the_cache),

@@ -8,9 +8,12 @@
 
 #include <limits.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "helpers.h"
 #include "run.h"
+#include "scene.h"
+#include "sim.h"
 
 static scene teapot;
 static char config_path[300];
@@ -375,12 +378,105 @@ static void longest_tile_wait_by_hand(void **state)
     run_result_free(&r);
 }
 
+/* ---- the scene proxy's lines, by hand ---- */
+
+/* A memory model that only logs what it is asked. */
+enum { LOGGED = 80 };
+static uint64_t logged_va[LOGGED];
+static uint64_t logged_bytes[LOGGED];
+static int nlogged;
+
+static uint64_t log_access(void *state, int vcpu, const sim_mem_op *op)
+{
+    (void)state, (void)vcpu;
+    if (nlogged < LOGGED) {
+        logged_va[nlogged] = op->vaddr;
+        logged_bytes[nlogged++] = op->bytes;
+    }
+    return 1;
+}
+
+static int node_zero(void *state, int vcpu)
+{
+    (void)state, (void)vcpu;
+    return 0;
+}
+
+static long touched_prim;
+
+/* The proxy's first byte (where its addresses start), then one ray's path. */
+static void touch_path(int vcpu, void *arg)
+{
+    (void)vcpu;
+    const scene *s = arg;
+    sim_access(s->proxy, 1, 0);
+    scene_proxy_touch(s, s->bezier_geom, touched_prim);
+}
+
+/* The proxy of scene_proxy.c: records first (6 lines of 64 bytes a
+ * Bezier leaf), then the nodes of a binary tree over the leaves in index
+ * order, root first, each level holding ceil(leaves / 2^(levels - k))
+ * nodes. A ray that hits leaf p reads the node over p at every level from
+ * the root down, then p's record; one that misses reads the root and the
+ * first node below it. */
+static void proxy_lines_by_hand(void **state)
+{
+    (void)state;
+    scene *s = &teapot;
+    sim_memory_reset();
+    assert_int_equal(scene_proxy_attach(s), 0);
+    const uint64_t leaves = (uint64_t)s->bezier.nleaves;
+    int levels = 0;
+    while ((1ULL << levels) < leaves)
+        levels++;
+    assert_int_equal(s->proxy_levels, levels);
+    uint64_t start[SCENE_PROXY_MAX_LEVELS + 2], nodes = 0;
+    for (int k = 0; k <= levels; k++) {
+        start[k] = nodes;
+        nodes += (leaves + (1ULL << (levels - k)) - 1) >> (levels - k);
+    }
+    assert_true(nodes >= 2 * leaves - 1 && nodes <= 2 * leaves - 1 + (uint64_t)levels);
+    const long prims[] = {0, (long)leaves / 3, (long)leaves - 1, -1};
+    for (int i = 0; i < 4; i++) {
+        sim_config c;
+        memset(&c, 0, sizeof c);
+        static const char *const regions[] = {"work", NULL}, *const ops[] = {"unit", NULL};
+        c.vcpus = 1, c.host_threads = 1, c.duration = 1.0;
+        c.region_names = regions, c.op_names = ops;
+        c.clock_hz = 1e9, c.line_bytes = 128, c.sync = SIM_EXACT;
+        sim_memory_model logger = {NULL, log_access, NULL, NULL, node_zero, NULL};
+        c.memory = &logger;
+        nlogged = 0;
+        touched_prim = prims[i];
+        sim_machine *m = sim_simulated_new(&c);
+        assert_non_null(m);
+        assert_int_equal(sim_run(m, touch_path, s), 0);
+        sim_free(m);
+        const uint64_t base = logged_va[0], tree = base + leaves * 6 * 64;
+        if (prims[i] < 0) {
+            assert_int_equal(nlogged, 1 + 2);
+            assert_true(logged_va[1] == tree && logged_va[2] == tree + 64);
+            continue;
+        }
+        assert_int_equal(nlogged, 1 + levels + 1 + 1);
+        const uint64_t p = (uint64_t)prims[i];
+        for (int k = 0; k <= levels; k++) {
+            assert_true(logged_va[1 + k] == tree + (start[k] + (p >> (levels - k))) * 64);
+            assert_true(logged_bytes[1 + k] == 64);
+        }
+        assert_true(logged_va[levels + 2] == base + p * 6 * 64);
+        assert_true(logged_bytes[levels + 2] == 6 * 64);
+    }
+    scene_proxy_detach(s);
+}
+
 int main(void)
 {
     /* paper_findings and memory_findings check the model's numbers over
      * many runs, which the plain pass does; the sanitizer passes run the
      * same code in the other cases (every method, placement, migration). */
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(proxy_lines_by_hand),
         cmocka_unit_test(deterministic_for_any_host_threads),
         cmocka_unit_test(idle_components_have_rate_zero),
         cmocka_unit_test(longest_tile_wait_by_hand),

@@ -338,6 +338,18 @@ void sim_access(const void *addr, size_t bytes, int write)
     charge_memory(v, cycles);
 }
 
+void sim_prefetch(const void *addr)
+{
+    vcpu *v = self;
+    if (!v || !v->m->simulated)
+        return;
+    const sim_memory_model *mm = v->m->cfg.memory;
+    uint64_t va;
+    int owner, reader;
+    if (mm && mm->prefetch && memmap_lookup(&v->recent, addr, &va, &owner, &reader))
+        mm->prefetch(mm->state, v->id, va);
+}
+
 void sim_access_dirty(const void *addr, size_t bytes, int owner)
 {
     vcpu *v = self;

@@ -59,10 +59,12 @@ typedef struct {
     /* A stand-in for the scene's memory, so that the machine model sees
      * ray tracing's accesses (scene_proxy.c). NULL outside simulated runs. */
     unsigned char *proxy;
+#define SCENE_PROXY_MAX_LEVELS 64
     uint64_t proxy_prims;           /* primitives: Bezier leaves, then triangles */
     uint64_t proxy_record_bytes;    /* where the BVH nodes start */
-    int proxy_levels;               /* inner levels above the leaf nodes */
-    uint64_t proxy_level_start[66]; /* first node of each level, root first; then leaves */
+    int proxy_levels; /* inner levels above the leaf nodes, at most the maximum */
+    /* first node of each level, root first; then the leaves */
+    uint64_t proxy_level_start[SCENE_PROXY_MAX_LEVELS + 2];
 } scene;
 
 int scene_load(const char *path, scene *s, rc_err *err);

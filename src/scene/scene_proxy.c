@@ -33,7 +33,7 @@ int scene_proxy_attach(scene *s)
         return 0;
     uint64_t records = (uint64_t)s->bezier.nleaves * LEAF_LINES + s->tris.ntris;
     int levels = 0;
-    while (levels < 64 && (1ULL << levels) < prims)
+    while (levels < SCENE_PROXY_MAX_LEVELS && (1ULL << levels) < prims)
         levels++;
     /* level k (k = 0 the root, k = levels the leaf nodes) holds the nodes
      * above ceil(prims / 2^(levels - k)) primitives */
@@ -70,9 +70,17 @@ void scene_proxy_touch(const scene *s, unsigned geom, long prim)
     }
     int bez = s->bezier.nleaves && geom == s->bezier_geom;
     uint64_t p = bez ? (uint64_t)prim : (uint64_t)s->bezier.nleaves + (uint64_t)prim;
-    for (int k = 0; k <= L; k++)
-        sim_access(tree + (s->proxy_level_start[k] + (p >> (L - k))) * PROXY_LINE, PROXY_LINE, 0);
     uint64_t rec = bez ? (uint64_t)prim * LEAF_LINES
                        : (uint64_t)s->bezier.nleaves * LEAF_LINES + (uint64_t)prim;
-    sim_access(s->proxy + rec * PROXY_LINE, (bez ? LEAF_LINES : 1) * PROXY_LINE, 0);
+    /* The path's lines are known before the first is touched: hinted all
+     * first, the model's look-ups of them overlap on the host. */
+    const unsigned char *path[SCENE_PROXY_MAX_LEVELS + 2];
+    for (int k = 0; k <= L; k++)
+        path[k] = tree + (s->proxy_level_start[k] + (p >> (L - k))) * PROXY_LINE;
+    path[L + 1] = s->proxy + rec * PROXY_LINE;
+    for (int k = 0; k <= L + 1; k++)
+        sim_prefetch(path[k]);
+    for (int k = 0; k <= L; k++)
+        sim_access(path[k], PROXY_LINE, 0);
+    sim_access(path[L + 1], (bez ? LEAF_LINES : 1) * PROXY_LINE, 0);
 }
