@@ -93,7 +93,9 @@ static vec3 shade(const scene *s, const material *m, vec3 p, vec3 n, vec3 d, lon
             continue;
         c->shaded++;
         vec3 r = v_sub(v_mul(n, 2.0 * ndl), l);
-        double spec = pow(fmax(v_dot(r, view), 0.0), m->shininess);
+        /* Facing away, the highlight is 0 (pow(0, s) for s > 0, as before):
+         * not worth pow's call, which the room's 80 lights make often. */
+        double rv = v_dot(r, view), spec = rv > 0 ? pow(rv, m->shininess) : 0.0;
         vec3 light = s->lights[i].color;
         col = v_add(col, v_hadamard(light, v_add(v_mul(m->diffuse, ndl), v_mul(m->specular, spec))));
     }
