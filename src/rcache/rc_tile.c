@@ -944,6 +944,12 @@ void rc_visit_tile(rc_shared *sh, rc_tile *t, display_buffer *db)
      * add, project and display run. */
     int moving = rc_current_camera(sh, &c);
     t->visits++;
+    /* The tile's arrays are hinted at once: each is touched in turn below,
+     * and on a many-vCPU run the model's state for each is cold. */
+    sim_prefetch(t->depth);
+    sim_prefetch(t->pix_point);
+    sim_prefetch(t->priority);
+    sim_prefetch(t->points);
     rc_clear_tile(t);
     rc_add_points(sh, t);
     rc_project_points(sh, t, &c);
