@@ -286,13 +286,15 @@ static void run_native_prints_components(void **state)
 static void progress_line_on_a_terminal_only(void **state)
 {
     (void)state;
-    /* a run of over a second on the host (the line comes twice a second) */
-    const char *sets = "--set width=32 --set height=32 --set tile_size=8 --set vcpus=4 "
-                       "--set duration=1.0";
+    /* a run of over a second on the host (the line comes twice a second):
+     * 32x32 with 4 renderers for 1 s took 0.36 s once the engine got
+     * faster, and showed no line */
+    const char *sets = "--set width=64 --set height=64 --set tile_size=8 --set vcpus=8 "
+                       "--set duration=2.0";
     char err[4096];
-    const char *args[] = {"run", "configs/experiments/quickstart.ini", "--set", "width=32",
-                          "--set", "height=32", "--set", "tile_size=8", "--set", "vcpus=4",
-                          "--set", "duration=1.0", "--db", cli_db(), NULL};
+    const char *args[] = {"run", "configs/experiments/quickstart.ini", "--set", "width=64",
+                          "--set", "height=64", "--set", "tile_size=8", "--set", "vcpus=8",
+                          "--set", "duration=2.0", "--db", cli_db(), NULL};
     unlink(cli_db());
     assert_int_equal(run(err, sizeof err, args), 0);
     assert_null(strstr(err, "virtual s"));
@@ -307,8 +309,10 @@ static void progress_line_on_a_terminal_only(void **state)
     assert_int_equal(system(cmd), 0);
     char *seen = read_all(typescript);
     assert_non_null(seen);
-    const char *line = strstr(seen, "run: 0."), *table = strstr(seen, "samples/s");
-    if (!line || !strstr(line, "of 1.000 virtual s"))
+    /* a progress line starts with a carriage return (whatever time it
+     * has reached); the terminal ends the run's own lines with \r\n */
+    const char *line = strstr(seen, "\rrun: "), *table = strstr(seen, "samples/s");
+    if (!line || !strstr(line, "of 2.000 virtual s"))
         fail_msg("no progress line on the terminal:\n%s", seen);
     /* the last progress line comes before the table */
     const char *last = line;
