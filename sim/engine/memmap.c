@@ -138,13 +138,11 @@ int memmap_lookup(memmap_recent *r, const void *p, uint64_t *va, int *owner, int
 {
     uintptr_t h = (uintptr_t)p;
     if (r->gen == atomic_load(&map_gen)) {
+        /* from the entry found last round: the entries are disjoint (one
+         * generation's mappings), so the order does not change the answer */
         assert(r->last >= 0 && r->last < MEMMAP_RECENT);
-        if (h - r->host[r->last] < r->bytes[r->last]) { /* bytes 0: an empty entry */
-            found(&r->e[r->last], h, va, owner, reader);
-            return 1;
-        }
-        for (int k = 0; k < MEMMAP_RECENT; k++)
-            if (h - r->host[k] < r->bytes[k]) {
+        for (int j = 0, k = r->last; j < MEMMAP_RECENT; j++, k = k + 1 < MEMMAP_RECENT ? k + 1 : 0)
+            if (h - r->host[k] < r->bytes[k]) { /* bytes 0: an empty entry */
                 r->last = k;
                 found(&r->e[k], h, va, owner, reader);
                 return 1;

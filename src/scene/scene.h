@@ -28,6 +28,9 @@ typedef struct {
     vec3 pos, color;
 } point_light;
 
+/* The scene proxy's levels above its leaf nodes, at most (scene_proxy.c). */
+#define SCENE_PROXY_MAX_LEVELS 64
+
 typedef struct {
     char name[64];
     RTCDevice dev;
@@ -59,7 +62,6 @@ typedef struct {
     /* A stand-in for the scene's memory, so that the machine model sees
      * ray tracing's accesses (scene_proxy.c). NULL outside simulated runs. */
     unsigned char *proxy;
-#define SCENE_PROXY_MAX_LEVELS 64
     uint64_t proxy_prims;           /* primitives: Bezier leaves, then triangles */
     uint64_t proxy_record_bytes;    /* where the BVH nodes start */
     int proxy_levels; /* inner levels above the leaf nodes, at most the maximum */
