@@ -5,8 +5,10 @@
  * Phong shading, with counting (trace.c). The bare loop casts the same
  * primary rays and the same shadow rays (same origins, offsets and lights)
  * and does nothing else. The ratio of the two times is the overhead of
- * shading and bookkeeping; the target for the room is at most 1.3. */
+ * shading and bookkeeping; the target for the room is at most 1.3. Each
+ * figure is a median over rounds of the four passes run back to back. */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
@@ -78,15 +80,17 @@ static bare_result bare_embree(const scene *s, const camera *c, int with_shadows
     return r;
 }
 
-static double best_of(int reps, double (*fn)(const scene *, const camera *, image *, trace_counts *),
-                      const scene *s, const camera *c, image *im, trace_counts *tc)
+static int cmp_double(const void *a, const void *b)
 {
-    double best = 1e30;
-    for (int i = 0; i < reps; i++) {
-        double t = fn(s, c, im, tc);
-        best = t < best ? t : best;
-    }
-    return best;
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The median of n values (sorts them). */
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, cmp_double);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 static double rcsim_render(const scene *s, const camera *c, image *im, trace_counts *tc)
@@ -110,32 +114,50 @@ static void bench_scene(const char *name, const char *path, int side)
     trace_counts full = {0}, prim = {0};
     /* warm up caches and Embree's lazy state */
     rcsim_render(&s, &c, &im, &full);
-    double t_full = best_of(3, rcsim_render, &s, &c, &im, &full);
-    int nl = s.nlights;
-    s.nlights = 0; /* rcsim's path without shadow rays: primary cost only */
-    double t_prim = best_of(3, rcsim_render, &s, &c, &im, &prim);
-    s.nlights = nl;
-    double b_prim = 1e30, b_full = 1e30;
+    /* This host's speed drifts by up to half in spells of seconds, so the
+     * four passes of a round run back to back and each figure is a median
+     * of per-round values: a time, a difference of two times (the shadow
+     * rays' share) or a ratio. A shadow share is only a difference of two
+     * noisy times: where the median of the differences is not above 0,
+     * the rate is not measurable here, and is printed as such. */
+    enum { ROUNDS = 5 };
+    double tp[ROUNDS], ts[ROUNDS], bp[ROUNDS], bs[ROUNDS], ratio[ROUNDS];
     bare_result br = {0, 0, 0, 0};
-    for (int i = 0; i < 3; i++) {
-        bare_result p = bare_embree(&s, &c, 0), f = bare_embree(&s, &c, 1);
-        b_prim = p.primary_s < b_prim ? p.primary_s : b_prim;
-        b_full = f.primary_s < b_full ? f.primary_s : b_full;
-        br = f;
+    const int nl = s.nlights;
+    for (int i = 0; i < ROUNDS; i++) {
+        double t_full = rcsim_render(&s, &c, &im, &full);
+        s.nlights = 0; /* rcsim's path without shadow rays: primary cost only */
+        tp[i] = rcsim_render(&s, &c, &im, &prim);
+        s.nlights = nl;
+        bare_result p = bare_embree(&s, &c, 0);
+        br = bare_embree(&s, &c, 1);
+        bp[i] = p.primary_s;
+        ts[i] = t_full - tp[i];
+        bs[i] = br.primary_s - p.primary_s;
+        ratio[i] = t_full / br.primary_s;
     }
     if ((long)full.shadow != br.shadow)
         fprintf(stderr, "bench: warning: %s shadow rays differ: rcsim %llu, bare %ld\n", name,
                 (unsigned long long)full.shadow, br.shadow);
-    double t_shadow = t_full - t_prim, b_shadow = b_full - b_prim;
-    printf("bench: %s_primary_rcsim %.3f Mrays/s\n", name, full.primary / t_prim * 1e-6);
-    printf("bench: %s_primary_embree %.3f Mrays/s\n", name, br.primary / b_prim * 1e-6);
+    printf("bench: %s_primary_rcsim %.3f Mrays/s\n", name, full.primary / median(tp, ROUNDS) * 1e-6);
+    printf("bench: %s_primary_embree %.3f Mrays/s\n", name, br.primary / median(bp, ROUNDS) * 1e-6);
     if (full.shadow) {
-        printf("bench: %s_shadow_rcsim %.3f Mrays/s\n", name, full.shadow / t_shadow * 1e-6);
-        printf("bench: %s_shadow_embree %.3f Mrays/s\n", name, br.shadow / b_shadow * 1e-6);
+        const char *who[2] = {"rcsim", "embree"};
+        double share[2] = {median(ts, ROUNDS), median(bs, ROUNDS)};
+        for (int k = 0; k < 2; k++) {
+            if (share[k] > 0)
+                printf("bench: %s_shadow_%s %.3f Mrays/s\n", name, who[k],
+                       full.shadow / share[k] * 1e-6);
+            else
+                printf("bench: %s_shadow_%s n/a Mrays/s (full pass minus primary pass: %.1f ms, "
+                       "median of %d; below this host's noise)\n",
+                       name, who[k], share[k] * 1e3, ROUNDS);
+        }
     }
     printf("bench: %s_rays_per_pixel %.2f rays\n", name,
            (double)(full.primary + full.shadow) / full.primary);
-    printf("bench: %s_overhead_ratio %.3f x\n", name, t_full / b_full);
+    printf("bench: %s_overhead_ratio %.3f x (median of %d rounds)\n", name, median(ratio, ROUNDS),
+           ROUNDS);
     image_free(&im);
     scene_free(&s);
 }
