@@ -18,6 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bench.h"
 #include "run.h"
 
 static char bench_cfg[] = "/tmp/rcsim-bench-engine.ini";
@@ -54,12 +55,6 @@ static int run(scene *s, int native, char **sets, int nsets, run_result *r)
 static double per_visit(const run_result *r)
 {
     return r->host_seconds / (double)(r->events[C_CLEAR_TILE] ? r->events[C_CLEAR_TILE] : 1);
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
 }
 
 static double rel(double a, double b) { return b != 0 ? fabs(a - b) / fabs(b) : fabs(a); }
@@ -126,13 +121,12 @@ int main(void)
         h511[i] = s511.host_seconds;
         run_result_free(&s511);
     }
-    qsort(ratio, PAIRS, sizeof ratio[0], cmp_double);
-    qsort(h31, PAIRS, sizeof h31[0], cmp_double);
-    qsort(h511, PAIRS, sizeof h511[0], cmp_double);
+    const double mratio = bench_median(ratio, PAIRS); /* sorted: ends are the range */
     printf("bench: scaling_511_over_31 %.3f x (target <= 1.3; median of %d pairs, %.3f to %.3f)\n",
-           ratio[PAIRS / 2], PAIRS, ratio[0], ratio[PAIRS - 1]);
-    printf("bench: sim_host_seconds_31 %.3f s (median of the pairs' means)\n", h31[PAIRS / 2]);
-    printf("bench: sim_host_seconds_511 %.3f s (median)\n", h511[PAIRS / 2]);
+           mratio, PAIRS, ratio[0], ratio[PAIRS - 1]);
+    printf("bench: sim_host_seconds_31 %.3f s (median of the pairs' means)\n",
+           bench_median(h31, PAIRS));
+    printf("bench: sim_host_seconds_511 %.3f s (median)\n", bench_median(h511, PAIRS));
 
     /* exact against quantum */
     char *base[] = {"vcpus=8", "duration=2.0", "sync=exact", "quantum=1"};

@@ -16,17 +16,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
+#include "bench.h"
 #include "rcache.h"
 #include "run.h"
-
-static double now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
 
 static void set_camera(rc_shared *sh, const camera *c)
 {
@@ -73,12 +66,6 @@ static uint64_t ref_loop(const rc_projector *pj, const ref_point *pt, int n, flo
         hits++;
     }
     return hits;
-}
-
-static int by_value(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
 }
 
 static void bench_reprojection(const scene *s)
@@ -137,13 +124,13 @@ static void bench_reprojection(const scene *s)
             for (int k = 0; k < t->w * t->h; k++)
                 ref_depth[k] = INFINITY;
             rc_projector pj = rc_projector_of(&m);
-            double r0 = now();
+            double r0 = bench_now();
             ref_hits += ref_loop(&pj, ref, t->npoints, ref_depth, t->x0, t->y0, (unsigned)t->w,
                                  (unsigned)t->h);
-            ref_spent += now() - r0;
-            double t0 = now();
+            ref_spent += bench_now() - r0;
+            double t0 = bench_now();
             rc_project_points(&sh, t, &m);
-            spent += now() - t0;
+            spent += bench_now() - t0;
         }
         if (pass < 0)
             continue;
@@ -152,9 +139,7 @@ static void bench_reprojection(const scene *s)
         total_time += spent;
         points += pass_points;
     }
-    qsort(rate, 12, sizeof *rate, by_value);
-    qsort(ref_rate, 12, sizeof *ref_rate, by_value);
-    double med = 0.5 * (rate[5] + rate[6]), ref_med = 0.5 * (ref_rate[5] + ref_rate[6]);
+    double med = bench_median(rate, 12), ref_med = bench_median(ref_rate, 12);
     printf("bench: reprojection_points_per_s %.1f Mpoints/s (target >= 300)\n", med * 1e-6);
     printf("bench: reprojection_scalar_loop_points_per_s %.1f Mpoints/s (%llu z-tests)\n",
            ref_med * 1e-6, (unsigned long long)ref_hits);

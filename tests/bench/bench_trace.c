@@ -8,20 +8,12 @@
  * shading and bookkeeping; the target for the room is at most 1.3. Each
  * figure is a median over rounds of the four passes run back to back. */
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
+#include "bench.h"
 #include "bezier_geom.h"
 #include "render.h"
 #include "scene.h"
-
-static double now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
 
 static void set_ray(struct RTCRay *r, vec3 o, vec3 d, float tnear, float tfar)
 {
@@ -43,7 +35,7 @@ typedef struct {
 static bare_result bare_embree(const scene *s, const camera *c, int with_shadows)
 {
     bare_result r = {0, 0, 0, 0};
-    double t0 = now();
+    double t0 = bench_now();
     for (int y = 0; y < c->height; y++)
         for (int x = 0; x < c->width; x++) {
             trace_context tc;
@@ -76,28 +68,15 @@ static bare_result bare_embree(const scene *s, const camera *c, int with_shadows
                 r.shadow++;
             }
         }
-    r.primary_s = now() - t0;
+    r.primary_s = bench_now() - t0;
     return r;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-/* The median of n values (sorts them). */
-static double median(double *v, int n)
-{
-    qsort(v, (size_t)n, sizeof *v, cmp_double);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 static double rcsim_render(const scene *s, const camera *c, image *im, trace_counts *tc)
 {
-    double t0 = now();
+    double t0 = bench_now();
     render_image(s, c, im, 1, tc);
-    return now() - t0;
+    return bench_now() - t0;
 }
 
 static void bench_scene(const char *name, const char *path, int side)
@@ -139,11 +118,11 @@ static void bench_scene(const char *name, const char *path, int side)
     if ((long)full.shadow != br.shadow)
         fprintf(stderr, "bench: warning: %s shadow rays differ: rcsim %llu, bare %ld\n", name,
                 (unsigned long long)full.shadow, br.shadow);
-    printf("bench: %s_primary_rcsim %.3f Mrays/s\n", name, full.primary / median(tp, ROUNDS) * 1e-6);
-    printf("bench: %s_primary_embree %.3f Mrays/s\n", name, br.primary / median(bp, ROUNDS) * 1e-6);
+    printf("bench: %s_primary_rcsim %.3f Mrays/s\n", name, full.primary / bench_median(tp, ROUNDS) * 1e-6);
+    printf("bench: %s_primary_embree %.3f Mrays/s\n", name, br.primary / bench_median(bp, ROUNDS) * 1e-6);
     if (full.shadow) {
         const char *who[2] = {"rcsim", "embree"};
-        double share[2] = {median(ts, ROUNDS), median(bs, ROUNDS)};
+        double share[2] = {bench_median(ts, ROUNDS), bench_median(bs, ROUNDS)};
         for (int k = 0; k < 2; k++) {
             if (share[k] > 0)
                 printf("bench: %s_shadow_%s %.3f Mrays/s\n", name, who[k],
@@ -156,7 +135,7 @@ static void bench_scene(const char *name, const char *path, int side)
     }
     printf("bench: %s_rays_per_pixel %.2f rays\n", name,
            (double)(full.primary + full.shadow) / full.primary);
-    printf("bench: %s_overhead_ratio %.3f x (median of %d rounds)\n", name, median(ratio, ROUNDS),
+    printf("bench: %s_overhead_ratio %.3f x (median of %d rounds)\n", name, bench_median(ratio, ROUNDS),
            ROUNDS);
     image_free(&im);
     scene_free(&s);
