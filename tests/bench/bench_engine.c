@@ -3,7 +3,7 @@
  *
  * overhead_1vcpu: host seconds per tile visit, simulated / native, the
  *   parallel render cache with 1 renderer on the teapot (128x128, still
- *   camera). Target <= 2.
+ *   camera). Target <= 2. This and the next: the median of 7 rounds.
  * scaling_64_over_1: host seconds per tile visit, simulated, 63 renderers
  *   (64 vCPUs on origin3800-64) / 1 renderer. Target <= 1.5.
  * scaling_511_over_31: the same, 511 renderers on origin3800-512 over 31 on
@@ -69,22 +69,36 @@ int main(void)
         fprintf(stderr, "bench: set-up failed\n");
         return 1;
     }
-    run_result nat, sim1, sim64;
     char *one[] = {"vcpus=1"};
     char m64[PATH_MAX], m64set[PATH_MAX + 16];
     if (!realpath("configs/machines/origin3800-64.ini", m64))
         return 1;
     snprintf(m64set, sizeof m64set, "machine=%s", m64);
     char *many[] = {"vcpus=63", m64set};
-    if (run(&s, 1, one, 1, &nat) || run(&s, 0, one, 1, &sim1) || run(&s, 0, many, 2, &sim64))
-        return 1;
-    printf("bench: overhead_1vcpu %.3f x\n", per_visit(&sim1) / per_visit(&nat));
-    printf("bench: scaling_64_over_1 %.3f x\n", per_visit(&sim64) / per_visit(&sim1));
-    printf("bench: sim_host_seconds_1vcpu %.3f s\n", sim1.host_seconds);
-    printf("bench: sim_host_seconds_64vcpu %.3f s\n", sim64.host_seconds);
-    run_result_free(&nat);
-    run_result_free(&sim1);
-    run_result_free(&sim64);
+    /* The 1-renderer runs take about 0.1 s, so one pair of them moved
+     * these ratios by a third from run to run: each figure is the median
+     * of ROUNDS rounds of the three runs back to back. */
+    enum { ROUNDS = 7 };
+    double over[ROUNDS], scale[ROUNDS], h1[ROUNDS], h64[ROUNDS];
+    for (int i = 0; i < ROUNDS; i++) {
+        run_result nat, sim1, sim64;
+        if (run(&s, 1, one, 1, &nat) || run(&s, 0, one, 1, &sim1) || run(&s, 0, many, 2, &sim64))
+            return 1;
+        over[i] = per_visit(&sim1) / per_visit(&nat);
+        scale[i] = per_visit(&sim64) / per_visit(&sim1);
+        h1[i] = sim1.host_seconds;
+        h64[i] = sim64.host_seconds;
+        run_result_free(&nat);
+        run_result_free(&sim1);
+        run_result_free(&sim64);
+    }
+    const double mover = bench_median(over, ROUNDS), mscale = bench_median(scale, ROUNDS);
+    printf("bench: overhead_1vcpu %.3f x (median of %d rounds, %.3f to %.3f)\n", mover, ROUNDS,
+           over[0], over[ROUNDS - 1]);
+    printf("bench: scaling_64_over_1 %.3f x (median of %d rounds, %.3f to %.3f)\n", mscale,
+           ROUNDS, scale[0], scale[ROUNDS - 1]);
+    printf("bench: sim_host_seconds_1vcpu %.3f s (median)\n", bench_median(h1, ROUNDS));
+    printf("bench: sim_host_seconds_64vcpu %.3f s (median)\n", bench_median(h64, ROUNDS));
 
     /* The engine at the Origin's full size: 511 renderers on
      * origin3800-512 against 31 on origin3800-32, about two 8x8 tiles a
