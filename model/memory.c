@@ -45,6 +45,7 @@ struct mem_model {
     int vcpus;
     cache *l2;
     int *cpu;   /* the physical CPU each vCPU runs on now */
+    int *node;  /* and that CPU's node, set with it (not a division an access) */
     rng *mig;   /* each vCPU's migration stream */
     mem_stats *st;
     linemap *stale; /* per vCPU: line -> writer's node + 1 (0: none), lines
@@ -68,6 +69,7 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
     m->vcpus = vcpus;
     m->l2 = calloc((size_t)vcpus, sizeof *m->l2);
     m->cpu = calloc((size_t)vcpus, sizeof *m->cpu);
+    m->node = calloc((size_t)vcpus, sizeof *m->node);
     m->mig = calloc((size_t)vcpus, sizeof *m->mig);
     m->st = calloc((size_t)vcpus, sizeof *m->st);
     m->stale = calloc((size_t)vcpus, sizeof *m->stale);
@@ -76,7 +78,7 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
     int nodes = p->topo.nodes;
     m->hops = calloc((size_t)nodes * (size_t)nodes, sizeof *m->hops);
     m->miss_cycles = calloc((size_t)nodes * (size_t)nodes, sizeof *m->miss_cycles);
-    if (!m->l2 || !m->cpu || !m->mig || !m->st || !m->stale || !m->bw || !m->hops ||
+    if (!m->l2 || !m->cpu || !m->node || !m->mig || !m->st || !m->stale || !m->bw || !m->hops ||
         !m->miss_cycles) {
         mem_model_free(m);
         return NULL;
@@ -94,6 +96,7 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
             return NULL;
         }
         m->cpu[v] = v % p->cpus; /* vCPU v starts on CPU v, as dplace would put it */
+        m->node[v] = topo_node_of_cpu(&p->topo, m->cpu[v]);
         m->mig[v].state = p->seed * 0x9E3779B97F4A7C15ULL + (uint64_t)v * 7919 + 1;
     }
     for (int a = 0; a < nodes; a++)
@@ -130,6 +133,7 @@ void mem_model_free(mem_model *m)
     free(m->bw);
     free(m->l2);
     free(m->cpu);
+    free(m->node);
     free(m->mig);
     free(m->st);
     free(m);
@@ -191,13 +195,19 @@ static uint64_t locked_line(mem_model *m, int vcpu, int here, uint64_t line, int
     return m->p.l2_hit_cycles;
 }
 
+/* The node a line's memory lives on: only a miss asks (a division by the
+ * page size, for round robin). */
+static int home_of(const mem_model *m, uint64_t addr, const sim_mem_op *op)
+{
+    return op->home >= 0 ? op->home : mem_home(m, addr, op->owner);
+}
+
 static uint64_t one_line(mem_model *m, int vcpu, int here, uint64_t line, const sim_mem_op *op,
                          int follows)
 {
     uint64_t addr = line << m->l2[vcpu].line_shift;
-    int home = op->home >= 0 ? op->home : mem_home(m, addr, op->owner);
     if (op->locked)
-        return locked_line(m, vcpu, here, line, home, op, follows);
+        return locked_line(m, vcpu, here, line, home_of(m, addr, op), op, follows);
     cache_result r = cache_access(&m->l2[vcpu], addr, op->write);
     int shared_write = op->reader >= 0 && op->write && op->reader != vcpu;
     if (shared_write && op->writer == vcpu) {
@@ -206,40 +216,40 @@ static uint64_t one_line(mem_model *m, int vcpu, int here, uint64_t line, const 
             m->st[vcpu].l2_hits++;
             return m->p.l2_hit_cycles;
         }
-        return fetch(m, vcpu, here, home, op->now, follows);
+        return fetch(m, vcpu, here, home_of(m, addr, op), op->now, follows);
     }
     if (shared_write && op->writer >= 0) {
         /* dirty in another writer's cache: take it from there (that
          * writer's first node: where it runs now is its own business) */
         m->st[vcpu].invalidations++;
         int owner_node = topo_node_of_cpu(&m->p.topo, op->writer % m->p.cpus);
-        return intervention(m, vcpu, here, home, owner_node, follows);
+        return intervention(m, vcpu, here, home_of(m, addr, op), owner_node, follows);
     }
     if (shared_write) {
         /* the reader holds the line: take it exclusive, removing its copy */
         m->st[vcpu].invalidations++;
         if (r.hit)
             m->st[vcpu].l2_hits++;
-        return fetch(m, vcpu, here, home, op->now, follows);
+        return fetch(m, vcpu, here, home_of(m, addr, op), op->now, follows);
     }
     if (r.hit) {
         m->st[vcpu].l2_hits++;
         return m->p.l2_hit_cycles;
     }
     if (op->writer >= 0 && op->writer != vcpu)
-        return intervention(m, vcpu, here, home, op->home, follows);
+        return intervention(m, vcpu, here, home_of(m, addr, op), op->home, follows);
     uint64_t writer_node;
     if (linemap_get(&m->stale[vcpu], line, &writer_node) && writer_node) {
         linemap_put(&m->stale[vcpu], line, 0);
-        return intervention(m, vcpu, here, home, (int)writer_node - 1, follows);
+        return intervention(m, vcpu, here, home_of(m, addr, op), (int)writer_node - 1, follows);
     }
-    return fetch(m, vcpu, here, home, op->now, follows);
+    return fetch(m, vcpu, here, home_of(m, addr, op), op->now, follows);
 }
 
 static uint64_t access(void *state, int vcpu, const sim_mem_op *op)
 {
     mem_model *m = state;
-    int here = topo_node_of_cpu(&m->p.topo, m->cpu[vcpu]);
+    int here = m->node[vcpu]; /* kept with cpu[vcpu] (mem_model_new, syscall_point) */
     uint64_t shift = m->l2[vcpu].line_shift, cycles = 0;
     uint64_t first = op->vaddr >> shift, last = (op->vaddr + op->bytes - 1) >> shift;
     for (uint64_t line = first; line <= last; line++)
@@ -270,6 +280,7 @@ static void syscall_point(void *state, int vcpu)
     /* another CPU, uniformly; the cache left behind is lost */
     int to = (int)(rng_next(&m->mig[vcpu]) % (uint64_t)(m->p.cpus - 1));
     m->cpu[vcpu] = to >= m->cpu[vcpu] ? to + 1 : to;
+    m->node[vcpu] = topo_node_of_cpu(&m->p.topo, m->cpu[vcpu]);
     cache_flush(&m->l2[vcpu]);
     m->st[vcpu].migrations++;
 }
@@ -277,7 +288,7 @@ static void syscall_point(void *state, int vcpu)
 static int node_of(void *state, int vcpu)
 {
     mem_model *m = state;
-    return topo_node_of_cpu(&m->p.topo, m->cpu[vcpu]);
+    return m->node[vcpu];
 }
 
 static void prefetch(void *state, int vcpu, uint64_t vaddr)

@@ -353,6 +353,20 @@ static void migration_empties_the_cache(void **state)
     h.syscall(h.state, 1);
     assert_int_equal(mem_model_stats(m, 1)->migrations, 1);
     assert_true(acc(&h, 1, 1 << 20, 0, 0) > 11); /* a miss again */
+    /* Each move changes the node a miss is served from: over 20 moves
+     * among 64 CPUs on 16 nodes the vCPU is on several nodes, and every
+     * miss to node 0's memory costs the latency from where it is now. */
+    int seen[16] = {0}, nodes = 0;
+    for (int i = 0; i < 20; i++) {
+        h.syscall(h.state, 1);
+        int at = h.node_of(h.state, 1);
+        assert_true(at >= 0 && at < 16);
+        nodes += !seen[at]++;
+        assert_int_equal(acc(&h, 1, (uint64_t)(i + 2) << 20, 0, 0),
+                         topo_miss_cycles(&p.topo, at, 0));
+    }
+    assert_true(nodes >= 3);
+    assert_int_equal(mem_model_stats(m, 1)->migrations, 21);
     p.migration = 0;
     mem_model_free(m);
     m = mem_model_new(&p, 2);
