@@ -45,7 +45,7 @@ struct mem_model {
     int vcpus;
     cache *l2;
     int *cpu;   /* the physical CPU each vCPU runs on now */
-    int *node;  /* and that CPU's node, set with it (not a division an access) */
+    int *node;  /* and that CPU's node (put_on_cpu), so that an access does not divide */
     rng *mig;   /* each vCPU's migration stream */
     mem_stats *st;
     linemap *stale; /* per vCPU: line -> writer's node + 1 (0: none), lines
@@ -59,6 +59,13 @@ struct mem_model {
     uint8_t *hops;
     uint64_t *miss_cycles;
 };
+
+/* Where vCPU v runs from now on: its CPU and that CPU's node, together. */
+static void put_on_cpu(mem_model *m, int v, int cpu)
+{
+    m->cpu[v] = cpu;
+    m->node[v] = topo_node_of_cpu(&m->p.topo, cpu);
+}
 
 mem_model *mem_model_new(const mem_params *p, int vcpus)
 {
@@ -95,8 +102,7 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
             mem_model_free(m);
             return NULL;
         }
-        m->cpu[v] = v % p->cpus; /* vCPU v starts on CPU v, as dplace would put it */
-        m->node[v] = topo_node_of_cpu(&p->topo, m->cpu[v]);
+        put_on_cpu(m, v, v % p->cpus); /* vCPU v starts on CPU v, as dplace would put it */
         m->mig[v].state = p->seed * 0x9E3779B97F4A7C15ULL + (uint64_t)v * 7919 + 1;
     }
     for (int a = 0; a < nodes; a++)
@@ -249,7 +255,7 @@ static uint64_t one_line(mem_model *m, int vcpu, int here, uint64_t line, const 
 static uint64_t access(void *state, int vcpu, const sim_mem_op *op)
 {
     mem_model *m = state;
-    int here = m->node[vcpu]; /* kept with cpu[vcpu] (mem_model_new, syscall_point) */
+    int here = m->node[vcpu];
     uint64_t shift = m->l2[vcpu].line_shift, cycles = 0;
     uint64_t first = op->vaddr >> shift, last = (op->vaddr + op->bytes - 1) >> shift;
     for (uint64_t line = first; line <= last; line++)
@@ -279,8 +285,7 @@ static void syscall_point(void *state, int vcpu)
         return;
     /* another CPU, uniformly; the cache left behind is lost */
     int to = (int)(rng_next(&m->mig[vcpu]) % (uint64_t)(m->p.cpus - 1));
-    m->cpu[vcpu] = to >= m->cpu[vcpu] ? to + 1 : to;
-    m->node[vcpu] = topo_node_of_cpu(&m->p.topo, m->cpu[vcpu]);
+    put_on_cpu(m, vcpu, to >= m->cpu[vcpu] ? to + 1 : to);
     cache_flush(&m->l2[vcpu]);
     m->st[vcpu].migrations++;
 }
