@@ -118,8 +118,10 @@ static void bench_scene(const char *name, const char *path, int side)
     if ((long)full.shadow != br.shadow)
         fprintf(stderr, "bench: warning: %s shadow rays differ: rcsim %llu, bare %ld\n", name,
                 (unsigned long long)full.shadow, br.shadow);
-    printf("bench: %s_primary_rcsim %.3f Mrays/s\n", name, full.primary / bench_median(tp, ROUNDS) * 1e-6);
-    printf("bench: %s_primary_embree %.3f Mrays/s\n", name, br.primary / bench_median(bp, ROUNDS) * 1e-6);
+    printf("bench: %s_primary_rcsim %.3f Mrays/s\n", name,
+           full.primary / bench_median(tp, ROUNDS) * 1e-6);
+    printf("bench: %s_primary_embree %.3f Mrays/s\n", name,
+           br.primary / bench_median(bp, ROUNDS) * 1e-6);
     if (full.shadow) {
         const char *who[2] = {"rcsim", "embree"};
         double share[2] = {bench_median(ts, ROUNDS), bench_median(bs, ROUNDS)};
@@ -135,8 +137,8 @@ static void bench_scene(const char *name, const char *path, int side)
     }
     printf("bench: %s_rays_per_pixel %.2f rays\n", name,
            (double)(full.primary + full.shadow) / full.primary);
-    printf("bench: %s_overhead_ratio %.3f x (median of %d rounds)\n", name, bench_median(ratio, ROUNDS),
-           ROUNDS);
+    printf("bench: %s_overhead_ratio %.3f x (median of %d rounds)\n", name,
+           bench_median(ratio, ROUNDS), ROUNDS);
     image_free(&im);
     scene_free(&s);
 }
