@@ -45,7 +45,6 @@ struct mem_model {
     int vcpus;
     cache *l2;
     int *cpu;   /* the physical CPU each vCPU runs on now */
-    int *node;  /* and that CPU's node (put_on_cpu), so that an access does not divide */
     rng *mig;   /* each vCPU's migration stream */
     mem_stats *st;
     linemap *stale; /* per vCPU: line -> writer's node + 1 (0: none), lines
@@ -60,13 +59,6 @@ struct mem_model {
     uint64_t *miss_cycles;
 };
 
-/* Where vCPU v runs from now on: its CPU and that CPU's node, together. */
-static void put_on_cpu(mem_model *m, int v, int cpu)
-{
-    m->cpu[v] = cpu;
-    m->node[v] = topo_node_of_cpu(&m->p.topo, cpu);
-}
-
 mem_model *mem_model_new(const mem_params *p, int vcpus)
 {
     mem_model *m = calloc(1, sizeof *m);
@@ -76,7 +68,6 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
     m->vcpus = vcpus;
     m->l2 = calloc((size_t)vcpus, sizeof *m->l2);
     m->cpu = calloc((size_t)vcpus, sizeof *m->cpu);
-    m->node = calloc((size_t)vcpus, sizeof *m->node);
     m->mig = calloc((size_t)vcpus, sizeof *m->mig);
     m->st = calloc((size_t)vcpus, sizeof *m->st);
     m->stale = calloc((size_t)vcpus, sizeof *m->stale);
@@ -85,7 +76,7 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
     int nodes = p->topo.nodes;
     m->hops = calloc((size_t)nodes * (size_t)nodes, sizeof *m->hops);
     m->miss_cycles = calloc((size_t)nodes * (size_t)nodes, sizeof *m->miss_cycles);
-    if (!m->l2 || !m->cpu || !m->node || !m->mig || !m->st || !m->stale || !m->bw || !m->hops ||
+    if (!m->l2 || !m->cpu || !m->mig || !m->st || !m->stale || !m->bw || !m->hops ||
         !m->miss_cycles) {
         mem_model_free(m);
         return NULL;
@@ -102,7 +93,7 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
             mem_model_free(m);
             return NULL;
         }
-        put_on_cpu(m, v, v % p->cpus); /* vCPU v starts on CPU v, as dplace would put it */
+        m->cpu[v] = v % p->cpus; /* vCPU v starts on CPU v, as dplace would put it */
         m->mig[v].state = p->seed * 0x9E3779B97F4A7C15ULL + (uint64_t)v * 7919 + 1;
     }
     for (int a = 0; a < nodes; a++)
@@ -139,7 +130,6 @@ void mem_model_free(mem_model *m)
     free(m->bw);
     free(m->l2);
     free(m->cpu);
-    free(m->node);
     free(m->mig);
     free(m->st);
     free(m);
@@ -255,7 +245,7 @@ static uint64_t one_line(mem_model *m, int vcpu, int here, uint64_t line, const 
 static uint64_t access(void *state, int vcpu, const sim_mem_op *op)
 {
     mem_model *m = state;
-    int here = m->node[vcpu];
+    int here = topo_node_of_cpu(&m->p.topo, m->cpu[vcpu]);
     uint64_t shift = m->l2[vcpu].line_shift, cycles = 0;
     uint64_t first = op->vaddr >> shift, last = (op->vaddr + op->bytes - 1) >> shift;
     for (uint64_t line = first; line <= last; line++)
@@ -285,7 +275,7 @@ static void syscall_point(void *state, int vcpu)
         return;
     /* another CPU, uniformly; the cache left behind is lost */
     int to = (int)(rng_next(&m->mig[vcpu]) % (uint64_t)(m->p.cpus - 1));
-    put_on_cpu(m, vcpu, to >= m->cpu[vcpu] ? to + 1 : to);
+    m->cpu[vcpu] = to >= m->cpu[vcpu] ? to + 1 : to;
     cache_flush(&m->l2[vcpu]);
     m->st[vcpu].migrations++;
 }
@@ -293,7 +283,7 @@ static void syscall_point(void *state, int vcpu)
 static int node_of(void *state, int vcpu)
 {
     mem_model *m = state;
-    return m->node[vcpu];
+    return topo_node_of_cpu(&m->p.topo, m->cpu[vcpu]);
 }
 
 static void prefetch(void *state, int vcpu, uint64_t vaddr)
