@@ -7,8 +7,9 @@
  * scaling_64_over_1: host seconds per tile visit, simulated, 63 renderers
  *   (64 vCPUs on origin3800-64) / 1 renderer. Target <= 1.5.
  * scaling_511_over_31: the same, 511 renderers on origin3800-512 over 31 on
- *   origin3800-32, about two 8x8 tiles a renderer each; the median of 5
- *   pairs, the 31-renderer side of each repeated 16 times (see below).
+ *   origin3800-32, about two 8x8 tiles a renderer each; the median of 7
+ *   pairs, the 31-renderer side of each repeated 16 times around the
+ *   511-renderer run (see below).
  *   Target <= 1.3.
  * quantum_*: every metric's relative error in quantum sync against exact,
  *   at several quanta, beside the host seconds each took (8 renderers,
@@ -55,6 +56,20 @@ static int run(scene *s, int native, char **sets, int nsets, run_result *r)
 static double per_visit(const run_result *r)
 {
     return r->host_seconds / (double)(r->events[C_CLEAR_TILE] ? r->events[C_CLEAR_TILE] : 1);
+}
+
+/* Runs sets n times, adding their host seconds and tile visits. */
+static int repeat(scene *s, char **sets, int nsets, int n, double *seconds, double *visits)
+{
+    for (int k = 0; k < n; k++) {
+        run_result r;
+        if (run(s, 0, sets, nsets, &r))
+            return -1;
+        *seconds += r.host_seconds;
+        *visits += (double)(r.events[C_CLEAR_TILE] ? r.events[C_CLEAR_TILE] : 1);
+        run_result_free(&r);
+    }
+    return 0;
 }
 
 static double rel(double a, double b) { return b != 0 ? fabs(a - b) / fabs(b) : fabs(a); }
@@ -110,25 +125,19 @@ int main(void)
     char *r31[] = {"vcpus=31", "width=64", "height=64", "tile_size=8", "duration=0.1"};
     char *r511[] = {"vcpus=511", "width=256", "height=256", "tile_size=8", "duration=0.1", m512set};
     /* This host's speed drifts by half from one second to the next, in
-     * spells of seconds. So each pair is the 511-renderer run (about 10 s)
-     * and, just before it, the 31-renderer one repeated R31 times (about
-     * as long in all), host seconds per visit over all the repetitions:
-     * both sides of a ratio then see about the same spells. The figure is
-     * the median of PAIRS such ratios. */
-    enum { PAIRS = 5, R31 = 16 };
+     * spells of seconds. So each pair is the 511-renderer run (about 5 to
+     * 10 s) between two halves of R31 repetitions of the 31-renderer one
+     * (about as long in all), host seconds per visit over all the
+     * repetitions: both sides of a ratio then see about the same spells,
+     * and a drift that is steady over the pair cancels. The figure is the
+     * median of PAIRS such ratios. */
+    enum { PAIRS = 7, R31 = 16 };
     double ratio[PAIRS], h31[PAIRS], h511[PAIRS];
     for (int i = 0; i < PAIRS; i++) {
         double s31 = 0, v31 = 0;
-        for (int k = 0; k < R31; k++) {
-            run_result r;
-            if (run(&s, 0, r31, 5, &r))
-                return 1;
-            s31 += r.host_seconds;
-            v31 += (double)(r.events[C_CLEAR_TILE] ? r.events[C_CLEAR_TILE] : 1);
-            run_result_free(&r);
-        }
         run_result s511;
-        if (run(&s, 0, r511, 6, &s511))
+        if (repeat(&s, r31, 5, R31 / 2, &s31, &v31) || run(&s, 0, r511, 6, &s511) ||
+            repeat(&s, r31, 5, R31 - R31 / 2, &s31, &v31))
             return 1;
         ratio[i] = per_visit(&s511) / (s31 / v31);
         h31[i] = s31 / R31;
