@@ -1,10 +1,12 @@
 /* test_room.c - the generated room: exact triangle count, determinism in
- * the seed, and every one of the 80 lights reaching the visible scene. */
+ * the seed, every one of the 80 lights reaching the visible scene, and
+ * its shadow rays in packets agreeing with single rays. */
 #include <stdarg.h>
 #include <stddef.h>
 #include <setjmp.h>
 #include <cmocka.h>
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -108,6 +110,73 @@ static void all_lights_reachable(void **state)
     scene_free(&s);
 }
 
+/* The room's shadow rays go as packets of 8 (trace.c). For every pixel of
+ * a small image, the lights that light its point (the counts trace_pixel
+ * keeps) are those that one ray at a time, rtcOccluded1, finds
+ * unblocked, from the same start point and in the same float ray. */
+static void shadow_packets_match_single_rays(void **state)
+{
+    (void)state;
+    scene s;
+    rc_err err;
+    if (scene_load("configs/scenes/room.ini", &s, &err))
+        fail_msg("%s", err.msg);
+    s.max_depth = 1; /* no mirror bounce: a pixel's counts are its own point's */
+    const int w = 24, h = 18;
+    camera c = camera_at(&s.path, 0, w, h);
+    uint64_t lit_total = 0, blocked_total = 0;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            trace_counts tc = {0};
+            trace_sample out;
+            trace_pixel(&s, &c, x + 0.5, y + 0.5, &out, &tc);
+            /* the primary hit again, as trace.c finds it */
+            vec3 d = camera_dir(&c, x + 0.5, y + 0.5);
+            trace_context ctx;
+            trace_context_init(&ctx);
+            struct RTCRayHit rh = {0};
+            rh.ray.org_x = (float)c.pos.x, rh.ray.org_y = (float)c.pos.y;
+            rh.ray.org_z = (float)c.pos.z;
+            rh.ray.dir_x = (float)d.x, rh.ray.dir_y = (float)d.y, rh.ray.dir_z = (float)d.z;
+            rh.ray.tnear = (float)c.near, rh.ray.tfar = INFINITY, rh.ray.mask = ~0u;
+            rh.hit.geomID = rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+            rtcIntersect1(s.rtc, &ctx.rtc, &rh);
+            assert_int_equal(out.hit, rh.hit.geomID != RTC_INVALID_GEOMETRY_ID);
+            if (!out.hit)
+                continue;
+            vec3 p = v_add(c.pos, v_mul(d, rh.ray.tfar));
+            vec3 n = v_norm(v3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+            if (v_dot(n, d) > 0)
+                n = v_mul(n, -1.0);
+            vec3 start = v_add(p, v_mul(n, s.eps));
+            uint64_t rays = 0, lit = 0;
+            for (int i = 0; i < s.nlights; i++) {
+                vec3 tl = v_sub(s.lights[i].pos, start);
+                double dist = v_len(tl);
+                vec3 l = v_norm(tl);
+                if (!(v_dot(n, l) > 0) || !(dist > 0))
+                    continue;
+                struct RTCRay r = {0};
+                r.org_x = (float)start.x, r.org_y = (float)start.y, r.org_z = (float)start.z;
+                r.dir_x = (float)l.x, r.dir_y = (float)l.y, r.dir_z = (float)l.z;
+                r.tfar = (float)(dist * (1.0 - 1e-7)), r.mask = ~0u;
+                trace_context_init(&ctx);
+                rtcOccluded1(s.rtc, &ctx.rtc, &r);
+                rays++;
+                lit += r.tfar >= 0.0f;
+            }
+            assert_int_equal(tc.shadow, rays);
+            assert_int_equal(tc.shaded, lit);
+            lit_total += lit;
+            blocked_total += rays - lit;
+        }
+    /* both kinds are there to be told apart */
+    printf("  %llu shadow rays lit, %llu blocked\n", (unsigned long long)lit_total,
+           (unsigned long long)blocked_total);
+    assert_true(lit_total > 1000 && blocked_total > 1000);
+    scene_free(&s);
+}
+
 /* Lights exist only where the config makes them: the teapot has one,
  * and its scene has no triangle mesh; the room has no Bezier leaves. */
 static void only_named_geometry_is_built(void **state)
@@ -175,6 +244,7 @@ int main(void)
         cmocka_unit_test(all_lights_reachable),
         cmocka_unit_test(only_named_geometry_is_built),
         cmocka_unit_test(mirror_reflects),
+        cmocka_unit_test(shadow_packets_match_single_rays),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -74,6 +74,57 @@ static long leaf_of(const scene *s, const struct RTCHit *h)
 static vec3 trace_from(const scene *s, vec3 o, vec3 d, double tnear, long from_leaf, int depth,
                        trace_counts *c, int *hit, double *t_hit);
 
+/* The shadow rays of one shaded point toward up to SHADOW_BATCH lights. */
+enum { SHADOW_BATCH = 8 };
+typedef struct {
+    int n;
+    int light[SHADOW_BATCH];  /* which light */
+    vec3 dir[SHADOW_BATCH];   /* unit vector toward it */
+    double ndl[SHADOW_BATCH]; /* n . dir, > 0 */
+    double tfar[SHADOW_BATCH];
+    int blocked[SHADOW_BATCH];
+} shadow_batch;
+
+/* Which of the batch's rays something blocks. A scene of triangles alone
+ * sends them as one packet of 8 (rtcOccluded8): the room's point lights
+ * come 16 to a fixture, so a point's rays to them are nearly parallel,
+ * and a packet took about a fifth less host time for a room image than
+ * one ray at a time, with the same image and counts. With Bezier patches
+ * each ray goes alone: a packet would test leaves in another order, and a
+ * ray's Newton iterations and leaf tests (charged as work) would change. */
+static void shadow_test(const scene *s, vec3 o, long from_leaf, shadow_batch *b,
+                        trace_counts *c)
+{
+    if (b->n == 0)
+        return;
+    if (s->bezier.nleaves) {
+        for (int k = 0; k < b->n; k++)
+            b->blocked[k] = occluded(s, o, b->dir[k], b->tfar[k], from_leaf, c);
+        return;
+    }
+    trace_context tc;
+    trace_context_init(&tc);
+    struct RTCRay8 r __attribute__((aligned(32)));
+    int valid[SHADOW_BATCH] __attribute__((aligned(32)));
+    for (int k = 0; k < SHADOW_BATCH; k++) {
+        const int on = k < b->n;
+        const vec3 d = on ? b->dir[k] : v3(0, 0, 1);
+        valid[k] = on ? -1 : 0;
+        r.org_x[k] = (float)o.x, r.org_y[k] = (float)o.y, r.org_z[k] = (float)o.z;
+        r.dir_x[k] = (float)d.x, r.dir_y[k] = (float)d.y, r.dir_z[k] = (float)d.z;
+        r.tnear[k] = 0.0f;
+        r.tfar[k] = on ? to_tfar(b->tfar[k]) : 0.0f;
+        r.time[k] = 0;
+        r.mask[k] = 0xFFFFFFFFu;
+        r.id[k] = 0;
+        r.flags[k] = 0;
+    }
+    rtcOccluded8(valid, s->rtc, &tc.rtc, &r);
+    for (int k = 0; k < b->n; k++)
+        b->blocked[k] = r.tfar[k] < 0.0f;
+    c->shadow += (uint64_t)b->n;
+}
+
 static vec3 shade(const scene *s, const material *m, vec3 p, vec3 n, vec3 d, long leaf,
                   int depth, trace_counts *c)
 {
@@ -82,22 +133,33 @@ static vec3 shade(const scene *s, const material *m, vec3 p, vec3 n, vec3 d, lon
     /* Offset along the normal on the side the ray came from, so that shadow
      * and reflection rays do not hit the surface they start on. */
     vec3 start = v_add(p, v_mul(n, s->eps));
-    for (int i = 0; i < s->nlights; i++) {
-        vec3 tl = v_sub(s->lights[i].pos, start);
-        double dist = v_len(tl);
-        vec3 l = v_norm(tl);
-        double ndl = v_dot(n, l);
-        if (!(ndl > 0) || !(dist > 0))
-            continue;
-        if (occluded(s, start, l, dist * (1.0 - 1e-7), leaf, c))
-            continue;
-        c->shaded++;
-        vec3 r = v_sub(v_mul(n, 2.0 * ndl), l);
-        /* Facing away, the highlight is 0 (pow(0, s) for s > 0, as before):
-         * not worth pow's call, which the room's 80 lights make often. */
-        double rv = v_dot(r, view), spec = rv > 0 ? pow(rv, m->shininess) : 0.0;
-        vec3 light = s->lights[i].color;
-        col = v_add(col, v_hadamard(light, v_add(v_mul(m->diffuse, ndl), v_mul(m->specular, spec))));
+    for (int i = 0; i < s->nlights;) {
+        shadow_batch b;
+        for (b.n = 0; i < s->nlights && b.n < SHADOW_BATCH; i++) {
+            vec3 tl = v_sub(s->lights[i].pos, start);
+            double dist = v_len(tl);
+            vec3 l = v_norm(tl);
+            double ndl = v_dot(n, l);
+            if (!(ndl > 0) || !(dist > 0))
+                continue;
+            b.light[b.n] = i, b.dir[b.n] = l, b.ndl[b.n] = ndl;
+            b.tfar[b.n++] = dist * (1.0 - 1e-7);
+        }
+        shadow_test(s, start, leaf, &b, c);
+        /* in the lights' order, as one light at a time summed them */
+        for (int k = 0; k < b.n; k++) {
+            if (b.blocked[k])
+                continue;
+            c->shaded++;
+            vec3 r = v_sub(v_mul(n, 2.0 * b.ndl[k]), b.dir[k]);
+            /* Facing away, the highlight is 0 (pow(0, s) for s > 0, as
+             * before): not worth pow's call, which the room's 80 lights
+             * make often. */
+            double rv = v_dot(r, view), spec = rv > 0 ? pow(rv, m->shininess) : 0.0;
+            vec3 light = s->lights[b.light[k]].color;
+            col = v_add(col, v_hadamard(light, v_add(v_mul(m->diffuse, b.ndl[k]),
+                                                     v_mul(m->specular, spec))));
+        }
     }
     if (m->reflect > 0 && depth + 1 < s->max_depth) {
         vec3 dn = v_norm(d);
