@@ -4,9 +4,11 @@
  * rcsim's path: camera ray, nearest hit, then per light a shadow ray and
  * Phong shading, with counting (trace.c). The bare loop casts the same
  * primary rays and the same shadow rays (same origins, offsets and lights)
- * and does nothing else. The ratio of the two times is the overhead of
- * shading and bookkeeping; the target for the room is at most 1.3. Each
- * figure is a median over rounds of the four passes run back to back. */
+ * one at a time and does nothing else. The ratio of the two times is the
+ * overhead of shading and bookkeeping, less for the room what rcsim's
+ * packets of 8 shadow rays gain over single rays; the target for the room
+ * is at most 1.3. Each figure is a median over rounds of the four passes
+ * run back to back. */
 #include <stdio.h>
 #include <string.h>
 
