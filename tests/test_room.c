@@ -17,6 +17,22 @@
 #include "render.h"
 #include "trace.h"
 
+/* Whether one ray, cast alone (rtcOccluded1), is blocked between tnear
+ * and tfar. */
+static int blocked_alone(const scene *s, vec3 o, vec3 d, float tnear, float tfar)
+{
+    trace_context ctx;
+    trace_context_init(&ctx);
+    struct RTCRay r = {0};
+    r.org_x = (float)o.x, r.org_y = (float)o.y, r.org_z = (float)o.z;
+    r.dir_x = (float)d.x, r.dir_y = (float)d.y, r.dir_z = (float)d.z;
+    r.tnear = tnear;
+    r.tfar = tfar;
+    r.mask = ~0u;
+    rtcOccluded1(s->rtc, &ctx.rtc, &r);
+    return r.tfar < 0;
+}
+
 static uint64_t build(uint64_t seed, long tris, size_t *got)
 {
     mesh m;
@@ -89,16 +105,7 @@ static void all_lights_reachable(void **state)
                 if (reached[i])
                     continue;
                 vec3 to = v_sub(s.lights[i].pos, p);
-                trace_context ctx;
-                trace_context_init(&ctx);
-                struct RTCRay r = {0};
-                r.org_x = (float)p.x, r.org_y = (float)p.y, r.org_z = (float)p.z;
-                r.dir_x = (float)to.x, r.dir_y = (float)to.y, r.dir_z = (float)to.z;
-                r.tnear = 1e-4f;
-                r.tfar = 0.9999f;
-                r.mask = ~0u;
-                rtcOccluded1(s.rtc, &ctx.rtc, &r);
-                if (r.tfar >= 0)
+                if (!blocked_alone(&s, p, to, 1e-4f, 0.9999f))
                     reached[i] = 1;
             }
         }
@@ -156,14 +163,8 @@ static void shadow_packets_match_single_rays(void **state)
                 vec3 l = v_norm(tl);
                 if (!(v_dot(n, l) > 0) || !(dist > 0))
                     continue;
-                struct RTCRay r = {0};
-                r.org_x = (float)start.x, r.org_y = (float)start.y, r.org_z = (float)start.z;
-                r.dir_x = (float)l.x, r.dir_y = (float)l.y, r.dir_z = (float)l.z;
-                r.tfar = (float)(dist * (1.0 - 1e-7)), r.mask = ~0u;
-                trace_context_init(&ctx);
-                rtcOccluded1(s.rtc, &ctx.rtc, &r);
                 rays++;
-                lit += r.tfar >= 0.0f;
+                lit += !blocked_alone(&s, start, l, 0.0f, (float)(dist * (1.0 - 1e-7)));
             }
             assert_int_equal(tc.shadow, rays);
             assert_int_equal(tc.shaded, lit);

@@ -53,10 +53,13 @@ static int run(scene *s, int native, char **sets, int nsets, run_result *r)
     return 0;
 }
 
-static double per_visit(const run_result *r)
+/* A run's tile visits (each clears its tile once), at least 1. */
+static double visits_of(const run_result *r)
 {
-    return r->host_seconds / (double)(r->events[C_CLEAR_TILE] ? r->events[C_CLEAR_TILE] : 1);
+    return (double)(r->events[C_CLEAR_TILE] ? r->events[C_CLEAR_TILE] : 1);
 }
+
+static double per_visit(const run_result *r) { return r->host_seconds / visits_of(r); }
 
 /* Runs sets n times, adding their host seconds and tile visits. */
 static int repeat(scene *s, char **sets, int nsets, int n, double *seconds, double *visits)
@@ -66,7 +69,7 @@ static int repeat(scene *s, char **sets, int nsets, int n, double *seconds, doub
         if (run(s, 0, sets, nsets, &r))
             return -1;
         *seconds += r.host_seconds;
-        *visits += (double)(r.events[C_CLEAR_TILE] ? r.events[C_CLEAR_TILE] : 1);
+        *visits += visits_of(&r);
         run_result_free(&r);
     }
     return 0;
