@@ -24,6 +24,14 @@ typedef memmap_entry mapping;
 static pthread_rwlock_t map_lock = PTHREAD_RWLOCK_INITIALIZER;
 static mapping *maps; /* sorted by host address */
 static int nmaps, capmaps;
+/* Entries released but still in maps, with bytes 0: find() passes over
+ * them (their old ranges are disjoint from every live one, as long as no
+ * allocation has come since), and they are dropped in one pass before the
+ * next allocation, or when they are half the map. A release that closed
+ * the gap at once moved the rest of the map each time: the 4 million
+ * arrays of a million tiles, freed in order, took hours. Regression test:
+ * test_engine many_releases_are_linear. */
+static int ndead;
 static uint64_t next_va = VA_BASE;
 
 /* Each vCPU keeps its last few lookups (memmap_recent), so that a
@@ -39,6 +47,21 @@ static _Atomic uint64_t map_gen = 1;
 
 /* Counts a change to the map (with map_lock held for writing). */
 static void map_changed(void) { atomic_fetch_add(&map_gen, 1); }
+
+/* Drops the released entries (with map_lock held for writing). */
+static void compact(void)
+{
+    if (!ndead)
+        return;
+    int k = 0;
+    for (int i = 0; i < nmaps; i++)
+        if (maps[i].bytes)
+            maps[k++] = maps[i];
+    assert(nmaps - k == ndead);
+    nmaps = k;
+    ndead = 0;
+    map_changed();
+}
 
 static uint64_t arena_next[SIM_MAX_VCPUS];
 
@@ -57,6 +80,7 @@ void *sim_alloc(size_t bytes, int owner)
     if (!p)
         return NULL;
     pthread_rwlock_wrlock(&map_lock);
+    compact(); /* a new range may overlap a released one's */
     mapping *grown = RC_GROW(maps, nmaps, capmaps, 256);
     if (!grown) {
         pthread_rwlock_unlock(&map_lock);
@@ -99,8 +123,9 @@ void sim_release(void *p)
     pthread_rwlock_wrlock(&map_lock);
     int i = find((uintptr_t)p);
     if (i >= 0) {
-        memmove(&maps[i], &maps[i + 1], (size_t)(nmaps - i - 1) * sizeof *maps);
-        nmaps--;
+        maps[i].bytes = 0;
+        if (++ndead > nmaps / 2)
+            compact();
         map_changed();
     }
     pthread_rwlock_unlock(&map_lock);

@@ -5,6 +5,7 @@
 #include <limits.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include <math.h>
 #include <stdlib.h>
@@ -95,6 +96,13 @@ int cli_output_path(const char *flag, const char *path, rc_err *err)
         snprintf(dir, sizeof dir, "%.*s", (int)(slash - path), path);
     if (access(dir, W_OK) != 0)
         return rc_fail(err, "%s %s: cannot write in %s: %s", flag, path, dir, strerror(errno));
+    /* a folder (or a FIFO, which would block the write) found only when
+     * the result is written would waste the work before it */
+    struct stat st;
+    if (path[strlen(path) - 1] == '/' || (stat(path, &st) == 0 && S_ISDIR(st.st_mode)))
+        return rc_fail(err, "%s %s: a folder, not a file (name the file to write)", flag, path);
+    if (stat(path, &st) == 0 && !S_ISREG(st.st_mode))
+        return rc_fail(err, "%s %s: not a regular file", flag, path);
     return 0;
 }
 

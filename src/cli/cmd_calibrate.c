@@ -32,19 +32,18 @@ static int named_machine(const char *config, char *out, int outsz, rc_err *err)
     return rc;
 }
 
-/* The cost table to start from: the Origin's, one cycle read as 1 ns. It
- * sits beside the machine the experiment names, wherever rcsim runs from. */
-static int start_costs(const char *config, const char *machine, calib_costs *cc, rc_err *err)
+/* The Origin's machine file, which sits beside the machine the
+ * experiment names, wherever rcsim runs from. */
+static void origin_beside(const char *machine, char *out, size_t n)
 {
-    run_config rc;
-    char set[CFG_PATH_MAX + 32];
     const char *slash = strrchr(machine, '/');
-    snprintf(set, sizeof set, "machine=%.*sorigin3800-32.ini", slash ? (int)(slash - machine + 1) : 0,
-             machine);
-    char *sets[] = {set};
-    if (run_config_load(config, sets, 1, &rc, err))
-        return -1;
-    run_machine *m = machine_load(rc.machine_path, err);
+    snprintf(out, n, "%.*sorigin3800-32.ini", slash ? (int)(slash - machine + 1) : 0, machine);
+}
+
+/* The cost table to start from: the Origin's, one cycle read as 1 ns. */
+static int start_costs(const run_config *any_case, calib_costs *cc, rc_err *err)
+{
+    run_machine *m = machine_load(any_case->machine_path, err);
     if (!m)
         return -1;
     sim_config sc;
@@ -55,13 +54,13 @@ static int start_costs(const char *config, const char *machine, calib_costs *cc,
     return 0;
 }
 
-/* The calibration cases (validation.h) with the machine just written. */
-static int load_cases(const char *config, const char *out, run_config **cases, int *n,
+/* The calibration cases (validation.h) on the machine file at path. */
+static int load_cases(const char *config, const char *path, run_config **cases, int *n,
                       rc_err *err)
 {
     char abs[PATH_MAX], set[PATH_MAX + 16];
-    if (!realpath(out, abs))
-        return rc_fail(err, "%s: cannot find the file just written", out);
+    if (!realpath(path, abs))
+        return rc_fail(err, "%s: cannot find it: %s", path, strerror(errno));
     snprintf(set, sizeof set, "machine=%s", abs);
     char *sets[] = {set};
     run_config *all;
@@ -113,62 +112,21 @@ static int run_native(const run_config *rc, scene *s, run_result *pooled, rc_err
     return 0;
 }
 
-int cmd_calibrate(int argc, char **argv)
+/* The cases' runs on the provisional machine file at prov (rewritten by
+ * each pass of the fit), into cc. */
+static int fit_cases(run_config *cases, int n, scene *s, const char *prov, const host_memory *hm,
+                     calib_costs *cc, rc_err *err)
 {
-    char found[PATH_MAX + 64];
-    const char *out = NULL, *config = cli_validate_config(found, sizeof found);
-    const cli_opt opts[] = {{"--out", CLI_VALUE, &out}, {"--config", CLI_VALUE, &config},
-                            {NULL, 0, NULL}};
-    if (cli_parse("calibrate", usage, argc, argv, opts, NULL, 0))
-        return 2;
-    rc_err err = {""};
-    host_memory hm;
-    calib_costs cc;
-    char machine[CFG_PATH_MAX];
-    if (named_machine(config, machine, sizeof machine, &err) || !(out = out ? out : machine) ||
-        cli_output_path("--out", out, &err) || start_costs(config, machine, &cc, &err)) {
-        fprintf(stderr, "rcsim calibrate: %s\n", err.msg);
-        return 2;
-    }
-    fprintf(stderr, "calibrate: measuring memory...\n");
-    if (calibrate_memory(&hm)) {
-        fprintf(stderr, "rcsim calibrate: a memory measurement failed\n");
-        return 1;
-    }
-    printf("calibrate: beyond L2 %.1f ns (DRAM %.1f ns), L2 hit %.2f ns (%ld KB, %ld-way, %ld B lines), %.2f GB/s, "
-           "lock %.1f ns, message %.1f ns, a line between cores %.1f ns, a message from the other "
-           "core %.1f ns\n",
-           hm.local_ns, hm.dram_ns, hm.l2_hit_ns, hm.l2_bytes >> 10, hm.l2_ways, hm.line_bytes,
-           hm.bandwidth_gbs, hm.lock_ns, hm.message_ns, hm.handoff_ns, hm.cross_message_ns);
-    if (calibrate_write(out, &hm, &cc, op_names, OP_COUNT, &err)) {
-        fprintf(stderr, "rcsim calibrate: %s\n", err.msg);
-        return 1;
-    }
-    run_config *cases = NULL;
-    int n = 0;
-    if (load_cases(config, out, &cases, &n, &err)) {
-        fprintf(stderr, "rcsim calibrate: %s\n", err.msg);
-        return 2;
-    }
     /* the clock calibrate wrote (the passes below change only costs) */
-    run_machine *m = machine_load(cases[0].machine_path, &err);
-    if (!m) {
-        fprintf(stderr, "rcsim calibrate: %s\n", err.msg);
-        free(cases);
-        return 1;
-    }
+    run_machine *m = machine_load(cases[0].machine_path, err);
+    if (!m)
+        return -1;
     sim_config sc;
     machine_sim_config(m, &sc);
     machine_free(m);
-    double clock_hz = sc.clock_hz;
-    scene s[CALIB_MAX_CASES];
     run_result native[CALIB_MAX_CASES], sim[CALIB_MAX_CASES];
     calib_case fit[CALIB_MAX_CASES];
-    int loaded = 0, measured = 0, bad = 0;
-    for (; loaded < n && !bad; loaded++)
-        bad = scene_load(cases[loaded].scene_path, &s[loaded], &err) != 0;
-    if (bad)
-        loaded--;
+    int measured = 0, bad = 0;
     printf("%-22s", "component");
     for (int c = 0; c < C_COUNT; c++)
         printf(" %12s", component_names[c]);
@@ -176,7 +134,7 @@ int cmd_calibrate(int argc, char **argv)
     for (; measured < n && !bad; measured++) {
         fprintf(stderr, "calibrate: calibration case %d of %d (%s) natively, %d times...\n",
                 measured + 1, n, cases[measured].scene_path, REPEATS);
-        bad = run_native(&cases[measured], &s[measured], &native[measured], &err) != 0;
+        bad = run_native(&cases[measured], &s[measured], &native[measured], err) != 0;
         if (!bad) {
             char what[32];
             snprintf(what, sizeof what, "case %d measured", measured + 1);
@@ -189,7 +147,7 @@ int cmd_calibrate(int argc, char **argv)
         int ran = 0;
         for (; ran < n && !bad; ran++) {
             /* run_execute reads the machine file as the last pass wrote it */
-            bad = run_execute(&cases[ran], &s[ran], 0, NULL, &sim[ran], &err) != 0;
+            bad = run_execute(&cases[ran], &s[ran], 0, NULL, &sim[ran], err) != 0;
             if (bad)
                 break;
             char what[40];
@@ -198,21 +156,92 @@ int cmd_calibrate(int argc, char **argv)
             fit[ran] = (calib_case){&native[ran], &sim[ran]};
         }
         if (!bad && pass < 3) {
-            calibrate_fit(fit, n, clock_hz, OP_COUNT, &cc);
-            bad = calibrate_write(out, &hm, &cc, op_names, OP_COUNT, &err) != 0;
+            calibrate_fit(fit, n, sc.clock_hz, OP_COUNT, cc);
+            bad = calibrate_write(prov, hm, cc, op_names, OP_COUNT, err) != 0;
         }
         for (int k = 0; k < ran; k++)
             run_result_free(&sim[k]);
     }
     for (int k = 0; k < measured; k++)
         run_result_free(&native[k]);
+    return bad ? -1 : 0;
+}
+
+/* Everything is loaded and checked before the first measurement: the
+ * output path, the experiment, its calibration cases and their scenes
+ * (bad input: exit 2, nothing written). The fit works on a provisional
+ * file in a private scratch folder; the output is written once, whole,
+ * at the end, so a SIGINT, a kill or a failure mid-way leaves it as it
+ * was. Regression test: test_hostile3 calibrate_writes_once_at_the_end. */
+int cmd_calibrate(int argc, char **argv)
+{
+    char found[PATH_MAX + 64];
+    const char *out = NULL, *config = cli_validate_config(found, sizeof found);
+    const cli_opt opts[] = {{"--out", CLI_VALUE, &out}, {"--config", CLI_VALUE, &config},
+                            {NULL, 0, NULL}};
+    if (cli_parse("calibrate", usage, argc, argv, opts, NULL, 0))
+        return 2;
+    rc_err err = {""};
+    host_memory hm;
+    calib_costs cc;
+    char machine[CFG_PATH_MAX], origin[CFG_PATH_MAX + 32];
+    run_config *cases = NULL;
+    int n = 0, loaded = 0, status = 2;
+    scene s[CALIB_MAX_CASES];
+    char dir[4096] = "", prov[4200] = "";
+    if (named_machine(config, machine, sizeof machine, &err) || !(out = out ? out : machine) ||
+        cli_output_path("--out", out, &err))
+        goto fail;
+    origin_beside(machine, origin, sizeof origin);
+    if (load_cases(config, origin, &cases, &n, &err) || start_costs(&cases[0], &cc, &err))
+        goto fail;
+    for (; loaded < n; loaded++)
+        if (scene_load(cases[loaded].scene_path, &s[loaded], &err))
+            goto fail;
+    const char *tmpdir = getenv("TMPDIR");
+    snprintf(dir, sizeof dir, "%s/rcsim-calibrate-XXXXXX", tmpdir && *tmpdir ? tmpdir : "/tmp");
+    if (!mkdtemp(dir)) {
+        rc_fail(&err, "%s: cannot make a scratch folder: %s", dir, strerror(errno));
+        dir[0] = '\0';
+        status = 1;
+        goto fail;
+    }
+    snprintf(prov, sizeof prov, "%s/host.ini", dir);
+    status = 1;
+    fprintf(stderr, "calibrate: measuring memory...\n");
+    if (calibrate_memory(&hm)) {
+        rc_fail(&err, "a memory measurement failed");
+        goto fail;
+    }
+    printf("calibrate: beyond L2 %.1f ns (DRAM %.1f ns), L2 hit %.2f ns (%ld KB, %ld-way, %ld B lines), %.2f GB/s, "
+           "lock %.1f ns, message %.1f ns, a line between cores %.1f ns, a message from the other "
+           "core %.1f ns\n",
+           hm.local_ns, hm.dram_ns, hm.l2_hit_ns, hm.l2_bytes >> 10, hm.l2_ways, hm.line_bytes,
+           hm.bandwidth_gbs, hm.lock_ns, hm.message_ns, hm.handoff_ns, hm.cross_message_ns);
+    if (calibrate_write(prov, &hm, &cc, op_names, OP_COUNT, &err))
+        goto fail;
+    /* the same cases on this host's machine: a host too small for them is
+     * bad input too, found before any case runs */
+    free(cases);
+    cases = NULL;
+    if (load_cases(config, prov, &cases, &n, &err)) {
+        status = 2;
+        goto fail;
+    }
+    if (fit_cases(cases, n, s, prov, &hm, &cc, &err) ||
+        calibrate_write(out, &hm, &cc, op_names, OP_COUNT, &err))
+        goto fail;
+    printf("calibrate: wrote %s\n", out);
+    status = 0;
+fail:
+    if (status)
+        fprintf(stderr, "rcsim calibrate: %s\n", err.msg);
     for (int k = 0; k < loaded; k++)
         scene_free(&s[k]);
     free(cases);
-    if (bad) {
-        fprintf(stderr, "rcsim calibrate: %s\n", err.msg);
-        return 1;
-    }
-    printf("calibrate: wrote %s\n", out);
-    return 0;
+    if (prov[0])
+        unlink(prov);
+    if (dir[0])
+        rmdir(dir);
+    return status;
 }

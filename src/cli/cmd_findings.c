@@ -29,8 +29,8 @@ int cmd_findings(int argc, char **argv)
     int status = 0;
     if (!ranges)
         findings_print(db, stdout);
-    else if (findings_over_ranges(db, stdout) < 0) {
-        fprintf(stderr, "rcsim findings: %s: %s\n", db_path, sqlite3_errmsg(db));
+    else if (findings_over_ranges(db, stdout, &err) < 0) {
+        fprintf(stderr, "rcsim findings: %s: %s\n", db_path, err.msg);
         status = 1;
     }
     db_close(db);

@@ -64,6 +64,10 @@ static int pick_params(const sens_machine *m, const char *list, const char *mach
     }
     if (k == 0) {
         free(ps);
+        if (list)
+            return rc_fail(err, "--params '%s': the list is empty (name keys with a range in %s, "
+                                "separated by commas)",
+                           list, machine);
         return rc_fail(err, "%s: no value has a range ('range LOW HIGH' in its comment)", machine);
     }
     *out = ps;
@@ -224,7 +228,8 @@ int cmd_sensitivity(int argc, char **argv)
     char machine[4096];
     if (machine_of(config, sets, set.n, machine, sizeof machine, &err) ||
         sens_machine_read(machine, &m, &err) ||
-        pick_params(&m, params, machine, &ps, &np, &err) || db_check_target(db_path, &err)) {
+        pick_params(&m, params, machine, &ps, &np, &err) || db_check_target(db_path, &err) ||
+        sens_check_variants(config, sets, set.n, machine, &m, ps, np, &err)) {
         fprintf(stderr, "rcsim sensitivity: %s\n", err.msg);
         goto out;
     }

@@ -62,9 +62,14 @@ int cmd_validate(int argc, char **argv)
      * same warm-up calibrate makes). */
     scene s;
     run_result warm;
-    if (scene_load(cases[0].scene_path, &s, &err) ||
-        run_execute(&cases[0], &s, 1, NULL, &warm, &err)) {
+    if (scene_load(cases[0].scene_path, &s, &err)) { /* bad input, as in run */
         fprintf(stderr, "rcsim validate: %s\n", err.msg);
+        free(cases);
+        return 2;
+    }
+    if (run_execute(&cases[0], &s, 1, NULL, &warm, &err)) {
+        fprintf(stderr, "rcsim validate: %s\n", err.msg);
+        scene_free(&s);
         free(cases);
         return 1;
     }

@@ -39,6 +39,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "config.h"
 #include "machine.h"
 #include "rng.h"
 
@@ -249,8 +250,9 @@ static double clamped(const char *key, double v) { return machine_key_clamp("mem
 int calibrate_write(const char *path, const host_memory *hm, const calib_costs *cc,
                     const char *const *names, int nops, rc_err *err)
 {
-    char tmp[1100];
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    char tmp[CFG_PATH_MAX + 8];
+    if (snprintf(tmp, sizeof tmp, "%s.tmp", path) >= (int)sizeof tmp)
+        return rc_fail(err, "%s: path too long (at most %d characters)", path, CFG_PATH_MAX - 5);
     FILE *f = fopen(tmp, "w");
     if (!f)
         return rc_fail(err, "%s: cannot write: %s", tmp, strerror(errno));

@@ -8,6 +8,7 @@
  * checks the same rules on smaller images. */
 #include "findings.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <string.h>
@@ -42,12 +43,21 @@ typedef struct {
     const char *extra; /* more SQL conditions on runs r, or NULL */
 } sel;
 
+/* A count or an id read back from the database as an int, or -1 when it
+ * is not a whole number in [0, INT_MAX]: a hand-edited database may hold
+ * 1e300 or NaN there, and a cast of that is undefined. Regression test:
+ * test_hostile3 findings_on_a_hand_edited_database. */
+static int as_int(double v)
+{
+    return v >= 0 && v <= INT_MAX && v == floor(v) ? (int)v : -1;
+}
+
 static int smallest_width(sqlite3 *db, const sel *s)
 {
-    double w = q(db, "SELECT min(width) FROM runs WHERE experiment = %Q AND scene = %Q AND "
-                     "method = %Q AND status = 'done'",
-                 s->exp, s->scene, s->method);
-    return isnan(w) ? 0 : (int)w;
+    int w = as_int(q(db, "SELECT min(width) FROM runs WHERE experiment = %Q AND scene = %Q AND "
+                         "method = %Q AND status = 'done'",
+                     s->exp, s->scene, s->method));
+    return w < 0 ? 0 : w;
 }
 
 /* The newest finished run matching s, or -1. */
@@ -63,7 +73,7 @@ static long run_id(sqlite3 *db, sel s)
                   "method = %Q AND vcpus = %d AND width = %d AND status = 'done'%s%s%s",
                   s.exp, s.scene, s.method, s.vcpus, s.width, dur, s.extra ? " AND " : "",
                   s.extra ? s.extra : "");
-    return isnan(id) ? -1 : (long)id;
+    return as_int(id);
 }
 
 static double component(sqlite3 *db, long id, const char *what, const char *comp)
@@ -103,10 +113,10 @@ static double remote_share(sqlite3 *db, long id)
 
 static int most_vcpus(sqlite3 *db, const char *exp, const char *scene, const char *method)
 {
-    double v = q(db, "SELECT max(vcpus) FROM runs WHERE experiment = %Q AND scene = %Q AND "
-                     "method = %Q AND status = 'done'",
-                 exp, scene, method);
-    return isnan(v) ? 0 : (int)v;
+    int v = as_int(q(db, "SELECT max(vcpus) FROM runs WHERE experiment = %Q AND scene = %Q AND "
+                         "method = %Q AND status = 'done'",
+                     exp, scene, method));
+    return v < 0 ? 0 : v;
 }
 
 /* ---- the verdict and its numbers ---- */
@@ -114,8 +124,36 @@ static int most_vcpus(sqlite3 *db, const char *exp, const char *scene, const cha
 typedef struct {
     char text[1024];
     size_t len;
-    int missing; /* a number the rule needs is not in the database */
+    int missing;    /* a number the rule needs is not in the database */
+    char why[256];  /* the first thing found missing */
 } numbers;
+
+static void missing(numbers *n, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+static void missing(numbers *n, const char *fmt, ...)
+{
+    if (!n->missing) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(n->why, sizeof n->why, fmt, ap);
+        va_end(ap);
+    }
+    n->missing = 1;
+}
+
+/* The most renderers of exp's runs, which a rule compares with `base`
+ * renderers: with no run above base there is nothing to compare (a
+ * database whose largest count is 1 would compare a run with itself).
+ * Regression test: test_hostile3 findings_without_their_runs_say_no_data. */
+static int most_above(sqlite3 *db, numbers *n, const char *exp, const char *scene,
+                      const char *method, int base)
+{
+    int most = most_vcpus(db, exp, scene, method);
+    if (most <= base)
+        missing(n, "%s has no %s %s run with more than %d renderer%s", exp, scene, method, base,
+                base == 1 ? "" : "s");
+    return most;
+}
 
 static void say(numbers *n, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
@@ -131,12 +169,21 @@ static void say(numbers *n, const char *fmt, ...)
         n->len += (size_t)k < sizeof n->text - n->len ? (size_t)k : sizeof n->text - 1 - n->len;
 }
 
-/* Notes every value the rule needs; one NaN makes the finding no-data. */
+/* Notes every value the rule needs; one NaN (or infinity) makes the
+ * finding no-data. */
 static double need(numbers *n, double v)
 {
-    if (isnan(v))
-        n->missing = 1;
+    if (!isfinite(v))
+        missing(n, "its runs are not in the database");
     return v;
+}
+
+/* a / b, a ratio the rule needs: 0/0 or x/0 is no ratio, and no-data. */
+static double ratio(numbers *n, double a, double b)
+{
+    if (!(b != 0) || !isfinite(a / b))
+        missing(n, "a ratio its rule needs has no value (%g / %g)", a, b);
+    return a / b;
 }
 
 static int verdict(const numbers *n, int holds)
@@ -149,15 +196,15 @@ static int verdict(const numbers *n, int holds)
 static int components_scale(sqlite3 *db, numbers *n)
 {
     static const char *const comps[] = {"project_points", "depth_test", "trace_rays"};
-    int most = most_vcpus(db, "fig4", "teapot", "parallel_rc"), ok = 1;
+    int most = most_above(db, n, "fig4", "teapot", "parallel_rc", 1), ok = 1;
     for (int i = 0; i < 3; i++) {
         double one = need(n, rate(db, (sel){"fig4", "teapot", "parallel_rc", 1, 0, 0, NULL},
                                   comps[i]));
         double many = need(n, rate(db, (sel){"fig4", "teapot", "parallel_rc", most, 0, 0, NULL},
                                    comps[i]));
-        say(n, "%s%s %.3g at 1, %.3g at %d (x%.2f)", i ? "; " : "", comps[i], one, many, most,
-            many / one);
-        ok &= many / one >= 0.8 && many / one <= 1.25;
+        double x = ratio(n, many, one);
+        say(n, "%s%s %.3g at 1, %.3g at %d (x%.2f)", i ? "; " : "", comps[i], one, many, most, x);
+        ok &= x >= 0.8 && x <= 1.25;
     }
     return verdict(n, ok);
 }
@@ -165,11 +212,12 @@ static int components_scale(sqlite3 *db, numbers *n)
 /* One component's rate at the most renderers against 1 renderer. */
 static double fig4_ratio(sqlite3 *db, numbers *n, const char *comp)
 {
-    int most = most_vcpus(db, "fig4", "teapot", "parallel_rc");
+    int most = most_above(db, n, "fig4", "teapot", "parallel_rc", 1);
     double one = need(n, rate(db, (sel){"fig4", "teapot", "parallel_rc", 1, 0, 0, NULL}, comp));
     double many = need(n, rate(db, (sel){"fig4", "teapot", "parallel_rc", most, 0, 0, NULL}, comp));
-    say(n, "%s %.3g at 1, %.3g at %d (x%.2f)", comp, one, many, most, many / one);
-    return many / one;
+    double x = ratio(n, many, one);
+    say(n, "%s %.3g at 1, %.3g at %d (x%.2f)", comp, one, many, most, x);
+    return x;
 }
 
 static int clear_tile_superlinear(sqlite3 *db, numbers *n)
@@ -192,7 +240,7 @@ static int larger_tiles_cheaper(sqlite3 *db, numbers *n)
                           "AND c.component = %Q AND r.tile_size = %d ORDER BY r.id DESC LIMIT 1";
         double small = need(n, q(db, sql, comps[i], 8)), mid = need(n, q(db, sql, comps[i], 32));
         say(n, "%s%s %.3g at 8x8, %.3g at 32x32 (x%.2f)", i ? "; " : "", comps[i], small, mid,
-            mid / small);
+            ratio(n, mid, small));
         ok &= mid > small;
     }
     return verdict(n, ok);
@@ -240,7 +288,7 @@ static int no_rays_while_moving(sqlite3 *db, numbers *n)
             at[k] = need(n, column(db, run_id(db, (sel){"findings", scenes[i], "parallel_rc",
                                                          most, 0, dur[k], NULL}),
                                    "points_traced"));
-        double growth = at[2] / at[1] - 1, lag = at[1] / at[0] - 1;
+        double growth = ratio(n, at[2], at[1]) - 1, lag = ratio(n, at[1], at[0]) - 1;
         say(n, "%s%s: traced %.0f by 1.0 s, %.0f by 1.1 s, %.0f by 3.0 s (+%.2f%% while "
                "moving; +%.1f%% in the display's first frame of motion)",
             i ? "; " : "", scenes[i], at[0], at[1], at[2], 100 * growth, 100 * lag);
@@ -259,9 +307,10 @@ static int ray_budget(sqlite3 *db, numbers *n)
                                    NULL});
         double rays = need(n, component(db, id, "events", "trace_rays"));
         double pixels = need(n, component(db, id, "events", "depth_test"));
+        double share = ratio(n, rays, pixels);
         say(n, "%s%s: %.2f%% of depth-tested pixels traced over the still span", i ? "; " : "",
-            scenes[i], 100 * rays / pixels);
-        ok &= rays / pixels >= 0.01 && rays / pixels <= 0.10;
+            scenes[i], 100 * share);
+        ok &= share >= 0.01 && share <= 0.10;
     }
     return verdict(n, ok);
 }
@@ -307,7 +356,7 @@ static int parallel_rc_beats_frameless(sqlite3 *db, numbers *n)
 
 static int serial_rc_reprojection_flat(sqlite3 *db, numbers *n)
 {
-    int most = most_vcpus(db, "fig7", "teapot", "serial_rc");
+    int most = most_above(db, n, "fig7", "teapot", "serial_rc", 4);
     static const char *const methods[] = {"serial_rc", "parallel_rc"};
     double growth[2];
     for (int i = 0; i < 2; i++) {
@@ -317,7 +366,7 @@ static int serial_rc_reprojection_flat(sqlite3 *db, numbers *n)
         double many = need(n, column(db, run_id(db, (sel){"fig7", "teapot", methods[i], most, 0,
                                                            0, NULL}),
                                      "points_per_s"));
-        growth[i] = many / few;
+        growth[i] = ratio(n, many, few);
         say(n, "%s%s points reprojected/s %.3g at 4, %.3g at %d (x%.2f)", i ? "; " : "",
             methods[i], few, many, most, growth[i]);
     }
@@ -327,16 +376,16 @@ static int serial_rc_reprojection_flat(sqlite3 *db, numbers *n)
 static int serial_rc_simple_scenes(sqlite3 *db, numbers *n)
 {
     static const char *const exps[2] = {"fig7", "fig8"}, *const scenes[2] = {"teapot", "room"};
-    double ratio[2];
+    double x[2];
     for (int e = 0; e < 2; e++) {
         int most = most_vcpus(db, exps[e], scenes[e], "serial_rc");
         double s = need(n, samples(db, exps[e], scenes[e], "serial_rc", most));
         double p = need(n, samples(db, exps[e], scenes[e], "parallel_rc", most));
-        ratio[e] = s / p;
+        x[e] = ratio(n, s, p);
         say(n, "%s%s %d: serial_rc %.3g samples/s, parallel_rc %.3g (x%.2f)", e ? "; " : "",
-            scenes[e], most, s, p, ratio[e]);
+            scenes[e], most, s, p, x[e]);
     }
-    return verdict(n, ratio[0] < 0.5 && ratio[1] >= 0.7);
+    return verdict(n, x[0] < 0.5 && x[1] >= 0.7);
 }
 
 static int display_rate_constant(sqlite3 *db, numbers *n)
@@ -365,7 +414,7 @@ static int smooth_motion_from_4(sqlite3 *db, numbers *n)
         double pa = need(n, component(db, a, "events", "clear_tile"));
         double pb = need(n, component(db, b, "events", "clear_tile"));
         double px = need(n, column(db, b, "width * height")), fps = need(n, column(db, b, "display_fps"));
-        double per_frame = (pb - pa) / 1.9 / fps / px;
+        double per_frame = ratio(n, (pb - pa) / 1.9, fps * px);
         say(n, "%s%s, 4 renderers: each tile reprojected %.2f times a displayed frame while "
                "moving",
             i ? "; " : "", scenes[i], per_frame);
@@ -408,13 +457,13 @@ static int convergence_linear(sqlite3 *db, numbers *n)
             few = need(n, last) - 3.0;
             say(n, "%s%s: %.1f dB not reached with 4 renderers by %.2f s after the stop, "
                    "after %.2f s with 16 (x%.1f or more; linear is 4)",
-                i ? "; " : "", scenes[i], goal, few, many, few / many);
+                i ? "; " : "", scenes[i], goal, few, many, ratio(n, few, many));
         } else {
             say(n, "%s%s: %.1f dB after %.2f s with 4 renderers, %.2f s with 16 (x%.1f; linear "
                    "is 4)",
-                i ? "; " : "", scenes[i], goal, few, many, few / many);
+                i ? "; " : "", scenes[i], goal, few, many, ratio(n, few, many));
         }
-        ok &= few / many >= 2;
+        ok &= ratio(n, few, many) >= 2;
     }
     return verdict(n, ok);
 }
@@ -521,14 +570,14 @@ static int locality_best_of_both(sqlite3 *db, numbers *n)
     int holds = even[2] >= 0.95 * best;
     say(n, "even (sched, %d): samples/s static %.4g, dynamic %.4g, locality %.4g (x%.3f of the "
            "better)",
-        most, even[0], even[1], even[2], even[2] / best);
+        most, even[0], even[1], even[2], ratio(n, even[2], best));
     double v[3][3];
     imbalance_columns(db, n, "longest_tile_wait", v);
     for (int i = 0; i < 3; i++) {
         best = fmin(v[i][0], v[i][1]);
         say(n, "; uneven %d: longest tile wait (s) static %.4g, dynamic %.4g, locality %.4g "
                "(x%.3f)",
-            imbalance_counts[i], v[i][0], v[i][1], v[i][2], v[i][2] / best);
+            imbalance_counts[i], v[i][0], v[i][1], v[i][2], ratio(n, v[i][2], best));
         holds &= v[i][2] <= 1.05 * best;
     }
     return verdict(n, holds);
@@ -540,19 +589,18 @@ static int locality_best_of_both(sqlite3 *db, numbers *n)
 static int scaling_from_31(sqlite3 *db, numbers *n, const char *exp, const char *machine,
                            int width)
 {
-    int most = most_vcpus(db, exp, "teapot", "parallel_rc");
+    int most = most_above(db, n, exp, "teapot", "parallel_rc", 31);
     long i31 = run_id(db, (sel){exp, "teapot", "parallel_rc", 31, width, 0, NULL});
     long im = run_id(db, (sel){exp, "teapot", "parallel_rc", most, width, 0, NULL});
     double a = need(n, column(db, i31, "samples_per_s"));
     double b = need(n, column(db, im, "samples_per_s"));
     double pa = need(n, column(db, i31, "points_per_s"));
     double pb = need(n, column(db, im, "points_per_s"));
-    double w = column(db, im, "width");
+    double w = need(n, column(db, im, "width")), xs = ratio(n, b, a), xp = ratio(n, pb, pa);
     say(n, "teapot at %.0fx%.0f on %s: samples/s %.3g at 31, %.3g at %d (x%.2f; linear x%.2f); "
            "points/s %.3g and %.3g (x%.2f)",
-        w, w, machine, a, b, most,
-        b / a, most / 31.0, pa, pb, pb / pa);
-    return verdict(n, b / a >= 0.9 * most / 31.0 && pb / pa >= 0.9 * most / 31.0);
+        w, w, machine, a, b, most, xs, most / 31.0, pa, pb, xp);
+    return verdict(n, xs >= 0.9 * most / 31.0 && xp >= 0.9 * most / 31.0);
 }
 
 static int scaling_beyond_31(sqlite3 *db, numbers *n)
@@ -564,9 +612,9 @@ static int scaling_beyond_31(sqlite3 *db, numbers *n)
  * renderer. */
 static int scaling_to_511(sqlite3 *db, numbers *n)
 {
-    double w = q(db, "SELECT max(width) FROM runs WHERE experiment = 'scale512' AND scene = "
-                     "'teapot' AND status = 'done'");
-    return scaling_from_31(db, n, "scale512", "origin3800-512", isnan(w) ? -1 : (int)w);
+    int w = as_int(q(db, "SELECT max(width) FROM runs WHERE experiment = 'scale512' AND scene = "
+                         "'teapot' AND status = 'done'"));
+    return scaling_from_31(db, n, "scale512", "origin3800-512", w);
 }
 
 typedef struct {
@@ -658,9 +706,14 @@ int findings_print(sqlite3 *db, FILE *out)
         numbers n;
         memset(&n, 0, sizeof n);
         int v = all[i].eval(db, &n);
-        /* without its runs a finding has no numbers to show (only NaN) */
-        fprintf(out, "finding: %s %s  %s  %s\n", all[i].id, finding_verdicts[v], all[i].rule,
-                v == FINDING_NO_DATA ? "(its runs are not in the database)" : n.text);
+        /* without its runs a finding has no numbers to show (only NaN),
+         * so it says what it lacks instead */
+        if (v == FINDING_NO_DATA)
+            fprintf(out, "finding: %s %s  %s  (%s)\n", all[i].id, finding_verdicts[v],
+                    all[i].rule, n.why);
+        else
+            fprintf(out, "finding: %s %s  %s  %s\n", all[i].id, finding_verdicts[v], all[i].rule,
+                    n.text);
     }
     return count;
 }
@@ -711,7 +764,17 @@ static int evaluate_all(sqlite3 *db, const char *which, int *verdicts)
     return 0;
 }
 
-int findings_over_ranges(sqlite3 *db, FILE *out)
+/* The database's message for a failed step, kept before unrestrict()
+ * runs statements that succeed and leave "not an error" in its place. */
+static int ranges_failed(sqlite3 *db, rc_err *err)
+{
+    rc_fail(err, "%s", sqlite3_errcode(db) != SQLITE_OK ? sqlite3_errmsg(db)
+                                                        : "the sensitivity table cannot be read");
+    unrestrict(db);
+    return -1;
+}
+
+int findings_over_ranges(sqlite3 *db, FILE *out, rc_err *err)
 {
     if (!(q(db, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = "
                 "'sensitivity'") > 0)) {
@@ -722,10 +785,8 @@ int findings_over_ranges(sqlite3 *db, FILE *out)
     int base[N_FINDINGS], flips[N_FINDINGS] = {0}, ends[N_FINDINGS] = {0};
     char flipped[N_FINDINGS][512];
     memset(flipped, 0, sizeof flipped);
-    if (evaluate_all(db, "level = 'base'", base)) {
-        unrestrict(db);
-        return -1;
-    }
+    if (evaluate_all(db, "level = 'base'", base))
+        return ranges_failed(db, err);
     sqlite3_stmt *st = NULL;
     int status = sqlite3_prepare_v2(db, "SELECT DISTINCT parameter, level FROM main.sensitivity "
                                         "WHERE level <> 'base' ORDER BY parameter, level",
@@ -750,10 +811,13 @@ int findings_over_ranges(sqlite3 *db, FILE *out)
             flips[i]++;
         }
     }
+    if (status) {
+        int r = ranges_failed(db, err);
+        sqlite3_finalize(st);
+        return r;
+    }
     sqlite3_finalize(st);
     unrestrict(db);
-    if (status)
-        return -1;
     for (size_t i = 0; i < N_FINDINGS; i++) {
         if (base[i] == FINDING_NO_DATA)
             fprintf(out, "finding: %s over the ranges: no-data (its runs are not in the "

@@ -6,6 +6,8 @@
 #include <sqlite3.h>
 #include <stdio.h>
 
+#include "err.h"
+
 enum { FINDING_HOLDS, FINDING_FAILS, FINDING_NO_DATA };
 extern const char *const finding_verdicts[4];
 
@@ -19,7 +21,8 @@ int findings_print(sqlite3 *db, FILE *out);
  * runs of every parameter at each end (rcsim sensitivity run on the
  * experiments the findings read); one line each: whether it holds at
  * every end, or at which ends it flips. Reads only (temporary views).
- * Returns the number of findings, or -1 on a database error. */
-int findings_over_ranges(sqlite3 *db, FILE *out);
+ * Returns the number of findings, or -1 with SQLite's message in err on a
+ * database error. */
+int findings_over_ranges(sqlite3 *db, FILE *out, rc_err *err);
 
 #endif

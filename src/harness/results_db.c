@@ -206,6 +206,35 @@ static int open_readonly(const char *path, sqlite3 **db)
     return rc;
 }
 
+/* A new database's folder exists, or is one level that make_parent can
+ * create (results/ in a fresh clone); deeper is the user's to make, and
+ * refused before anything is written. Regression test: test_hostile3
+ * missing_folders_are_refused_first. */
+static int db_check_folder(const char *path, rc_err *err)
+{
+    char dir[CFG_PATH_MAX], parent[CFG_PATH_MAX];
+    if (snprintf(dir, sizeof dir, "%s", path) >= (int)sizeof dir)
+        return rc_fail(err, "--db: path too long (at most %d characters)", CFG_PATH_MAX - 1), -2;
+    char *slash = strrchr(dir, '/');
+    if (!slash || slash == dir)
+        return 0; /* in the working folder or the root */
+    *slash = '\0';
+    struct stat st;
+    if (stat(dir, &st) == 0)
+        return S_ISDIR(st.st_mode) ? 0 : (rc_fail(err, "%s: %s is not a folder", path, dir), -2);
+    snprintf(parent, sizeof parent, "%s", dir);
+    slash = strrchr(parent, '/');
+    if (!slash || slash == parent)
+        return 0;
+    *slash = '\0';
+    if (stat(parent, &st) == 0 && S_ISDIR(st.st_mode))
+        return 0;
+    return rc_fail(err, "%s: the folder %s does not exist (rcsim makes the database's own "
+                        "folder, not the folders above it)",
+                   path, parent),
+           -2;
+}
+
 /* Before anything is written: a path a database can be made at, and an
  * existing file that is either empty of tables or rcsim's. -2: bad input
  * (the file stays as it was), -1: it cannot be read. */
@@ -219,8 +248,8 @@ int db_check_target(const char *path, rc_err *err)
                        path),
                -2;
     struct stat st;
-    if (stat(path, &st) != 0)
-        return 0; /* a new database */
+    if (stat(path, &st) != 0) /* a new database: its folder, or that folder's, must be there */
+        return db_check_folder(path, err);
     if (!S_ISREG(st.st_mode))
         return rc_fail(err, "%s: not a regular file", path), -2;
     if (st.st_size == 0)
@@ -509,8 +538,22 @@ long db_write_run(sqlite3 *db, const run_config *rc, const scene *s, const run_r
     return id;
 }
 
+/* A --where is the user's SQL, and a recursive CTE in it can run for
+ * ever or fill memory: the report stops after REPORT_MAX_STEPS of
+ * SQLite's virtual machine (about 10 s on the 2-core development host; a
+ * report of 100,000 runs takes about 10^7) and past REPORT_MAX_HEAP.
+ * Regression test: test_hostile3 runaway_where_is_stopped. */
+#define REPORT_MAX_STEPS 400000000LL
+#define REPORT_STEPS_A_CALL 1000
+#define REPORT_MAX_HEAP (512LL << 20)
+
+static int report_budget(void *left) { return --*(long long *)left < 0; }
+
 int db_report(sqlite3 *db, const char *where_sql, FILE *out, rc_err *err)
 {
+    long long left = REPORT_MAX_STEPS / REPORT_STEPS_A_CALL;
+    sqlite3_progress_handler(db, REPORT_STEPS_A_CALL, report_budget, &left);
+    sqlite3_hard_heap_limit64(REPORT_MAX_HEAP);
     char *sql = sqlite3_mprintf(
         "SELECT id, experiment, scene, method, vcpus, width || 'x' || height, tile_size, scheduling,"
         " placement, sync, mode, virtual_seconds, host_seconds, samples_per_s,"
@@ -546,7 +589,17 @@ int db_report(sqlite3 *db, const char *where_sql, FILE *out, rc_err *err)
                 sqlite3_column_double(st, 11), sqlite3_column_double(st, 12),
                 sqlite3_column_double(st, 13), sqlite3_column_double(st, 14),
                 sqlite3_column_double(st, 15), sqlite3_column_double(st, 16));
+    int code = sqlite3_errcode(db);
     sqlite3_finalize(st);
+    sqlite3_progress_handler(db, 0, NULL, NULL);
+    if (rc == SQLITE_INTERRUPT)
+        return rc_fail(err, "report: --where: stopped after %lld of SQLite's steps, the most a "
+                            "report may take (a recursive query without an end?)",
+                       REPORT_MAX_STEPS);
+    if (rc == SQLITE_NOMEM || code == SQLITE_NOMEM)
+        return rc_fail(err, "report: --where: stopped at %lld MiB of memory, the most a report "
+                            "may take (a recursive query without an end?)",
+                       REPORT_MAX_HEAP >> 20);
     if (rc != SQLITE_DONE)
         return rc_fail(err, "report: %s", sqlite3_errmsg(db));
     return 0;

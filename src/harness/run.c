@@ -107,11 +107,17 @@ static void summarise(const sim_result *sr, const method_run *mr, run_result *ou
     out->samples_per_s = (double)out->events[C_TRACE_RAYS] / el;
     out->points_per_s = (double)out->events[C_PROJECT_POINTS] / el;
     out->frames_shown = mr->frames_shown;
-    /* frames a second between the first frame and the last: a span that
-     * ends between two frames would otherwise count one frame too many */
-    out->display_fps = mr->frames_shown >= 2 && mr->last_shown > mr->first_shown
-                           ? (double)(mr->frames_shown - 1) / (mr->last_shown - mr->first_shown)
-                           : (double)mr->frames_shown / el;
+    /* Frames a second from t = 0 to the last frame: a span that ends
+     * between two frames would otherwise count one frame too many, and a
+     * span from a first frame that came late (native) one gap too few.
+     * The display ticks at multiples of its period, so frame k is shown at
+     * k periods or later and this is never above the configured rate.
+     * Fewer than two frames measure no rate: the configured one is
+     * recorded (the display ticks at it). Regression test: test_hostile3
+     * short_runs_show_no_more_than_the_rate. */
+    out->display_fps = mr->frames_shown >= 2 && mr->last_shown > 0
+                           ? (double)(mr->frames_shown - 1) / mr->last_shown
+                           : mr->display_fps;
     out->load_imbalance = busy_sum > 0 ? busy_max / (busy_sum / mr->renderers) : 1;
     /* a render cache never idles, so uneven work shows as tiles refreshed
      * less often, not as idle time */

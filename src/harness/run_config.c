@@ -5,6 +5,7 @@
 #include "run.h"
 
 #include <assert.h>
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -215,6 +216,52 @@ static int load_keys(cfg_file *cf, run_config *rc, rc_err *err)
     return 0;
 }
 
+/* The run's own arrays (methods.h), bounded before anything is made or
+ * written: the tile count, the points one tile's int counts, and their
+ * host bytes, each refused at the key that grows it. Regression test:
+ * test_hostile3 arrays_too_large_are_refused_first. */
+static int run_arrays_check(cfg_file *cf, const run_config *rc, rc_err *err)
+{
+    method_run mr;
+    memset(&mr, 0, sizeof mr);
+    mr.method = rc->method;
+    mr.renderers = rc->vcpus;
+    mr.sh.width = rc->width, mr.sh.height = rc->height, mr.sh.tile_size = rc->tile_size;
+    mr.sh.p = rc->rc;
+    mr.serial_policy = rc->serial_policy;
+    mr.serial_batch = rc->serial_batch;
+    const char *key;
+    double most_points, bytes = method_host_bytes(&mr, &key, &most_points);
+    double ntiles = ceil((double)rc->width / rc->tile_size) * ceil((double)rc->height / rc->tile_size);
+    if (ntiles > METHOD_MAX_TILES)
+        return cfg_bad_key(cf, "run", "tile_size", err,
+                       "cuts %dx%d into %.0f tiles, more than the %d a run may have (each has "
+                       "its own arrays in the simulated address space): a larger tile_size",
+                       rc->width, rc->height, ntiles, METHOD_MAX_TILES);
+    if (most_points > INT_MAX)
+        return cfg_bad_key(cf, "render_cache", "capacity_factor", err,
+                       "%s would hold %.0f points, more than a count can hold (%d): a smaller "
+                       "capacity_factor%s",
+                       rc->method == M_SERIAL_RC ? "serial_rc's one image-sized cache"
+                                                 : "one tile",
+                       most_points, INT_MAX,
+                       rc->method == M_SERIAL_RC ? " or image" : " or tile_size");
+    if (bytes > RUN_MAX_MODEL_BYTES) {
+        const char *sec = strcmp(key, "capacity_factor") == 0 || strcmp(key, "display_batch") == 0
+                              ? "render_cache"
+                          : strcmp(key, "batch") == 0 ? "serial_rc"
+                                                      : "run";
+        if (strcmp(key, "width") == 0 && cfg_peek(cf, "run", "size"))
+            key = "size";
+        return cfg_bad_key(cf, sec, key, err,
+                       "the run's arrays (%dx%d, %.0f tiles, %d renderers) need %.1f GB of host "
+                       "memory (at most %.0f GB); this key adds the most",
+                       rc->width, rc->height, ntiles, rc->vcpus, bytes / 1e9,
+                       RUN_MAX_MODEL_BYTES / 1e9);
+    }
+    return 0;
+}
+
 /* Checks that need more than one key. */
 static int cross_checks(cfg_file *cf, run_config *rc, rc_err *err)
 {
@@ -253,7 +300,7 @@ static int cross_checks(cfg_file *cf, run_config *rc, rc_err *err)
     if (rc->method == M_SERIAL_RC && rc->vcpus < 2)
         return cfg_bad_key(cf, "run", "vcpus", err,
                        "serial_rc needs at least 2 (a front end and a tracer)");
-    return 0;
+    return run_arrays_check(cf, rc, err);
 }
 
 /* A value the file itself lists (a sweep picks one): it keeps its line,

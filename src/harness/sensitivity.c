@@ -8,11 +8,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "config.h"
 #include "grow.h"
 #include "machine.h"
 #include "readfile.h"
+#include "sweep.h"
 
 /* "range LOW HIGH" in a comment: 1 with both numbers, 0 without the word,
  * -1 when the word is there but the numbers are not. */
@@ -172,6 +174,66 @@ int sens_write_file(const char *path, const char *text, rc_err *err)
         return rc_fail(err, "%s: cannot write", path);
     }
     return 0;
+}
+
+/* path's text with every `from` replaced by `to`, in msg. */
+static void replace_all(char *msg, size_t n, const char *from, const char *to)
+{
+    char out[1024] = "";
+    size_t len = 0, flen = strlen(from);
+    for (const char *s = msg; *s && len + 1 < sizeof out;) {
+        if (flen && strncmp(s, from, flen) == 0) {
+            len += (size_t)snprintf(out + len, sizeof out - len, "%s", to);
+            s += flen;
+        } else {
+            out[len++] = *s++;
+        }
+        if (len >= sizeof out)
+            len = sizeof out - 1;
+    }
+    out[len] = '\0';
+    snprintf(msg, n, "%s", out);
+}
+
+int sens_check_variants(const char *config, char *const *sets, int nsets, const char *machine,
+                        const sens_machine *m, const sens_param *const *ps, int np, rc_err *err)
+{
+    const char *tmpdir = getenv("TMPDIR");
+    char dir[4096], file[4200], mset[4300];
+    snprintf(dir, sizeof dir, "%s/rcsim-variant-XXXXXX", tmpdir && *tmpdir ? tmpdir : "/tmp");
+    if (!mkdtemp(dir))
+        return rc_fail(err, "%s: cannot make a scratch folder to check the variants in: %s", dir,
+                       strerror(errno));
+    snprintf(file, sizeof file, "%s/variant.ini", dir);
+    snprintf(mset, sizeof mset, "machine=%s", file);
+    char **s = rc_or_abort(calloc((size_t)nsets + 2, sizeof *s));
+    for (int i = 0; i < nsets; i++)
+        s[i] = sets[i];
+    s[nsets] = mset;
+    int status = 0;
+    for (int k = 0; k < np && !status; k++)
+        for (int e = 0; e < 2 && !status; e++) {
+            double value = e ? ps[k]->high : ps[k]->low;
+            char *text = sens_variant_text(m, ps[k], value);
+            run_config *rcs = NULL;
+            int n = 0;
+            status = sens_write_file(file, text, err) ||
+                     sweep_load_runs(config, s, nsets + 1, &rcs, &n, err);
+            free(text);
+            free(rcs);
+            if (status && strstr(err->msg, file)) {
+                /* the variant's lines are the machine file's: name those */
+                char why[sizeof err->msg];
+                snprintf(why, sizeof why, "%s", err->msg);
+                replace_all(why, sizeof why, file, machine);
+                rc_fail(err, "%s:%d: %s: its range's %s end, %g, makes a machine a run refuses: %s",
+                        machine, ps[k]->line, ps[k]->key, e ? "high" : "low", value, why);
+            }
+        }
+    free(s);
+    unlink(file);
+    rmdir(dir);
+    return status ? -1 : 0;
 }
 
 static const char *sens_schema =

@@ -43,6 +43,17 @@ char *sens_variant_text(const sens_machine *m, const sens_param *p, double value
  * path already holds exactly that text. */
 int sens_write_file(const char *path, const char *text, rc_err *err);
 
+/* Every variant of m (each of the np keys ps at each end of its range),
+ * loaded with config and the user's sets as its runs would be, before any
+ * run starts or any variant is written: a range end can break a rule that
+ * joins keys (cpus = nodes x cpus_per_node, a power of two, pages against
+ * lines, the tag limit) which its own range does not see. Each is checked
+ * from a scratch copy in a private folder under TMPDIR, removed after. On
+ * an error, the range's own line (machine:LINE: KEY) leads the message.
+ * Regression test: test_hostile3 sensitivity_checks_every_variant_first. */
+int sens_check_variants(const char *config, char *const *sets, int nsets, const char *machine,
+                        const sens_machine *m, const sens_param *const *ps, int np, rc_err *err);
+
 /* The sensitivity table, made if missing. */
 int sens_table_create(sqlite3 *db, rc_err *err);
 

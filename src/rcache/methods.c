@@ -4,6 +4,7 @@
  * when its vCPU's clock reaches the run's duration. */
 #include "methods.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -76,6 +77,26 @@ static void publish_camera(method_run *mr, double t, camera *prev, int *have_pre
     *have_prev = 1;
 }
 
+/* The first of next, next + step, next + 2 step ... (summed, as a clock
+ * adds its ticks) that is past t. Past 64 steps at once (a step far under
+ * a display tick) it is found in closed form instead, since the sum would
+ * take t / step additions, and none at all adds anything once step is
+ * under half an ulp of t (1e-17 added to 0.3). Regression test:
+ * test_hostile3 tiny_frame_interval_ends. */
+static double step_past(double next, double t, double step)
+{
+    for (int k = 0; k < 64 && next <= t; k++)
+        next += step;
+    if (next <= t) {
+        next = step * floor(t / step);
+        while (next <= t) {
+            double after = next + step;
+            next = after > next ? after : nextafter(t, INFINITY);
+        }
+    }
+    return next;
+}
+
 /* Shows the global pixel array at its own fixed rate and follows the
  * scripted camera path, as the seed's display thread followed the keyboard. */
 static void display_main(method_run *mr)
@@ -97,16 +118,13 @@ static void display_main(method_run *mr)
         apply_pixels(mr);
         sim_compute(OP_DISPLAY_PIXEL, npix);
         sim_access(mr->frame, npix * 3 * sizeof(float), 0);
-        if (mr->frames_shown++ == 0)
-            mr->first_shown = t;
+        mr->frames_shown++;
         mr->last_shown = t;
         if (t >= next_record) {
             record_frame(mr, t);
-            while (next_record <= t)
-                next_record += mr->frame_interval;
+            next_record = step_past(next_record, t, mr->frame_interval);
         }
-        while (next_tick <= t)
-            next_tick += period;
+        next_tick = step_past(next_tick, t, period);
     }
 }
 
@@ -450,6 +468,51 @@ void method_vcpu(int vcpu, void *arg)
         vcpu == 0 ? serial_front_end(mr) : serial_tracer(mr, vcpu);
     else
         tiled_renderer(mr, vcpu);
+}
+
+/* A tile's own bytes beside its pixels': the struct, its mailbox, the
+ * scheduler's entries and the allocator's and address map's share of
+ * its four arrays (an estimate within a factor of two). */
+#define TILE_FIXED_BYTES (sizeof(rc_tile) + 512)
+
+double method_host_bytes(const method_run *mr, const char **key, double *most_points)
+{
+    const rc_shared *sh = &mr->sh;
+    double npix = (double)sh->width * sh->height, ts = sh->tile_size;
+    double ntiles = ceil(sh->width / ts) * ceil(sh->height / ts);
+    double tile_px = fmin(ts, sh->width) * fmin(ts, sh->height);
+    /* rc_tile_init: capacity, depth, pixel-to-point and priority */
+    double per_pixel = sh->p.capacity_factor * sizeof(rc_point) + sizeof(float) +
+                       sizeof(int32_t) + 1;
+    double terms[5] = {
+        ntiles * TILE_FIXED_BYTES,                                        /* tile_size */
+        npix * per_pixel,                                                 /* capacity_factor */
+        (double)(mr->renderers + 1) * sh->p.display_batch * sizeof(rc_pixel), /* display_batch */
+        0,                                                                /* batch */
+        npix * 6 * 3 * sizeof(float) /* width: the display array, the last frame, the
+                                      * reference and shown images, slack */
+    };
+    static const char *const keys[5] = {"tile_size", "capacity_factor", "display_batch", "batch",
+                                        "width"};
+    *most_points = ceil(sh->p.capacity_factor * tile_px) + 1;
+    if (mr->method == M_SERIAL_RC) {
+        terms[1] += npix * per_pixel; /* the front end: one tile the size of the image */
+        *most_points = ceil(sh->p.capacity_factor * npix) + 1;
+        /* serial_max_request's largest, for every tracer and the front end */
+        double request = fmax(npix / 4, mr->serial_batch);
+        terms[3] = (double)mr->renderers * request * (sizeof(rc_point) + 3 * sizeof(float));
+    }
+    if (mr->method == M_FRAMELESS)
+        terms[4] += npix * (sizeof(uint32_t) * 3 + sizeof(int32_t));
+    double sum = 0;
+    int largest = 0;
+    for (int i = 0; i < 5; i++) {
+        sum += terms[i];
+        if (terms[i] > terms[largest])
+            largest = i;
+    }
+    *key = keys[largest];
+    return sum;
 }
 
 int method_init(method_run *mr)

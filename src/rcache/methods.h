@@ -51,8 +51,25 @@ typedef struct {
     recorded_frame *frames;
     int nframes, cap_frames;
     uint64_t frames_shown;
-    double first_shown, last_shown; /* when the display showed its first and last frame */
+    double last_shown; /* when the display showed its last frame */
 } method_run;
+
+/* The most tiles a run may cut its image into: each has four arrays of
+ * its own in the simulated address space (16 KiB-aligned, below the
+ * vCPUs' arenas) and a mailbox, so 2^20 tiles take 64 GiB of that space
+ * and about 0.5 GB of host memory before a pixel. */
+#define METHOD_MAX_TILES (1 << 20)
+
+/* What a run's own arrays need, before it starts (for the up-front
+ * checks): the host bytes of the tiles, their point clouds, serial_rc's
+ * image-sized front end and its requests, frameless's pixel order, the
+ * display array and every renderer's display buffer, for a method_run
+ * whose method, renderers, sh.width, sh.height, sh.tile_size, sh.p,
+ * serial_policy and serial_batch are set. *key: the run key whose term is
+ * the largest ("tile_size", "capacity_factor", "display_batch", "batch"
+ * or "width"), to name in a refusal. *most_points: the most points one
+ * tile (or the front end) holds, which its int must count. */
+double method_host_bytes(const method_run *mr, const char **key, double *most_points);
 
 /* Sets up scheduling and method state after rc_shared_init. */
 int method_init(method_run *mr);
