@@ -155,7 +155,7 @@ TEST_JOBS ?= 3
 # TEST_JOBS at a time, whatever make's -j).
 NPROC := $(shell nproc 2>/dev/null || echo 2)
 SLOW_TESTS := test_simulated test_stress test_db test_scaleout test_extremes test_cli \
-              test_hostile test_policies test_methods test_findings
+              test_hostile test_hostile3 test_policies test_methods test_findings
 ORDERED_TESTS := $(addprefix $(BUILD)/tests/,$(SLOW_TESTS)) \
                  $(filter-out $(addprefix $(BUILD)/tests/,$(SLOW_TESTS)),$(TESTS))
 test-plain: $(BUILD)/rcsim $(TESTS)

@@ -1010,6 +1010,69 @@ static void lookups_find_every_mapping(void **state)
             sim_release(p[k]);
 }
 
+/* Releases in the order of the allocations, as a run frees its tiles:
+ * each used to move the rest of the map, and the 4 million arrays of a
+ * million tiles took hours (issue 35's 1x1 tiles). Released entries now
+ * wait in the map and go in one pass; a lookup meanwhile, and one after
+ * new allocations that reuse the freed memory (ranges that overlap the
+ * released ones), answers as the map does. */
+static void releases_in_order_keep_the_map_right(void **state)
+{
+    (void)state;
+    enum { N = 200000, NEW = 2000 };
+    char **p = malloc(N * sizeof *p);
+    uint64_t *va = malloc(N * sizeof *va);
+    assert_non_null(p);
+    assert_non_null(va);
+    for (int k = 0; k < N; k++) {
+        p[k] = sim_alloc(48 + (size_t)(k % 3) * 16, k % 7);
+        assert_non_null(p[k]);
+        memmap_recent r = {0};
+        int owner, reader;
+        assert_true(memmap_lookup(&r, p[k], &va[k], &owner, &reader));
+    }
+    for (int k = 0; k < N / 2; k++)
+        sim_release(p[k]);
+    /* the live half, at their first byte and inside */
+    for (int k = N / 2; k < N; k += 97) {
+        memmap_recent r = {0};
+        uint64_t got;
+        int owner, reader;
+        assert_true(memmap_lookup(&r, p[k] + 40, &got, &owner, &reader));
+        assert_true(got == va[k] + 40);
+        assert_int_equal(owner, k % 7);
+    }
+    /* new arrays in the freed memory, of other sizes */
+    char *q[NEW];
+    for (int j = 0; j < NEW; j++) {
+        q[j] = sim_alloc(24 + (size_t)(j % 5) * 40, 3);
+        assert_non_null(q[j]);
+    }
+    for (int j = 0; j < NEW; j++) {
+        memmap_recent r = {0};
+        uint64_t first, last;
+        int owner, reader;
+        size_t bytes = 24 + (size_t)(j % 5) * 40;
+        assert_true(memmap_lookup(&r, q[j], &first, &owner, &reader));
+        assert_true(memmap_lookup(&r, q[j] + bytes - 1, &last, &owner, &reader));
+        assert_true(last == first + bytes - 1);
+        assert_int_equal(owner, 3);
+    }
+    for (int k = N / 2; k < N; k += 89) {
+        memmap_recent r = {0};
+        uint64_t got;
+        int owner, reader;
+        assert_true(memmap_lookup(&r, p[k], &got, &owner, &reader));
+        assert_true(got == va[k]);
+    }
+    for (int j = 0; j < NEW; j++)
+        sim_release(q[j]);
+    for (int k = N / 2; k < N; k++)
+        sim_release(p[k]);
+    free(p);
+    free(va);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1032,6 +1095,7 @@ int main(void)
         cmocka_unit_test(lookups_see_map_changes),
         cmocka_unit_test(lookups_remembered_answer_as_the_map),
         cmocka_unit_test(lookups_find_every_mapping),
+        cmocka_unit_test(releases_in_order_keep_the_map_right),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

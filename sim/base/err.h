@@ -6,8 +6,10 @@
 #ifndef RC_ERR_H
 #define RC_ERR_H
 
+/* Room for a message that names two whole paths of the longest length
+ * rcsim takes (4095 characters), never cutting one. */
 typedef struct {
-    char msg[1024];
+    char msg[12288];
 } rc_err;
 
 /* Formats the message into err and returns -1, so callers can write

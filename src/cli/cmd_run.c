@@ -109,7 +109,7 @@ int cmd_run(int argc, char **argv)
         goto out;
     }
     /* the frames' folder too, before the database is touched */
-    int bad_dir = frames_dir ? run_frames_dir(frames_dir, &err) : 0;
+    int bad_dir = frames_dir ? run_frames_dir(frames_dir, 0, &err) : 0;
     if (bad_dir) {
         fprintf(stderr, "rcsim run: %s\n", err.msg);
         scene_free(&s);

@@ -363,6 +363,11 @@ int cmd_sweep(int argc, char **argv)
         fprintf(stderr, "rcsim sweep: CONFIG is required\n%s", usage);
         goto out;
     }
+    if (emit && jobs_text) {
+        fprintf(stderr, "rcsim sweep: --jobs is not used with --emit-jobs: the jobs run as GNU "
+                        "parallel runs them (its --jobs, or make's JOBS=)\n");
+        goto out;
+    }
     if (emit) {
         sweep_job_list jl = {NULL, 0, sets, nsets, native, db_path, shard_dir};
         status = emit_jobs(&jl, configs);

@@ -89,6 +89,47 @@ static void put_command(const sweep_job_list *jl, const pending_run *r, const ch
     put_quoted(out, shard);
 }
 
+/* A word of an emitted command: a job is one line of GNU parallel's
+ * input, so a line end (or any control character) inside a path or a
+ * value cannot be carried, quoted or not. */
+static int word_ok(const char *what, const char *s, rc_err *err)
+{
+    for (const unsigned char *c = (const unsigned char *)s; *c; c++)
+        if (*c < 0x20 || *c == 0x7f)
+            return rc_fail(err, "%s '%s': has a control character (byte %d), which a job's one "
+                                "line cannot carry; rename it",
+                           what, s, *c);
+    return 0;
+}
+
+/* Every word the job list will print, and every shard path whole within
+ * the longest path rcsim takes, before a line is printed. Regression
+ * test: test_hostile3 emitted_jobs_carry_their_paths_whole. */
+static int check_words(const sweep_job_list *jl, rc_err *err)
+{
+    if (word_ok("the rcsim program's path", cli_program, err) ||
+        word_ok("--shard-dir", jl->shard_dir, err))
+        return -1;
+    for (int k = 0; k < jl->nsets; k++)
+        if (word_ok("--set", jl->sets[k], err))
+            return -1;
+    for (int k = 0; k < jl->nplans; k++) {
+        const sweep_experiment *pl = &jl->plans[k];
+        if (word_ok("CONFIG", pl->config, err))
+            return -1;
+        char stem[CFG_PATH_MAX], shard[2 * CFG_PATH_MAX];
+        config_stem(pl->config, stem, sizeof stem);
+        /* the longest: the last run's number, a hash of 16 digits */
+        int n = snprintf(shard, sizeof shard, "%s/%s-%06d-%016x.db", jl->shard_dir, stem,
+                         pl->npoints, 0);
+        if (n >= CFG_PATH_MAX)
+            return rc_fail(err, "--shard-dir %s: its shards' paths would be %d characters long "
+                                "(at most %d): a shorter --shard-dir",
+                           jl->shard_dir, n, CFG_PATH_MAX - 1);
+    }
+    return 0;
+}
+
 /* The runs of every plan that db does not hold yet, in order. */
 static int collect_pending(const sweep_job_list *jl, sqlite3 *db, pending_run **out, int *n,
                            rc_err *err)
@@ -122,6 +163,8 @@ static int collect_pending(const sweep_job_list *jl, sqlite3 *db, pending_run **
 
 int sweep_emit_jobs(sweep_job_list *jl, FILE *out, rc_err *err)
 {
+    if (check_words(jl, err))
+        return -2;
     sqlite3 *db;
     int bad = open_target(jl->db_path, &db, err);
     if (bad)
@@ -132,7 +175,7 @@ int sweep_emit_jobs(sweep_job_list *jl, FILE *out, rc_err *err)
     for (int i = 0; !status && i < n; i++) {
         if (runs[i].joined)
             continue;
-        char stem[256], shard[1024];
+        char stem[CFG_PATH_MAX], shard[2 * CFG_PATH_MAX]; /* check_words bounded them */
         config_stem(jl->plans[runs[i].plan].config, stem, sizeof stem);
         snprintf(shard, sizeof shard, "%s/%s-%06d-%s.db", jl->shard_dir, stem, runs[i].p + 1,
                  runs[i].hash);

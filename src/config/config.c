@@ -7,6 +7,7 @@
 
 #include <ini.h>
 #include <errno.h>
+#include <float.h>
 #include <limits.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -278,20 +279,35 @@ static int lookup(cfg_file *cf, const char *sec, const char *key, int required,
     return 1;
 }
 
-/* A number the whole string spells, finite. */
+/* A number the whole string spells, finite: 0, or -1 for no number, -2
+ * for one too small to hold (under DBL_MIN in size, but not 0), -3 for
+ * one too large. */
 static int parse_double(const char *s, double *out)
 {
     char *end;
     errno = 0;
     double v = strtod(s, &end);
-    if (end == s || errno == ERANGE || !isfinite(v))
+    if (end == s)
         return -1;
+    int range = errno == ERANGE ? (fabs(v) < 1 ? -2 : -3) : !isfinite(v) ? -1 : 0;
     while (*end == ' ' || *end == '\t')
         end++;
     if (*end)
         return -1;
     *out = v;
-    return 0;
+    return range;
+}
+
+/* v in as few digits as give it back: a range printed is the range
+ * checked (%g printed 1.0000001 as 1). */
+static const char *exact(double v, char *buf, size_t n)
+{
+    for (int digits = 6; digits <= 17; digits++) {
+        snprintf(buf, n, "%.*g", digits, v);
+        if (strtod(buf, NULL) == v)
+            break;
+    }
+    return buf;
 }
 
 int cfg_long(cfg_file *cf, const char *sec, const char *key, int required, long def, long lo,
@@ -323,11 +339,18 @@ static int get_double(cfg_file *cf, const char *sec, const char *key, int requir
         *out = def;
         return failed ? -1 : 0;
     }
-    const char *allowed = open ? "number in (%g, %g)" : "number in [%g, %g]";
-    char what[128];
-    snprintf(what, sizeof what, allowed, lo, hi);
+    char what[128], a[32], b[32];
+    snprintf(what, sizeof what, open ? "number in (%s, %s)" : "number in [%s, %s]",
+             exact(lo, a, sizeof a), exact(hi, b, sizeof b));
     double v;
-    if (parse_double(e->value, &v))
+    int parsed = parse_double(e->value, &v);
+    if (parsed == -2)
+        return cfg_bad(cf, e, err, "too small to hold: a number other than 0 must be at least "
+                                   "%g in size (allowed: %s)",
+                       DBL_MIN, what);
+    if (parsed == -3)
+        return cfg_bad(cf, e, err, "too large to hold (allowed: %s)", what);
+    if (parsed)
         return cfg_bad(cf, e, err, "not a finite number (allowed: %s)", what);
     if (open ? !(v > lo && v < hi) : !(v >= lo && v <= hi))
         return cfg_bad(cf, e, err, "out of range (allowed: %s)", what);
@@ -362,12 +385,14 @@ int cfg_vec3(cfg_file *cf, const char *sec, const char *key, int required, vec3 
         char *end;
         errno = 0;
         c[i] = strtod(p, &end);
+        char a[32], b[32];
         if (end == p || errno == ERANGE || !isfinite(c[i]))
-            return cfg_bad(cf, e, err, "expected three finite numbers 'x y z' in [%g, %g]", lo,
-                           hi);
+            return cfg_bad(cf, e, err, "expected three finite numbers 'x y z' in [%s, %s]%s",
+                           exact(lo, a, sizeof a), exact(hi, b, sizeof b),
+                           errno == ERANGE && fabs(c[i]) < 1 ? " (one is too small to hold)" : "");
         if (c[i] < lo || c[i] > hi)
-            return cfg_bad(cf, e, err, "component %d out of range (allowed: [%g, %g])", i + 1,
-                           lo, hi);
+            return cfg_bad(cf, e, err, "component %d out of range (allowed: [%s, %s])", i + 1,
+                           exact(lo, a, sizeof a), exact(hi, b, sizeof b));
         p = end;
     }
     while (*p == ' ' || *p == '\t')

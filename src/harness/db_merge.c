@@ -162,14 +162,36 @@ static int attach(sqlite3 *db, const char *shard_path, rc_err *err)
     /* ATTACH would create a missing file: check first */
     if (access(shard_path, R_OK) != 0)
         return rc_fail(err, "%s: no such shard database", shard_path);
-    sqlite3_stmt *st;
-    if (sqlite3_prepare_v2(db, "ATTACH DATABASE ? AS shard", -1, &st, NULL) != SQLITE_OK)
-        return rc_fail(err, "%s: %s", shard_path, sqlite3_errmsg(db));
-    sqlite3_bind_text(st, 1, shard_path, -1, SQLITE_STATIC);
-    int rc = sqlite3_step(st);
-    sqlite3_finalize(st);
+    /* a shard is input: attached read-only, so that a folder we may not
+     * write is no obstacle and nothing appears beside it; one in a WAL
+     * journal that mode=ro cannot open there is read immutable */
+    int rc = SQLITE_ERROR;
+    char why[512] = "";
+    for (int immutable = 0; immutable < 2 && rc != SQLITE_DONE; immutable++) {
+        char *uri = db_readonly_uri(shard_path, immutable);
+        sqlite3_stmt *st;
+        if (!uri ||
+            sqlite3_prepare_v2(db, "ATTACH DATABASE ? AS shard", -1, &st, NULL) != SQLITE_OK) {
+            sqlite3_free(uri);
+            return rc_fail(err, "%s: %s", shard_path, uri ? sqlite3_errmsg(db) : "out of memory");
+        }
+        sqlite3_bind_text(st, 1, uri, -1, SQLITE_TRANSIENT);
+        rc = sqlite3_step(st);
+        sqlite3_finalize(st);
+        sqlite3_free(uri);
+        /* the ATTACH itself succeeds; a file it cannot read shows here */
+        if (rc == SQLITE_DONE &&
+            sqlite3_exec(db, "SELECT count(*) FROM shard.sqlite_master", NULL, NULL, NULL) !=
+                SQLITE_OK) {
+            rc = sqlite3_errcode(db);
+            snprintf(why, sizeof why, "%s", sqlite3_errmsg(db));
+            sqlite3_exec(db, "DETACH DATABASE shard", NULL, NULL, NULL);
+        } else if (rc != SQLITE_DONE) {
+            snprintf(why, sizeof why, "%s", sqlite3_errmsg(db));
+        }
+    }
     if (rc != SQLITE_DONE)
-        return rc_fail(err, "%s: cannot open the shard: %s", shard_path, sqlite3_errmsg(db));
+        return rc_fail(err, "%s: cannot open the shard: %s", shard_path, why);
     if (same_schema(db, shard_path, err)) {
         sqlite3_exec(db, "DETACH DATABASE shard", NULL, NULL, NULL);
         return -1;

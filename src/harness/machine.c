@@ -234,6 +234,23 @@ run_machine *machine_load(const char *path, rc_err *err)
     if (!bad && m->memory.topo.nodes * m->memory.topo.cpus_per_node != m->cpus)
         bad = cfg_bad_key(&mf, "machine", "cpus", err, "is not nodes x cpus_per_node (%d x %d)",
                           m->memory.topo.nodes, m->memory.topo.cpus_per_node);
+    /* A machine on which not even one renderer and the display can run is
+     * refused here, at the key that makes it so, not by a run's vcpus
+     * with a limit below 1. Regression test: test_hostile3
+     * machine_too_small_for_one_renderer. */
+    if (!bad && machine_tag_vcpus(m) < 2)
+        bad = cfg_bad_key(&mf, "memory", "l2_bytes", err,
+                          "the model's tags of an L2 of %llu bytes in %u ways name the addresses "
+                          "of %d vCPUs, and a run needs 2 (a renderer and the display): a larger "
+                          "l2_bytes / l2_ways",
+                          (unsigned long long)m->memory.l2_bytes, m->memory.l2_ways,
+                          machine_tag_vcpus(m));
+    if (!bad && machine_model_bytes(m, 2) > MACHINE_MAX_MODEL_BYTES)
+        bad = cfg_bad_key(&mf, "memory", "l2_bytes", err,
+                          "the model's caches of 2 vCPUs (a renderer and the display) would need "
+                          "%.1f GB of host memory (at most %.0f GB): fewer lines (a smaller "
+                          "l2_bytes or larger line_bytes)",
+                          machine_model_bytes(m, 2) / 1e9, MACHINE_MAX_MODEL_BYTES / 1e9);
     cfg_free(&mf);
     if (bad) {
         free(m);

@@ -13,6 +13,10 @@
 typedef struct run_machine run_machine;
 
 
+/* Host memory a run may use for what it models and records (the caches'
+ * tags, the kept frames, its own arrays): refused up front beyond this. */
+#define MACHINE_MAX_MODEL_BYTES 8e9
+
 /* Reads and checks a machine file: every key within its physical range
  * and the keys that combine (sets, pages against lines, CPUs against
  * nodes). NULL on error, with the file, line and key in err. */

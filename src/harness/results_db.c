@@ -68,6 +68,10 @@ static const char *db_why(sqlite3 *db, char *buf, size_t n)
     if (!db)
         return "out of memory";
     int code = sqlite3_errcode(db), e = sqlite3_system_errno(db);
+    /* a rollback journal's full disk comes back as SQLITE_FULL without
+     * the system's errno */
+    if (!e && code == SQLITE_FULL)
+        e = ENOSPC;
     if (e && (code == SQLITE_IOERR || code == SQLITE_FULL || code == SQLITE_CANTOPEN))
         snprintf(buf, n, "%s (%s)", sqlite3_errmsg(db), strerror(e));
     else
@@ -78,13 +82,15 @@ static const char *db_why(sqlite3 *db, char *buf, size_t n)
 static int fail_db(sqlite3 *db, rc_err *err, const char *what)
 {
     char why[512];
-    return rc_fail(err, "results database: %s: %s", what, db_why(db, why, sizeof why));
+    const char *file = db ? sqlite3_db_filename(db, "main") : NULL;
+    return rc_fail(err, "results database %s: %s: %s", file && *file ? file : "", what,
+                   db_why(db, why, sizeof why));
 }
 
 static int make_parent(const char *path, rc_err *err)
 {
-    char dir[1024];
-    snprintf(dir, sizeof dir, "%s", path);
+    char dir[CFG_PATH_MAX];
+    snprintf(dir, sizeof dir, "%s", path); /* db_check_folder bounded it */
     char *slash = strrchr(dir, '/');
     if (!slash || slash == dir)
         return 0;
@@ -129,15 +135,21 @@ static int add_new_columns(sqlite3 *db)
     return SQLITE_OK;
 }
 
-/* WAL mode and the schema. Two processes opening a new database at once
- * can find it locked while the other sets it up, and switching the journal
- * mode does not wait in the busy handler; so a busy or locked answer is
- * retried, for up to 20 s. Regression test: test_db two_writers_at_once,
- * which lost a whole sweep this way on a loaded machine. */
+/* A rollback journal and the schema. A reader of a WAL database makes
+ * its -wal and -shm files beside it, and a read-only one cannot remove
+ * them again, so `report` and `findings` would leave files in the folder;
+ * in rollback mode a reader makes none (regression test: test_hostile3
+ * readers_leave_no_files). A database an older rcsim made in WAL mode is
+ * turned back on its next write. Two processes opening a new database at
+ * once can find it locked while the other sets it up, and switching the
+ * journal mode does not wait in the busy handler; so a busy or locked
+ * answer is retried, for up to 20 s. Regression test: test_db
+ * two_writers_at_once, which lost a whole sweep this way on a loaded
+ * machine. */
 static int set_up(sqlite3 *db)
 {
     for (int attempt = 0; attempt < 200; attempt++) {
-        int rc = sqlite3_exec(db, "PRAGMA journal_mode=WAL;", NULL, NULL, NULL);
+        int rc = sqlite3_exec(db, "PRAGMA journal_mode=DELETE;", NULL, NULL, NULL);
         if (rc == SQLITE_OK)
             rc = sqlite3_exec(db, schema, NULL, NULL, NULL);
         if (rc == SQLITE_OK)
@@ -188,22 +200,62 @@ static int open_waiting(const char *name, sqlite3 **db, int flags)
     return 0;
 }
 
-/* Opens path read-only; a WAL database whose folder we may not write
- * (another user's) is opened immutable: no shared-memory file needed. */
+/* 1 when path is an SQLite file in WAL mode (an older rcsim's) with no
+ * -wal file beside it: no connection has it open, and a read-only one
+ * would make -wal and -shm files that it cannot remove. */
+static int wal_at_rest(const char *path)
+{
+    unsigned char head[20];
+    FILE *f = fopen(path, "rb");
+    size_t n = f ? fread(head, 1, sizeof head, f) : 0;
+    if (f)
+        fclose(f);
+    if (n < sizeof head || memcmp(head, "SQLite format 3", 16) != 0 || head[18] != 2)
+        return 0;
+    char wal[CFG_PATH_MAX + 8];
+    snprintf(wal, sizeof wal, "%s-wal", path);
+    return access(wal, F_OK) != 0;
+}
+
+char *db_readonly_uri(const char *path, int immutable)
+{
+    /* a file: URI of path: '%', '?' and '#' escaped, an absolute path
+     * after an empty authority */
+    size_t n = strlen(path);
+    char *enc = sqlite3_malloc64(3 * (sqlite3_uint64)n + 1), *o = enc;
+    if (!enc)
+        return NULL;
+    for (const char *c = path; *c; c++)
+        if (*c == '%' || *c == '?' || *c == '#')
+            o += sprintf(o, "%%%02x", (unsigned char)*c);
+        else
+            *o++ = *c;
+    *o = '\0';
+    char *uri = sqlite3_mprintf("file:%s%s?%s", path[0] == '/' ? "//" : "", enc,
+                                immutable || wal_at_rest(path) ? "immutable=1" : "mode=ro");
+    sqlite3_free(enc);
+    return uri;
+}
+
+static int open_uri(const char *path, int immutable, sqlite3 **db)
+{
+    char *uri = db_readonly_uri(path, immutable);
+    int rc = uri ? open_waiting(uri, db, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI) : -1;
+    sqlite3_free(uri);
+    return rc;
+}
+
+/* Opens path read-only, making no file beside it; a WAL database whose
+ * folder we may not write (another user's) is opened immutable. */
 static int open_readonly(const char *path, sqlite3 **db)
 {
-    if (open_waiting(path, db, SQLITE_OPEN_READONLY) == 0 &&
+    if (open_uri(path, 0, db) == 0 &&
         sqlite3_exec(*db, "SELECT count(*) FROM sqlite_master", NULL, NULL, NULL) == SQLITE_OK)
         return 0;
     int code = sqlite3_errcode(*db);
     sqlite3_close(*db);
     *db = NULL;
-    if (code != SQLITE_CANTOPEN && code != SQLITE_READONLY)
-        return open_waiting(path, db, SQLITE_OPEN_READONLY);
-    char *uri = sqlite3_mprintf("file:%s?immutable=1", path);
-    int rc = uri ? open_waiting(uri, db, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI) : -1;
-    sqlite3_free(uri);
-    return rc;
+    return open_uri(path, code == SQLITE_CANTOPEN || code == SQLITE_READONLY, db);
 }
 
 /* A new database's folder exists, or is one level that make_parent can
@@ -213,8 +265,7 @@ static int open_readonly(const char *path, sqlite3 **db)
 static int db_check_folder(const char *path, rc_err *err)
 {
     char dir[CFG_PATH_MAX], parent[CFG_PATH_MAX];
-    if (snprintf(dir, sizeof dir, "%s", path) >= (int)sizeof dir)
-        return rc_fail(err, "--db: path too long (at most %d characters)", CFG_PATH_MAX - 1), -2;
+    snprintf(dir, sizeof dir, "%s", path); /* db_check_target bounded it */
     char *slash = strrchr(dir, '/');
     if (!slash || slash == dir)
         return 0; /* in the working folder or the root */
@@ -242,6 +293,13 @@ int db_check_target(const char *path, rc_err *err)
 {
     if (!path[0])
         return rc_fail(err, "--db '': an empty path names no file"), -2;
+    /* SQLite names its journal path + "-journal": a longer path would be
+     * refused at the commit, after the run */
+    if (strlen(path) >= CFG_PATH_MAX - 8)
+        return rc_fail(err, "--db: path too long (at most %d characters: SQLite's journal beside "
+                            "it adds 8)",
+                       CFG_PATH_MAX - 9),
+               -2;
     if (strcmp(path, ":memory:") == 0 || strncmp(path, "file:", 5) == 0)
         return rc_fail(err, "--db %s: results must go to a file (an in-memory database is lost "
                             "when rcsim exits)",
@@ -290,7 +348,9 @@ static int open_rw(const char *path, sqlite3 **db, rc_err *err)
     if (make_parent(path, err))
         return -1;
     char why[512];
-    if (open_waiting(path, db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE)) {
+    /* URIs for the shards that merge attaches read-only (db_readonly_uri);
+     * the database's own path cannot be one (db_check_target) */
+    if (open_waiting(path, db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_URI)) {
         int rc = rc_fail(err, "%s: cannot open the results database: %s", path,
                          db_why(*db, why, sizeof why));
         sqlite3_close(*db);

@@ -23,6 +23,10 @@ int db_open_scratch(sqlite3 **db, rc_err *err);
 /* Opens an existing results database read-only, for commands that must
  * never write; refuses a file that is not one (no rcsim tables). */
 int db_open_readonly(const char *path, sqlite3 **db, rc_err *err);
+/* A file: URI that opens path read-only and makes no file beside it (for
+ * ATTACH on a connection db_open made): immutable when asked, or when it
+ * is a WAL database no connection has open. Caller sqlite3_free()s. */
+char *db_readonly_uri(const char *path, int immutable);
 void db_close(sqlite3 *db);
 
 /* 1 if a finished run with this config hash is in the database. */

@@ -124,20 +124,57 @@ static void summarise(const sim_result *sr, const method_run *mr, run_result *ou
     out->longest_tile_wait = rc_tiles_longest_wait(mr->sh.tiles, mr->sh.ntiles, out->elapsed);
 }
 
-int run_frames_dir(const char *dir, rc_err *err)
+/* The longest name frame_errors gives a frame inside the folder:
+ * "/frame_" + a count of up to 10 digits + "_t" + a time of up to 11
+ * characters (1e6 s, %07.3f) + ".png". */
+#define FRAME_NAME_MAX 34
+
+int run_frames_dir(const char *dir, int create, rc_err *err)
 {
-    if (strlen(dir) >= CFG_PATH_MAX)
-        return rc_fail(err, "--frames-dir: path too long (at most %d characters)",
-                       CFG_PATH_MAX - 1);
+    /* a folder whose frames' paths would be longer than the system takes
+     * is refused before the run, not at its first frame */
+    if (strlen(dir) >= CFG_PATH_MAX - FRAME_NAME_MAX)
+        return rc_fail(err, "--frames-dir: path too long (at most %d characters, so that its "
+                            "frames' paths are at most %d)",
+                       CFG_PATH_MAX - FRAME_NAME_MAX - 1, CFG_PATH_MAX - 1), -2;
     struct stat st;
-    if (mkdir(dir, 0755) != 0 && (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode))) {
+    if (stat(dir, &st) == 0) {
+        if (!S_ISDIR(st.st_mode))
+            return rc_fail(err, "--frames-dir %s: not a folder", dir), -2;
+        if (access(dir, W_OK) != 0)
+            return rc_fail(err, "--frames-dir %s: cannot write in it: %s", dir, strerror(errno)),
+                   -2;
+        return 0;
+    }
+    /* a new folder: checked by its parent until the run makes it, so that
+     * a run refused or skipped leaves none */
+    char parent[CFG_PATH_MAX];
+    snprintf(parent, sizeof parent, "%s", dir);
+    char *slash = strrchr(parent, '/');
+    while (slash && slash > parent && slash[1] == '\0') { /* "a/b/" names a/b */
+        *slash = '\0';
+        slash = strrchr(parent, '/');
+    }
+    if (!slash)
+        snprintf(parent, sizeof parent, ".");
+    else if (slash == parent)
+        parent[1] = '\0';
+    else
+        *slash = '\0';
+    if (stat(parent, &st) != 0 || !S_ISDIR(st.st_mode))
+        return rc_fail(err, "--frames-dir %s: cannot create the folder: %s is not a folder", dir,
+                       parent),
+               -2;
+    if (access(parent, W_OK) != 0)
+        return rc_fail(err, "--frames-dir %s: cannot create the folder in %s: %s", dir, parent,
+                       strerror(errno)),
+               -2;
+    if (create && mkdir(dir, 0755) != 0 && errno != EEXIST) {
         int e = errno;
         rc_fail(err, "--frames-dir %s: cannot create the folder: %s", dir, strerror(e));
         /* a full disk is a failure; a name that cannot be a folder is bad input */
         return e == ENOSPC || e == EIO || e == EDQUOT ? -1 : -2;
     }
-    if (access(dir, W_OK) != 0)
-        return rc_fail(err, "--frames-dir %s: cannot write in it: %s", dir, strerror(errno)), -2;
     return 0;
 }
 
@@ -145,7 +182,7 @@ int run_execute(const run_config *rc, scene *s, int native, const char *frames_d
                 run_result *out, rc_err *err)
 {
     memset(out, 0, sizeof *out);
-    if (frames_dir && run_frames_dir(frames_dir, err))
+    if (frames_dir && run_frames_dir(frames_dir, 1, err))
         return -1;
     run_machine *machine = machine_load(rc->machine_path, err);
     if (!machine)

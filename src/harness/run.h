@@ -6,6 +6,7 @@
 #include <stdio.h>
 
 #include "config.h"
+#include "machine.h"
 #include "methods.h"
 #include "scene.h"
 #include "sim.h"
@@ -46,9 +47,8 @@ typedef struct {
 } run_key_value;
 int run_key_columns(const run_config *rc, run_key_value *out);
 
-/* Host memory a run may use for what it models and records (the caches'
- * tags, the kept frames): refused up front beyond this. */
-#define RUN_MAX_MODEL_BYTES 8e9
+/* Host memory a run may use for what it models and records. */
+#define RUN_MAX_MODEL_BYTES MACHINE_MAX_MODEL_BYTES
 /* The largest input file a run's identity reads (a patch file). */
 #define RUN_MAX_INPUT_BYTES (64u << 20)
 
@@ -100,11 +100,13 @@ uint64_t run_config_hash(const char *text);
 /* The keys of the identity text with their values, a line a section. */
 void run_config_print(const run_config *rc, FILE *f);
 
-/* Makes dir for the frames (if need be) and checks that it can be
- * written: before a run, so that a bad folder costs nothing. Returns 0,
- * -2 for a name that cannot be a writable folder (bad input) or -1 when
- * the disk fails (full). */
-int run_frames_dir(const char *dir, rc_err *err);
+/* Checks that dir can hold the frames (a writable folder, or one its
+ * writable parent can make, with room in a path for every frame's name)
+ * and, with create, makes it: checked before a run so that a bad folder
+ * costs nothing and a refused run makes none. Returns 0, -2 for a name
+ * that cannot be a writable folder (bad input) or -1 when the disk fails
+ * (full). */
+int run_frames_dir(const char *dir, int create, rc_err *err);
 
 /* Runs natively (host threads, wall clock) or simulated (virtual clocks
  * and the machine's cost table). frames_dir may be NULL. */

@@ -123,6 +123,10 @@ static int apply_set(cfg_file *cf, const char *set, rc_err *err)
                        sizeof key - 1);
     memcpy(key, set, klen);
     key[klen] = '\0';
+    /* a sweep splits its lists before a run's values get here */
+    if (strchr(eq + 1, ','))
+        return rc_fail(err, "--set %s: a run takes one value; rcsim sweep takes a list (a,b,...)",
+                       set);
     char *dot = strchr(key, '.');
     if (dot) {
         *dot = '\0';

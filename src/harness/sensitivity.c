@@ -179,7 +179,7 @@ int sens_write_file(const char *path, const char *text, rc_err *err)
 /* path's text with every `from` replaced by `to`, in msg. */
 static void replace_all(char *msg, size_t n, const char *from, const char *to)
 {
-    char out[1024] = "";
+    char out[sizeof ((rc_err *)0)->msg] = "";
     size_t len = 0, flen = strlen(from);
     for (const char *s = msg; *s && len + 1 < sizeof out;) {
         if (flen && strncmp(s, from, flen) == 0) {
