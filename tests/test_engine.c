@@ -14,6 +14,7 @@
 
 #include "rng.h"
 #include "sim.h"
+#include "helpers.h"
 #include "sim_internal.h" /* the scheduler's heap, tested on its own */
 
 static const char *const regions[] = {"work", NULL};
@@ -1019,7 +1020,7 @@ static void lookups_find_every_mapping(void **state)
 static void releases_in_order_keep_the_map_right(void **state)
 {
     (void)state;
-    enum { N = 200000, NEW = 2000 };
+    enum { N = SAN_SMALL(200000, 10000), NEW = 2000 };
     char **p = malloc(N * sizeof *p);
     uint64_t *va = malloc(N * sizeof *va);
     assert_non_null(p);

@@ -240,7 +240,7 @@ run_machine *machine_load(const char *path, rc_err *err)
      * machine_too_small_for_one_renderer. */
     if (!bad && machine_tag_vcpus(m) < 2)
         bad = cfg_bad_key(&mf, "memory", "l2_bytes", err,
-                          "the model's tags of an L2 of %llu bytes in %u ways name the addresses "
+                          "the model's tags of an L2 of %llu bytes, %u-way, name the addresses "
                           "of %d vCPUs, and a run needs 2 (a renderer and the display): a larger "
                           "l2_bytes / l2_ways",
                           (unsigned long long)m->memory.l2_bytes, m->memory.l2_ways,

@@ -251,17 +251,16 @@ static int run_arrays_check(cfg_file *cf, const run_config *rc, rc_err *err)
                        most_points, INT_MAX,
                        rc->method == M_SERIAL_RC ? " or image" : " or tile_size");
     if (bytes > RUN_MAX_MODEL_BYTES) {
-        const char *sec = strcmp(key, "capacity_factor") == 0 || strcmp(key, "display_batch") == 0
-                              ? "render_cache"
-                          : strcmp(key, "batch") == 0 ? "serial_rc"
-                                                      : "run";
+        const char *sec = strcmp(key, "display_batch") == 0 ? "render_cache"
+                          : strcmp(key, "batch") == 0       ? "serial_rc"
+                                                            : "run";
         if (strcmp(key, "width") == 0 && cfg_peek(cf, "run", "size"))
             key = "size";
         return cfg_bad_key(cf, sec, key, err,
-                       "the run's arrays (%dx%d, %.0f tiles, %d renderers) need %.1f GB of host "
-                       "memory (at most %.0f GB); this key adds the most",
-                       rc->width, rc->height, ntiles, rc->vcpus, bytes / 1e9,
-                       RUN_MAX_MODEL_BYTES / 1e9);
+                       "the run's arrays (%dx%d, %.0f tiles, %d renderers, capacity_factor %g) "
+                       "need %.1f GB of host memory (at most %.0f GB); this key adds the most",
+                       rc->width, rc->height, ntiles, rc->vcpus, rc->rc.capacity_factor,
+                       bytes / 1e9, RUN_MAX_MODEL_BYTES / 1e9);
     }
     return 0;
 }

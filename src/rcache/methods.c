@@ -492,8 +492,8 @@ double method_host_bytes(const method_run *mr, const char **key, double *most_po
         npix * 6 * 3 * sizeof(float) /* width: the display array, the last frame, the
                                       * reference and shown images, slack */
     };
-    static const char *const keys[5] = {"tile_size", "capacity_factor", "display_batch", "batch",
-                                        "width"};
+    /* the points grow with capacity_factor, but with the image first */
+    static const char *const keys[5] = {"tile_size", "width", "display_batch", "batch", "width"};
     *most_points = ceil(sh->p.capacity_factor * tile_px) + 1;
     if (mr->method == M_SERIAL_RC) {
         terms[1] += npix * per_pixel; /* the front end: one tile the size of the image */

@@ -66,8 +66,8 @@ typedef struct {
  * display array and every renderer's display buffer, for a method_run
  * whose method, renderers, sh.width, sh.height, sh.tile_size, sh.p,
  * serial_policy and serial_batch are set. *key: the run key whose term is
- * the largest ("tile_size", "capacity_factor", "display_batch", "batch"
- * or "width"), to name in a refusal. *most_points: the most points one
+ * the largest ("tile_size", "display_batch", "batch" or "width": the
+ * image's pixels, their points included), to name in a refusal. *most_points: the most points one
  * tile (or the front end) holds, which its int must count. */
 double method_host_bytes(const method_run *mr, const char **key, double *most_points);
 
