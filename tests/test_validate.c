@@ -17,6 +17,8 @@
 #include <string.h>
 
 #include "camera.h"
+#include <sys/stat.h>
+
 #include "dbq.h"
 #include "helpers.h"
 #include "run.h"
@@ -223,6 +225,108 @@ static void validate_end_to_end(void **state)
     assert_non_null(strstr(o.err, "--repeats"));
 }
 
+/* validate measures in rounds (every case once a round), fits the costs
+ * to the calibration cases of those rounds into a file of its own beside
+ * the database (the named machine left as it was, its [costs] values
+ * alone replaced), simulates on that fit, and takes the median over the
+ * repetitions; a native run's identity has no machine file in it. */
+static void validate_fits_its_own_rounds(void **state)
+{
+    (void)state;
+    const char *cfg = config_with(
+        "rounds.ini", "[sweep]\nzip = run.width, run.height, run.tile_size, run.vcpus\n",
+        "width = 16, 24\nheight = 16, 24\ntile_size = 8, 8\nvcpus = 1, 1\n");
+    char cfgpath[PATH_MAX], dir[PATH_MAX], db[PATH_MAX + 16], fitted[PATH_MAX + 64];
+    snprintf(cfgpath, sizeof cfgpath, "%s", cfg);
+    snprintf(dir, sizeof dir, "%s/rounds", test_dir());
+    mkdir(dir, 0755);
+    snprintf(db, sizeof db, "%s/r.db", dir);
+    snprintf(fitted, sizeof fitted, "%s/validate/host-fitted.ini", dir);
+    char *named_before = read_all(machine);
+    rcsim_outcome o;
+    const char *args[] = {"validate", cfgpath, "--db", db, "--repeats", "3", NULL};
+    rcsim_exec(&o, NULL, 300, args);
+    if (o.code != 0)
+        fail_msg("exit %d: %s%s", o.code, o.out, o.err);
+    /* the named machine is untouched; the fit differs from it in [costs] values only */
+    char *named_after = read_all(machine), *fit = read_all(fitted);
+    assert_non_null(fit);
+    assert_string_equal(named_before, named_after);
+    const char *costs_a = strstr(named_after, "[costs]"), *costs_b = strstr(fit, "[costs]");
+    assert_non_null(costs_b);
+    assert_memory_equal(named_after, fit, (size_t)(costs_a - named_after));
+    int differ = 0;
+    for (const char *a = costs_a, *b = costs_b; *a && *b;) {
+        size_t la = strcspn(a, "\n"), lb = strcspn(b, "\n");
+        /* a line of the same key, the same comment after its value */
+        size_t ka = strcspn(a, "="), kb = strcspn(b, "=");
+        assert_true(ka == kb && memcmp(a, b, ka) == 0);
+        const char *ca = memchr(a, ';', la), *cb = memchr(b, ';', lb);
+        assert_true(!ca == !cb);
+        if (ca)
+            assert_true(la - (size_t)(ca - a) == lb - (size_t)(cb - b) &&
+                        memcmp(ca, cb, la - (size_t)(ca - a)) == 0);
+        differ |= la != lb || memcmp(a, b, la) != 0;
+        a += la + (a[la] != 0);
+        b += lb + (b[lb] != 0);
+    }
+    assert_true(differ);
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open_v2(db, &h, SQLITE_OPEN_READONLY, NULL), SQLITE_OK);
+    /* rounds: repetition 1 of both cases, then 2, then 3 */
+    sqlite3_stmt *st;
+    assert_int_equal(sqlite3_prepare_v2(h, "SELECT repetition FROM runs WHERE mode = 'native' "
+                                           "ORDER BY id", -1, &st, NULL), SQLITE_OK);
+    const int want[] = {1, 1, 2, 2, 3, 3};
+    for (int i = 0; i < 6; i++) {
+        assert_int_equal(sqlite3_step(st), SQLITE_ROW);
+        assert_int_equal(sqlite3_column_int(st, 0), want[i]);
+    }
+    assert_int_equal(sqlite3_step(st), SQLITE_DONE);
+    sqlite3_finalize(st);
+    /* the simulated runs ran on the fit; the native ones name no machine */
+    char like[2 * PATH_MAX];
+    snprintf(like, sizeof like, "SELECT count(*) FROM runs WHERE mode = 'simulated' AND "
+                                "instr(config_text, '# machine: %s') > 0", fitted);
+    assert_int_equal(dbq_long(h, like), 2);
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM runs WHERE mode = 'native' AND "
+                                 "instr(config_text, '# machine:') > 0"), 0);
+    sqlite3_close(h);
+    /* the median, not the mean: one repetition of the prediction case 100
+     * times faster moves nothing */
+    const char *median =
+        "SELECT count(*) FROM validation v WHERE v.case_id = 2 AND abs(v.measured - (SELECT "
+        "c.events_per_s_per_proc FROM components c JOIN runs n ON n.id = c.run_id WHERE n.mode = "
+        "'native' AND n.width = 24 AND c.component = v.component ORDER BY "
+        "c.events_per_s_per_proc LIMIT 1 OFFSET 1)) <= 1e-9 * v.measured";
+    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
+    long rows = dbq_long(h, "SELECT count(*) FROM validation WHERE case_id = 2");
+    assert_true(rows >= 4);
+    assert_int_equal(dbq_long(h, median), rows);
+    char *msg = NULL;
+    assert_int_equal(sqlite3_exec(h, "UPDATE components SET events_per_s_per_proc = "
+                                     "events_per_s_per_proc * 100 WHERE run_id = (SELECT id FROM "
+                                     "runs WHERE mode = 'native' AND width = 24 AND repetition = 3)",
+                                  NULL, NULL, &msg),
+                     SQLITE_OK);
+    sqlite3_close(h);
+    double before_fast = 0;
+    assert_int_equal(sqlite3_open_v2(db, &h, SQLITE_OPEN_READONLY, NULL), SQLITE_OK);
+    before_fast = dbq_double(h, "SELECT sum(measured) FROM validation WHERE case_id = 2");
+    sqlite3_close(h);
+    rcsim_exec(&o, NULL, 300, args);
+    if (o.code != 0)
+        fail_msg("exit %d: %s%s", o.code, o.out, o.err);
+    assert_int_equal(sqlite3_open_v2(db, &h, SQLITE_OPEN_READONLY, NULL), SQLITE_OK);
+    assert_int_equal(dbq_long(h, median), rows);
+    double after_fast = dbq_double(h, "SELECT sum(measured) FROM validation WHERE case_id = 2");
+    assert_true(after_fast < 2 * before_fast); /* a mean would have grown about 34 times */
+    sqlite3_close(h);
+    free(named_before);
+    free(named_after);
+    free(fit);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -231,6 +335,7 @@ int main(void)
         cmocka_unit_test(path_start_shifts_the_path),
         cmocka_unit_test(new_keys_keep_old_identities),
         cmocka_unit_test(validate_end_to_end),
+        cmocka_unit_test(validate_fits_its_own_rounds),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

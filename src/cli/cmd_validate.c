@@ -3,10 +3,12 @@
  * natively, each case repeated, and simulated on the machine it names,
  * then the validation table (validation.h) and its summary. Run after
  * `rcsim calibrate`, which fits that machine to the first case. */
+#include <errno.h>
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "cli.h"
@@ -16,24 +18,56 @@
 
 static const char *usage = "usage: rcsim validate [CONFIG] [--db FILE] [--repeats N]\n";
 
-/* One sweep of config through cmd_sweep: natively with repetitions
- * 1..repeats ("1,2,3"), or simulated once. */
-static int sweep_mode(const char *config, const char *db, int native, const char *reps)
+/* One sweep of config through cmd_sweep, natively or simulated, with one
+ * --set (or none). */
+static int sweep_mode(const char *config, const char *db, int native, const char *set)
 {
     char *argv[8];
     int argc = 0;
     argv[argc++] = (char *)config;
     argv[argc++] = "--db";
     argv[argc++] = (char *)db;
-    if (native) {
+    if (native)
         argv[argc++] = "--native";
+    if (set) {
         argv[argc++] = "--set";
-        argv[argc++] = (char *)reps;
+        argv[argc++] = (char *)set;
     }
     argv[argc] = NULL;
     return cmd_sweep(argc, argv);
 }
 
+/* Where the fit goes: DIR/validate/STEM-fitted.ini beside the database,
+ * STEM the machine file's name; the folder made. */
+static int fitted_path(const char *db_path, const char *machine, char *out, size_t n,
+                       rc_err *err)
+{
+    char dir[CFG_PATH_MAX], stem[CFG_PATH_MAX];
+    snprintf(dir, sizeof dir, "%s", db_path);
+    char *slash = strrchr(dir, '/');
+    if (slash)
+        *slash = '\0';
+    else
+        snprintf(dir, sizeof dir, ".");
+    const char *base = strrchr(machine, '/');
+    snprintf(stem, sizeof stem, "%s", base ? base + 1 : machine);
+    char *dot = strrchr(stem, '.');
+    if (dot)
+        *dot = '\0';
+    if (snprintf(out, n, "%s/validate", dir) >= (int)n)
+        return rc_fail(err, "%s: path too long", dir);
+    if (mkdir(out, 0755) != 0 && errno != EEXIST)
+        return rc_fail(err, "%s: cannot create the folder: %s", out, strerror(errno));
+    if (snprintf(out, n, "%s/validate/%s-fitted.ini", dir, stem) >= (int)n)
+        return rc_fail(err, "%s: path too long", dir);
+    return 0;
+}
+
+/* The validate experiment in rounds: every case once natively in each
+ * round (repetition k in round k), so that a drift of the host's speed
+ * meets every case alike; then the cost table fitted to the calibration
+ * cases of those same rounds, every case simulated on the fit, and the
+ * table from the medians over the rounds. */
 int cmd_validate(int argc, char **argv)
 {
     char found[PATH_MAX + 64];
@@ -46,62 +80,88 @@ int cmd_validate(int argc, char **argv)
         config = cli_validate_config(found, sizeof found);
     rc_err err = {""};
     long repeats;
-    run_config *cases = NULL;
-    int n = 0;
+    run_config *cases = NULL, *fitted_cases = NULL;
+    scene *scenes = NULL;
+    char *loaded = NULL;
+    sqlite3 *db = NULL;
+    int n = 0, status = 2;
     if (cli_long("--repeats", repeats_text, 1, 100, &repeats, &err) ||
-        db_check_target(db_path, &err) || sweep_load_runs(config, NULL, 0, &cases, &n, &err)) {
-        fprintf(stderr, "rcsim validate: %s\n", err.msg);
-        return 2;
+        db_check_target(db_path, &err) || sweep_load_runs(config, NULL, 0, &cases, &n, &err))
+        goto out;
+    scenes = calloc((size_t)n, sizeof *scenes);
+    loaded = calloc((size_t)n, 1);
+    if (!scenes || !loaded) {
+        status = 1;
+        rc_fail(&err, "out of memory");
+        goto out;
     }
-    char reps[640] = "repetition=1";
-    for (long k = 2; k <= repeats; k++)
-        snprintf(reps + strlen(reps), sizeof reps - strlen(reps), ",%ld", k);
+    /* the calibration cases' scenes, which the fit runs: bad input too */
+    for (int i = 0; i < n; i++)
+        if (val_is_calibration(&cases[0], &cases[i])) {
+            if (scene_load(cases[i].scene_path, &scenes[i], &err))
+                goto out;
+            loaded[i] = 1;
+        }
     /* The first case once natively, unrecorded, before the measured runs:
      * the first run in a process takes page faults for every tile array
      * it touches, which the runs after it, reusing the heap, do not (the
      * same warm-up calibrate makes). */
-    scene s;
+    status = 1;
     run_result warm;
-    if (scene_load(cases[0].scene_path, &s, &err)) { /* bad input, as in run */
-        fprintf(stderr, "rcsim validate: %s\n", err.msg);
-        free(cases);
-        return 2;
-    }
-    if (run_execute(&cases[0], &s, 1, NULL, &warm, &err)) {
-        fprintf(stderr, "rcsim validate: %s\n", err.msg);
-        scene_free(&s);
-        free(cases);
-        return 1;
-    }
+    if (run_execute(&cases[0], &scenes[0], 1, NULL, &warm, &err))
+        goto out;
     run_result_free(&warm);
-    scene_free(&s);
-    int status = 0;
-    for (int native = 1; native >= 0; native--) {
-        int rc = sweep_mode(config, db_path, native, reps);
+    int swept = 0;
+    for (long k = 1; k <= repeats; k++) {
+        char rep[32];
+        snprintf(rep, sizeof rep, "repetition=%ld", k);
+        int rc = sweep_mode(config, db_path, 1, rep);
         if (rc == 130 || rc == 2) {
-            free(cases);
-            return rc;
+            status = rc;
+            goto out;
         }
-        status |= rc != 0;
+        swept |= rc != 0;
     }
-    sqlite3 *db;
-    if (db_open(db_path, &db, &err)) {
-        fprintf(stderr, "rcsim validate: %s\n", err.msg);
-        free(cases);
-        return 1;
+    char fitted[CFG_PATH_MAX + 64], mset[CFG_PATH_MAX + 80];
+    if (fitted_path(db_path, cases[0].machine_path, fitted, sizeof fitted, &err) ||
+        db_open(db_path, &db, &err) ||
+        val_fit_machine(db, cases, n, (int)repeats, scenes, fitted, stdout, &err))
+        goto out;
+    db_close(db);
+    db = NULL;
+    printf("validate: the costs fitted to the calibration cases of these rounds: %s\n", fitted);
+    snprintf(mset, sizeof mset, "machine=%s", fitted);
+    int rc = sweep_mode(config, db_path, 0, mset);
+    if (rc == 130 || rc == 2) {
+        status = rc;
+        goto out;
     }
+    swept |= rc != 0;
+    char *msets[] = {mset};
+    int nf;
+    if (sweep_load_runs(config, msets, 1, &fitted_cases, &nf, &err) || db_open(db_path, &db, &err))
+        goto out;
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     int ncal = 0;
-    int t = val_table_write(db, cases, n, (int)repeats, cores > 0 ? (int)cores : 1, stdout, &ncal,
-                            &err);
-    db_close(db);
+    int t = val_table_write(db, fitted_cases, nf, (int)repeats, cores > 0 ? (int)cores : 1, stdout,
+                            &ncal, &err);
     if (t < 0)
+        goto out;
+    printf("validate: %d cases (%d calibration, %d predictions) in the validation table of "
+           "%s%s\n",
+           n, ncal, n - ncal, db_path,
+           t ? "; some runs are missing: run the same command again" : "");
+    status = swept || t ? 1 : 0;
+out:
+    if (status && status != 130 && err.msg[0])
         fprintf(stderr, "rcsim validate: %s\n", err.msg);
-    else {
-        printf("validate: %d cases (%d calibration, %d predictions) in the validation table of "
-               "%s%s\n",
-               n, ncal, n - ncal, db_path, t ? "; some runs are missing: run the same command again" : "");
-    }
+    db_close(db);
+    for (int i = 0; i < n && loaded; i++)
+        if (loaded[i])
+            scene_free(&scenes[i]);
+    free(loaded);
+    free(scenes);
     free(cases);
-    return status || t ? 1 : 0;
+    free(fitted_cases);
+    return status;
 }

@@ -316,6 +316,51 @@ int calibrate_write(const char *path, const host_memory *hm, const calib_costs *
     return 0;
 }
 
+char *calibrate_costs_text(const char *machine_text, const calib_costs *cc,
+                           const char *const *names, int nops)
+{
+    size_t cap = strlen(machine_text) + (size_t)nops * 24 + 1, len = 0;
+    char *out = malloc(cap);
+    if (!out)
+        return NULL;
+    int in_costs = 0, replaced = 0;
+    for (const char *line = machine_text; *line;) {
+        const char *end = strchr(line, '\n');
+        size_t n = end ? (size_t)(end - line + 1) : strlen(line);
+        const char *s = line + strspn(line, " \t");
+        if (*s == '[')
+            in_costs = strncmp(s, "[costs]", 7) == 0;
+        int op = -1;
+        for (int i = 0; in_costs && i < nops && op < 0; i++) {
+            size_t k = strlen(names[i]);
+            if (strncmp(s, names[i], k) == 0 && s[k + strspn(s + k, " \t")] == '=')
+                op = i;
+        }
+        if (op < 0) {
+            memcpy(out + len, line, n);
+            len += n;
+        } else {
+            /* the value, then what followed it (a comment) as it was */
+            const char *v = strchr(s, '=') + 1;
+            v += strspn(v, " \t");
+            const char *rest = v + strcspn(v, " \t;\n");
+            len += (size_t)snprintf(out + len, cap - len, "%.*s%llu", (int)(v - line), line,
+                                    (unsigned long long)cc->cycles[op]);
+            size_t tail = n - (size_t)(rest - line);
+            memcpy(out + len, rest, tail);
+            len += tail;
+            replaced++;
+        }
+        line += n;
+    }
+    out[len] = '\0';
+    if (replaced != nops) {
+        free(out);
+        return NULL;
+    }
+    return out;
+}
+
 /* Op counts of component c in a run, summed over its vCPUs. */
 static double op_count(const run_result *sim, int c, int op)
 {

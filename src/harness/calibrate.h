@@ -42,6 +42,12 @@ typedef struct {
 void calibrate_fit(const calib_case *cases, int ncases, double clock_hz, int nops,
                    calib_costs *cc);
 
+/* machine_text (a machine file) with each [costs] value of names[0..nops)
+ * replaced by cc's, the rest (comments included) as it was; NULL when a
+ * cost is not in the file. Caller frees. */
+char *calibrate_costs_text(const char *machine_text, const calib_costs *cc,
+                           const char *const *names, int nops);
+
 /* Writes the machine config (through a temporary file and a rename). */
 int calibrate_write(const char *path, const host_memory *hm, const calib_costs *cc,
                     const char *const *names, int nops, rc_err *err);

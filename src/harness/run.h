@@ -92,7 +92,8 @@ typedef struct {
 } run_result;
 
 /* The run's full effective configuration as text: every key with the value
- * it took (defaults included), then the scene and machine files as read.
+ * it took (defaults included), then the scene and (simulated) machine
+ * files as read.
  * Its hash identifies the run: a sweep skips hashes already done.
  * Returns a malloc'ed string. */
 char *run_config_text(const run_config *rc, int native);

@@ -485,7 +485,11 @@ char *run_config_text(const run_config *rc, int native)
         append(&b, &len, &cap, "%s = %s\n", k->key, value);
     }
     append_file(&b, &len, &cap, "scene", rc->scene_path, 0);
-    append_file(&b, &len, &cap, "machine", rc->machine_path, 0);
+    /* A native run runs on the host: the machine file is no input of it,
+     * so a new fit of the host's costs (rcsim validate) finds the native
+     * runs measured before it. */
+    if (!native)
+        append_file(&b, &len, &cap, "machine", rc->machine_path, 0);
     if (rc->patch_path[0])
         append_file(&b, &len, &cap, "patch file", rc->patch_path, 1);
     return b;

@@ -6,9 +6,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "calibrate.h"
+#include "machine.h"
 #include "methods.h"
 #include "rcache.h"
 #include "record.h"
+#include "readfile.h"
+#include "sensitivity.h"
 
 static const char *val_schema =
     "DROP TABLE IF EXISTS validation;"
@@ -98,23 +102,43 @@ static int load_run(sqlite3 *db, const run_config *rc, int native, val_run *r, r
 typedef struct {
     val_run sim;
     int reps;                       /* native repetitions found */
-    double mean[C_COUNT], lo[C_COUNT], hi[C_COUNT];
+    /* the median over the repetitions (one slow spell of the host moves
+     * it less than a mean), the least and the most */
+    double median[C_COUNT], lo[C_COUNT], hi[C_COUNT];
     int nrate[C_COUNT];             /* repetitions with events */
     double native_host, switches;   /* means over the repetitions */
     double cpu_share;               /* the least a vCPU ran of its busy time, mean */
 } val_case;
+
+static int by_value(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The median of v[0..n), n > 0 (v is sorted). */
+static double median_of(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, by_value);
+    return n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
+}
 
 static int load_case(sqlite3 *db, const run_config *rc, int repeats, val_case *vc, rc_err *err)
 {
     memset(vc, 0, sizeof *vc);
     if (load_run(db, rc, 0, &vc->sim, err))
         return -1;
+    double *rates = calloc((size_t)repeats * C_COUNT, sizeof *rates);
+    if (!rates)
+        return rc_fail(err, "validation: out of memory");
     run_config rep = *rc;
     for (int k = 1; k <= repeats; k++) {
         rep.repetition = k;
         val_run n;
-        if (load_run(db, &rep, 1, &n, err))
+        if (load_run(db, &rep, 1, &n, err)) {
+            free(rates);
             return -1;
+        }
         if (!n.found)
             continue;
         vc->reps++;
@@ -128,8 +152,7 @@ static int load_case(sqlite3 *db, const run_config *rc, int repeats, val_case *v
                 vc->lo[c] = n.rate[c];
             if (!vc->nrate[c] || n.rate[c] > vc->hi[c])
                 vc->hi[c] = n.rate[c];
-            vc->mean[c] += n.rate[c];
-            vc->nrate[c]++;
+            rates[c * repeats + vc->nrate[c]++] = n.rate[c];
         }
     }
     if (vc->reps) {
@@ -139,7 +162,8 @@ static int load_case(sqlite3 *db, const run_config *rc, int repeats, val_case *v
     }
     for (int c = 0; c < C_COUNT; c++)
         if (vc->nrate[c])
-            vc->mean[c] /= vc->nrate[c];
+            vc->median[c] = median_of(&rates[c * repeats], vc->nrate[c]);
+    free(rates);
     return 0;
 }
 
@@ -149,7 +173,7 @@ static double case_error(const val_case *vc, int c)
 {
     if (!vc->sim.found || !vc->nrate[c] || !(vc->sim.rate[c] > 0))
         return NAN;
-    return vc->sim.rate[c] / vc->mean[c] - 1;
+    return vc->sim.rate[c] / vc->median[c] - 1;
 }
 
 static int insert_rows(sqlite3 *db, int id, const char *kind, const run_config *rc,
@@ -177,7 +201,7 @@ static int insert_rows(sqlite3 *db, int id, const char *kind, const run_config *
         sqlite3_bind_text(st, k++, scheduling_names[rc->scheduling], -1, SQLITE_STATIC);
         sqlite3_bind_double(st, k++, rc->path_start);
         sqlite3_bind_text(st, k++, component_names[c], -1, SQLITE_STATIC);
-        sqlite3_bind_double(st, k++, vc->mean[c]);
+        sqlite3_bind_double(st, k++, vc->median[c]);
         sqlite3_bind_double(st, k++, (vc->hi[c] - vc->lo[c]) / 2);
         sqlite3_bind_double(st, k++, vc->sim.rate[c]);
         sqlite3_bind_double(st, k++, e);
@@ -206,7 +230,7 @@ static void print_case(FILE *out, int id, const char *kind, const run_config *rc
             fprintf(out, " %14s", "-");
         else
             fprintf(out, " %+8.0f%%(%2.0f)", 100 * e,
-                    vc->mean[c] > 0 ? 100 * (vc->hi[c] - vc->lo[c]) / 2 / vc->mean[c] : 0);
+                    vc->median[c] > 0 ? 100 * (vc->hi[c] - vc->lo[c]) / 2 / vc->median[c] : 0);
     }
     fprintf(out, " %6.2f %6.2f %5.0f %4.2f%s\n", vc->sim.host_seconds, vc->native_host,
             vc->switches, vc->cpu_share, rc->vcpus + 1 > host_cores ? " shared" : "");
@@ -288,4 +312,104 @@ int val_table_write(sqlite3 *db, const run_config *cases, int n, int repeats, in
                  "spread, half the range over the repetitions, in %%)\n");
     print_summary(out, sum, worst, worst_case, count);
     return missing ? 1 : 0;
+}
+
+/* A calibration case's native side for the fit: the median time per
+ * event of each component over its repetitions (as events and seconds). */
+static int native_medians(sqlite3 *db, const run_config *rc, int repeats, run_result *r,
+                          rc_err *err)
+{
+    val_case vc;
+    if (load_case(db, rc, repeats, &vc, err))
+        return -1;
+    if (vc.reps < repeats)
+        return rc_fail(err, "validation: calibration case %s: %d of %d native repetitions in the "
+                            "database",
+                       vc.sim.scene[0] ? vc.sim.scene : rc->scene_path, vc.reps, repeats);
+    memset(r, 0, sizeof *r);
+    for (int c = 0; c < C_COUNT; c++)
+        if (vc.nrate[c]) {
+            r->events[c] = 1000000;
+            r->seconds[c] = 1e6 / vc.median[c];
+            r->rate[c] = vc.median[c];
+        }
+    return 0;
+}
+
+static void print_rates(FILE *out, const char *what, const run_result *r)
+{
+    fprintf(out, "%-22s", what);
+    for (int c = 0; c < C_COUNT; c++)
+        fprintf(out, " %12.4g", r->rate[c]);
+    fprintf(out, "\n");
+}
+
+int val_fit_machine(sqlite3 *db, const run_config *cases, int n, int repeats, scene *scenes,
+                    const char *out_path, FILE *out, rc_err *err)
+{
+    run_config cal[CALIB_MAX_CASES];
+    run_result native[CALIB_MAX_CASES], sim[CALIB_MAX_CASES];
+    calib_case fit[CALIB_MAX_CASES];
+    scene *cal_scene[CALIB_MAX_CASES];
+    int ncal = 0;
+    for (int i = 0; i < n && ncal < CALIB_MAX_CASES; i++)
+        if (val_is_calibration(&cases[0], &cases[i])) {
+            cal[ncal] = cases[i];
+            cal_scene[ncal] = &scenes[i];
+            if (native_medians(db, &cases[i], repeats, &native[ncal], err))
+                return -1;
+            if (snprintf(cal[ncal].machine_path, sizeof cal[ncal].machine_path, "%s", out_path) >=
+                (int)sizeof cal[ncal].machine_path)
+                return rc_fail(err, "%s: path too long", out_path);
+            ncal++;
+        }
+    /* the costs to start from: the machine the cases name, as it is */
+    run_machine *m = machine_load(cases[0].machine_path, err);
+    if (!m)
+        return -1;
+    sim_config sc;
+    machine_sim_config(m, &sc);
+    machine_free(m);
+    calib_costs cc;
+    for (int i = 0; i < OP_COUNT; i++)
+        cc.cycles[i] = sc.op_cycles[i] ? sc.op_cycles[i] : 1;
+    char *text;
+    size_t len;
+    if (read_file(cases[0].machine_path, CFG_MAX_BYTES, "machine file", &text, &len, err))
+        return -1;
+    fprintf(out, "%-22s", "component");
+    for (int c = 0; c < C_COUNT; c++)
+        fprintf(out, " %12s", component_names[c]);
+    fprintf(out, "\n");
+    for (int k = 0; k < ncal; k++) {
+        char what[40];
+        snprintf(what, sizeof what, "case %d median", k + 1);
+        print_rates(out, what, &native[k]);
+    }
+    int status = 0;
+    for (int pass = 0; pass < 4 && !status; pass++) {
+        char *fitted = calibrate_costs_text(text, &cc, op_names, OP_COUNT);
+        status = !fitted ? rc_fail(err, "%s: a cost of the table is not in its [costs]",
+                                   cases[0].machine_path)
+                         : sens_write_file(out_path, fitted, err);
+        free(fitted);
+        if (status || pass == 3)
+            break;
+        int ran = 0;
+        for (; ran < ncal && !status; ran++) {
+            status = run_execute(&cal[ran], cal_scene[ran], 0, NULL, &sim[ran], err);
+            if (status)
+                break;
+            char what[40];
+            snprintf(what, sizeof what, "case %d, pass %d", ran + 1, pass + 1);
+            print_rates(out, what, &sim[ran]);
+            fit[ran] = (calib_case){&native[ran], &sim[ran]};
+        }
+        if (!status)
+            calibrate_fit(fit, ncal, sc.clock_hz, OP_COUNT, &cc);
+        for (int k = 0; k < ran; k++)
+            run_result_free(&sim[k]);
+    }
+    free(text);
+    return status;
 }

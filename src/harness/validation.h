@@ -30,4 +30,16 @@ int val_is_calibration(const run_config *first, const run_config *rc);
 int val_table_write(sqlite3 *db, const run_config *cases, int n, int repeats, int host_cores,
                     FILE *out, int *ncalibration, rc_err *err);
 
+/* The cost table fitted to the calibration cases' native runs in db: per
+ * component, the median time per event over repetitions 1..repeats,
+ * measured in the same rounds as the predictions' (so that a drift of
+ * the host's speed between a fit and the runs it predicts does not pass
+ * for a model's error). It starts from the costs of the machine the cases
+ * name, simulates the calibration cases on out_path (scenes[i] is
+ * cases[i]'s scene; only the calibration cases' are used), fits
+ * (calibrate_fit) and rewrites out_path: the machine file with its
+ * [costs] replaced. Prints each pass's rates to out. 0, or -1 with err. */
+int val_fit_machine(sqlite3 *db, const run_config *cases, int n, int repeats, scene *scenes,
+                    const char *out_path, FILE *out, rc_err *err);
+
 #endif
