@@ -267,9 +267,10 @@ experiments: $(BUILD)/rcsim
 
 # The honest check of the method: this host measured into
 # configs/machines/host.ini, the validate experiment's 22 cases measured
-# natively (3 repetitions each) and simulated on it, the validation table
-# with its summary, and plots/out/validate.png. About 3 minutes; run it on
-# a quiet machine.
+# natively in 3 rounds (every case once a round), the costs fitted again
+# to the calibration cases of those rounds (results/validate/host-fitted.ini),
+# every case simulated on that fit, the validation table with its summary,
+# and plots/out/validate.png. About 4 minutes; run it on a quiet machine.
 validate: $(BUILD)/rcsim
 	$(BUILD)/rcsim calibrate
 	$(BUILD)/rcsim validate --db $(DB)
