@@ -291,6 +291,14 @@ static void validate_fits_its_own_rounds(void **state)
     assert_int_equal(dbq_long(h, like), 2);
     assert_int_equal(dbq_long(h, "SELECT count(*) FROM runs WHERE mode = 'native' AND "
                                  "instr(config_text, '# machine:') > 0"), 0);
+    /* every row says which rcsim on which host: the version the runs
+     * record, the cores this host has */
+    char host_like[256];
+    snprintf(host_like, sizeof host_like, "SELECT count(*) FROM validation v WHERE instr(v.host, "
+                                          "', %ld cores, L1d ') > 0 AND v.rcsim_version = (SELECT "
+                                          "max(rcsim_version) FROM runs)",
+             sysconf(_SC_NPROCESSORS_ONLN));
+    assert_int_equal(dbq_long(h, host_like), dbq_long(h, "SELECT count(*) FROM validation"));
     sqlite3_close(h);
     /* the median, not the mean: one repetition of the prediction case 100
      * times faster moves nothing */

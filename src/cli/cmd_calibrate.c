@@ -40,20 +40,6 @@ static void origin_beside(const char *machine, char *out, size_t n)
     snprintf(out, n, "%.*sorigin3800-32.ini", slash ? (int)(slash - machine + 1) : 0, machine);
 }
 
-/* The cost table to start from: the Origin's, one cycle read as 1 ns. */
-static int start_costs(const run_config *any_case, calib_costs *cc, rc_err *err)
-{
-    run_machine *m = machine_load(any_case->machine_path, err);
-    if (!m)
-        return -1;
-    sim_config sc;
-    machine_sim_config(m, &sc);
-    machine_free(m);
-    for (int i = 0; i < OP_COUNT; i++)
-        cc->cycles[i] = sc.op_cycles[i] ? sc.op_cycles[i] : 1;
-    return 0;
-}
-
 /* The calibration cases (validation.h) on the machine file at path. */
 static int load_cases(const char *config, const char *path, run_config **cases, int *n,
                       rc_err *err)
@@ -118,12 +104,9 @@ static int fit_cases(run_config *cases, int n, scene *s, const char *prov, const
                      calib_costs *cc, rc_err *err)
 {
     /* the clock calibrate wrote (the passes below change only costs) */
-    run_machine *m = machine_load(cases[0].machine_path, err);
-    if (!m)
+    double clock_hz;
+    if (calibrate_costs_of(cases[0].machine_path, NULL, &clock_hz, err))
         return -1;
-    sim_config sc;
-    machine_sim_config(m, &sc);
-    machine_free(m);
     run_result native[CALIB_MAX_CASES], sim[CALIB_MAX_CASES];
     calib_case fit[CALIB_MAX_CASES];
     int measured = 0, bad = 0;
@@ -156,7 +139,7 @@ static int fit_cases(run_config *cases, int n, scene *s, const char *prov, const
             fit[ran] = (calib_case){&native[ran], &sim[ran]};
         }
         if (!bad && pass < 3) {
-            calibrate_fit(fit, n, sc.clock_hz, OP_COUNT, cc);
+            calibrate_fit(fit, n, clock_hz, OP_COUNT, cc);
             bad = calibrate_write(prov, hm, cc, op_names, OP_COUNT, err) != 0;
         }
         for (int k = 0; k < ran; k++)
@@ -193,7 +176,9 @@ int cmd_calibrate(int argc, char **argv)
         cli_output_path("--out", out, &err))
         goto fail;
     origin_beside(machine, origin, sizeof origin);
-    if (load_cases(config, origin, &cases, &n, &err) || start_costs(&cases[0], &cc, &err))
+    /* the cost table to start from: the Origin's, one cycle read as 1 ns */
+    if (load_cases(config, origin, &cases, &n, &err) ||
+        calibrate_costs_of(cases[0].machine_path, &cc, NULL, &err))
         goto fail;
     for (; loaded < n; loaded++)
         if (scene_load(cases[loaded].scene_path, &s[loaded], &err))

@@ -37,6 +37,20 @@ static int sweep_mode(const char *config, const char *db, int native, const char
     return cmd_sweep(argc, argv);
 }
 
+/* A sweep of the validation; 1 when it was interrupted or refused (its
+ * exit code in *status), else 0, with *failed set if a run failed. */
+static int sweep_step(const char *config, const char *db, int native, const char *set,
+                      int *status, int *failed)
+{
+    int rc = sweep_mode(config, db, native, set);
+    if (rc == 130 || rc == 2) {
+        *status = rc;
+        return 1;
+    }
+    *failed |= rc != 0;
+    return 0;
+}
+
 /* Where the fit goes: DIR/validate/STEM-fitted.ini beside the database,
  * STEM the machine file's name; the folder made. */
 static int fitted_path(const char *db_path, const char *machine, char *out, size_t n,
@@ -115,12 +129,8 @@ int cmd_validate(int argc, char **argv)
     for (long k = 1; k <= repeats; k++) {
         char rep[32];
         snprintf(rep, sizeof rep, "repetition=%ld", k);
-        int rc = sweep_mode(config, db_path, 1, rep);
-        if (rc == 130 || rc == 2) {
-            status = rc;
+        if (sweep_step(config, db_path, 1, rep, &status, &swept))
             goto out;
-        }
-        swept |= rc != 0;
     }
     char fitted[CFG_PATH_MAX + 64], mset[CFG_PATH_MAX + 80];
     if (fitted_path(db_path, cases[0].machine_path, fitted, sizeof fitted, &err) ||
@@ -131,12 +141,8 @@ int cmd_validate(int argc, char **argv)
     db = NULL;
     printf("validate: the costs fitted to the calibration cases of these rounds: %s\n", fitted);
     snprintf(mset, sizeof mset, "machine=%s", fitted);
-    int rc = sweep_mode(config, db_path, 0, mset);
-    if (rc == 130 || rc == 2) {
-        status = rc;
+    if (sweep_step(config, db_path, 0, mset, &status, &swept))
         goto out;
-    }
-    swept |= rc != 0;
     char *msets[] = {mset};
     int nf;
     if (sweep_load_runs(config, msets, 1, &fitted_cases, &nf, &err) || db_open(db_path, &db, &err))

@@ -316,6 +316,21 @@ int calibrate_write(const char *path, const host_memory *hm, const calib_costs *
     return 0;
 }
 
+int calibrate_costs_of(const char *path, calib_costs *cc, double *clock_hz, rc_err *err)
+{
+    run_machine *m = machine_load(path, err);
+    if (!m)
+        return -1;
+    sim_config sc;
+    machine_sim_config(m, &sc);
+    machine_free(m);
+    for (int i = 0; cc && i < OP_COUNT; i++)
+        cc->cycles[i] = sc.op_cycles[i] ? sc.op_cycles[i] : 1;
+    if (clock_hz)
+        *clock_hz = sc.clock_hz;
+    return 0;
+}
+
 char *calibrate_costs_text(const char *machine_text, const calib_costs *cc,
                            const char *const *names, int nops)
 {
@@ -359,6 +374,28 @@ char *calibrate_costs_text(const char *machine_text, const calib_costs *cc,
         return NULL;
     }
     return out;
+}
+
+void calibrate_host_description(char *out, size_t n)
+{
+    char model[256] = "unknown CPU", line[512];
+    FILE *f = fopen("/proc/cpuinfo", "r");
+    while (f && fgets(line, sizeof line, f))
+        if (strncmp(line, "model name", 10) == 0) {
+            const char *v = strchr(line, ':');
+            if (v) {
+                v += 1 + strspn(v + 1, " \t");
+                snprintf(model, sizeof model, "%.*s", (int)strcspn(v, "\n"), v);
+            }
+            break;
+        }
+    if (f)
+        fclose(f);
+    long kb[3] = {sysconf(_SC_LEVEL1_DCACHE_SIZE), sysconf(_SC_LEVEL2_CACHE_SIZE),
+                  sysconf(_SC_LEVEL3_CACHE_SIZE)};
+    snprintf(out, n, "%s, %ld cores, L1d %ld KB, L2 %ld KB, L3 %ld KB", model,
+             sysconf(_SC_NPROCESSORS_ONLN), kb[0] > 0 ? kb[0] >> 10 : 0,
+             kb[1] > 0 ? kb[1] >> 10 : 0, kb[2] > 0 ? kb[2] >> 10 : 0);
 }
 
 /* Op counts of component c in a run, summed over its vCPUs. */

@@ -21,6 +21,11 @@ typedef struct {
     uint64_t cycles[SIM_MAX_OPS];
 } calib_costs;
 
+/* This host in one line, so that two tables from two hosts can be told
+ * apart: its CPU model (/proc/cpuinfo), cores, and the L1 data, L2 and
+ * L3 sizes the C library reports (what calibrate reads). */
+void calibrate_host_description(char *out, size_t n);
+
 /* Measures latency, L2 geometry and hit time, bandwidth, lock and message
  * costs of this host (a few seconds). */
 int calibrate_memory(host_memory *hm);
@@ -41,6 +46,10 @@ typedef struct {
  * its tracing. */
 void calibrate_fit(const calib_case *cases, int ncases, double clock_hz, int nops,
                    calib_costs *cc);
+
+/* The cost table of the machine file at path (a cost of 0 read as 1, so
+ * that a fit can scale it) and its clock; either may be NULL. */
+int calibrate_costs_of(const char *path, calib_costs *cc, double *clock_hz, rc_err *err);
 
 /* machine_text (a machine file) with each [costs] value of names[0..nops)
  * replaced by cc's, the rest (comments included) as it was; NULL when a

@@ -403,6 +403,8 @@ int db_open_readonly(const char *path, sqlite3 **db, rc_err *err)
 
 void db_close(sqlite3 *db) { sqlite3_close(db); }
 
+const char *db_rcsim_version(void) { return RCSIM_VERSION; }
+
 int db_has_run(sqlite3 *db, const char *hash_hex, rc_err *err)
 {
     sqlite3_stmt *st;

@@ -28,6 +28,8 @@ int db_open_readonly(const char *path, sqlite3 **db, rc_err *err);
  * is a WAL database no connection has open. Caller sqlite3_free()s. */
 char *db_readonly_uri(const char *path, int immutable);
 void db_close(sqlite3 *db);
+/* The rcsim version every row written records (git describe). */
+const char *db_rcsim_version(void);
 
 /* 1 if a finished run with this config hash is in the database. */
 int db_has_run(sqlite3 *db, const char *hash_hex, rc_err *err);

@@ -11,6 +11,7 @@
 #include "methods.h"
 #include "rcache.h"
 #include "record.h"
+#include "results_db.h"
 #include "readfile.h"
 #include "sensitivity.h"
 
@@ -21,7 +22,7 @@ static const char *val_schema =
     " path_start REAL, component TEXT NOT NULL, measured REAL, measured_spread REAL,"
     " predicted REAL, rel_error REAL, repeats INTEGER, involuntary_switches REAL, cpu_share REAL,"
     " display_shares_core INTEGER, sim_host_seconds REAL, native_host_seconds REAL,"
-    " PRIMARY KEY (case_id, component));";
+    " rcsim_version TEXT, host TEXT, PRIMARY KEY (case_id, component));";
 
 /* One run as the table needs it. */
 typedef struct {
@@ -177,11 +178,12 @@ static double case_error(const val_case *vc, int c)
 }
 
 static int insert_rows(sqlite3 *db, int id, const char *kind, const run_config *rc,
-                       const val_case *vc, int host_cores, rc_err *err)
+                       const val_case *vc, int host_cores, const char *host, rc_err *err)
 {
     sqlite3_stmt *st = NULL;
     if (sqlite3_prepare_v2(db,
-                           "INSERT INTO validation VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+                           "INSERT INTO validation VALUES "
+                           "(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
                            -1, &st, NULL) != SQLITE_OK)
         return rc_fail(err, "validation: %s", sqlite3_errmsg(db));
     int status = 0;
@@ -211,7 +213,9 @@ static int insert_rows(sqlite3 *db, int id, const char *kind, const run_config *
         sqlite3_bind_int(st, k++, rc->vcpus + 1 > host_cores);
         sqlite3_bind_double(st, k++, vc->sim.host_seconds);
         sqlite3_bind_double(st, k++, vc->native_host);
-        assert(k == 21);
+        sqlite3_bind_text(st, k++, db_rcsim_version(), -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, k++, host, -1, SQLITE_STATIC);
+        assert(k == 23);
         if (sqlite3_step(st) != SQLITE_DONE)
             status = rc_fail(err, "validation: %s", sqlite3_errmsg(db));
     }
@@ -269,6 +273,9 @@ int val_table_write(sqlite3 *db, const run_config *cases, int n, int repeats, in
         sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
         return -1;
     }
+    char host[512];
+    calibrate_host_description(host, sizeof host);
+    fprintf(out, "host: %s; rcsim %s\n", host, db_rcsim_version());
     fprintf(out, "case kind        scene   size tile r sched   start");
     for (int c = 0; c < C_COUNT; c++)
         fprintf(out, " %14.14s", component_names[c]);
@@ -288,7 +295,7 @@ int val_table_write(sqlite3 *db, const run_config *cases, int n, int repeats, in
             missing++;
         } else {
             print_case(out, i + 1, kind, &cases[i], &vc, host_cores);
-            status = insert_rows(db, i + 1, kind, &cases[i], &vc, host_cores, err);
+            status = insert_rows(db, i + 1, kind, &cases[i], &vc, host_cores, host, err);
             for (int c = 0; c < C_COUNT && !calibration; c++) {
                 double e = fabs(case_error(&vc, c));
                 if (isnan(e))
@@ -364,15 +371,10 @@ int val_fit_machine(sqlite3 *db, const run_config *cases, int n, int repeats, sc
             ncal++;
         }
     /* the costs to start from: the machine the cases name, as it is */
-    run_machine *m = machine_load(cases[0].machine_path, err);
-    if (!m)
-        return -1;
-    sim_config sc;
-    machine_sim_config(m, &sc);
-    machine_free(m);
     calib_costs cc;
-    for (int i = 0; i < OP_COUNT; i++)
-        cc.cycles[i] = sc.op_cycles[i] ? sc.op_cycles[i] : 1;
+    double clock_hz;
+    if (calibrate_costs_of(cases[0].machine_path, &cc, &clock_hz, err))
+        return -1;
     char *text;
     size_t len;
     if (read_file(cases[0].machine_path, CFG_MAX_BYTES, "machine file", &text, &len, err))
@@ -406,7 +408,7 @@ int val_fit_machine(sqlite3 *db, const run_config *cases, int n, int repeats, sc
             fit[ran] = (calib_case){&native[ran], &sim[ran]};
         }
         if (!status)
-            calibrate_fit(fit, ncal, sc.clock_hz, OP_COUNT, &cc);
+            calibrate_fit(fit, ncal, clock_hz, OP_COUNT, &cc);
         for (int k = 0; k < ran; k++)
             run_result_free(&sim[k]);
     }
