@@ -1,6 +1,7 @@
 /* test_engine.c - the discrete-event engine on small synthetic programs:
  * a hand-computed case, determinism whatever host_threads is, ties, long
  * runs, idle vCPUs, 1 and 64 vCPUs, and a vCPU blocked forever. */
+#define _GNU_SOURCE /* pthread_getaffinity_np */
 #include <stdarg.h>
 #include <stddef.h>
 #include <setjmp.h>
@@ -8,6 +9,7 @@
 
 #include <math.h>
 #include <pthread.h>
+#include <sched.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -533,6 +535,46 @@ static void vcpus_share_the_host_threads(void **state)
         assert_true(hop_nthreads >= 1 && hop_nthreads <= ht);
         if (ht == 1)
             assert_int_equal(moved, 0);
+    }
+}
+
+/* Natively each vCPU's thread is pinned: vCPU i to the i-th CPU the
+ * process may run on, cyclically (so that no two native runs differ in
+ * which thread the kernel moved where). */
+#define PIN_VCPUS 5
+static int pinned_to[PIN_VCPUS], pinned_count[PIN_VCPUS];
+
+static void report_pin(int id, void *arg)
+{
+    (void)arg;
+    cpu_set_t mine;
+    CPU_ZERO(&mine);
+    if (pthread_getaffinity_np(pthread_self(), sizeof mine, &mine) != 0)
+        return;
+    pinned_count[id] = CPU_COUNT(&mine);
+    for (int cpu = 0; cpu < CPU_SETSIZE; cpu++)
+        if (CPU_ISSET(cpu, &mine))
+            pinned_to[id] = cpu;
+}
+
+static void native_threads_are_pinned(void **state)
+{
+    (void)state;
+    cpu_set_t allowed;
+    CPU_ZERO(&allowed);
+    assert_int_equal(sched_getaffinity(0, sizeof allowed, &allowed), 0);
+    int cpus[CPU_SETSIZE], n = 0;
+    for (int cpu = 0; cpu < CPU_SETSIZE; cpu++)
+        if (CPU_ISSET(cpu, &allowed))
+            cpus[n++] = cpu;
+    sim_config c = config(PIN_VCPUS, 0, 0.01);
+    sim_machine *m = sim_native_new(&c);
+    assert_non_null(m);
+    assert_int_equal(sim_run(m, report_pin, NULL), 0);
+    sim_free(m);
+    for (int i = 0; i < PIN_VCPUS; i++) {
+        assert_int_equal(pinned_count[i], 1);
+        assert_int_equal(pinned_to[i], cpus[i % n]);
     }
 }
 
@@ -1086,6 +1128,7 @@ int main(void)
         cmocka_unit_test(undeclared_use_fails_the_run),
         cmocka_unit_test(fibers_switch_and_keep_their_stacks),
         cmocka_unit_test(vcpus_share_the_host_threads),
+        cmocka_unit_test(native_threads_are_pinned),
         cmocka_unit_test(million_ties_break_by_id_and_sequence),
         cmocka_unit_test(take_merges_senders_in_stamp_order),
         cmocka_unit_test(trillion_cycles_and_idle_vcpus),

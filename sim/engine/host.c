@@ -14,6 +14,7 @@
  * a vCPU computes and sees depends only on virtual times and ids (order.c),
  * never on which worker runs it when, so results are the same bit for bit
  * as with a thread per vCPU, at any host_threads. */
+#define _GNU_SOURCE /* pthread_attr_setaffinity_np */
 #include "sim_internal.h"
 
 #include <assert.h>
@@ -194,21 +195,55 @@ static void *vcpu_thread(void *p)
     return NULL;
 }
 
-/* Natively: a thread per vCPU. */
+/* Natively: a thread per vCPU, vCPU i pinned to the i-th CPU the process
+ * may run on (cyclically): a native run measures the host, and a thread
+ * the kernel moves between cores mid-run takes its cache's contents cold
+ * with it, which no model predicts and no two runs share. With as many
+ * CPUs as vCPUs each has one of its own; with fewer, the sharing is the
+ * same in every run. Where affinity cannot be had, a thread is unpinned. */
+static void pin_attr(pthread_attr_t *attr, const cpu_set_t *allowed, int i)
+{
+    int n = CPU_COUNT(allowed);
+    if (n < 1)
+        return;
+    int k = i % n;
+    for (int cpu = 0; cpu < CPU_SETSIZE; cpu++)
+        if (CPU_ISSET(cpu, allowed) && k-- == 0) {
+            cpu_set_t one;
+            CPU_ZERO(&one);
+            CPU_SET(cpu, &one);
+            pthread_attr_setaffinity_np(attr, sizeof one, &one);
+            return;
+        }
+}
+
 static int run_threads(sim_machine *m)
 {
     pthread_t *tid = calloc((size_t)m->n, sizeof *tid);
     if (!tid)
         return -1;
+    cpu_set_t allowed;
+    CPU_ZERO(&allowed);
+    if (sched_getaffinity(0, sizeof allowed, &allowed) != 0)
+        CPU_ZERO(&allowed);
     int started = 0, rc = 0;
-    for (; started < m->n; started++)
-        if (pthread_create(&tid[started], NULL, vcpu_thread, &m->v[started]) != 0) {
+    for (; started < m->n; started++) {
+        pthread_attr_t attr;
+        int have_attr = pthread_attr_init(&attr) == 0;
+        if (have_attr)
+            pin_attr(&attr, &allowed, started);
+        int made = pthread_create(&tid[started], have_attr ? &attr : NULL, vcpu_thread,
+                                  &m->v[started]);
+        if (have_attr)
+            pthread_attr_destroy(&attr);
+        if (made != 0) {
             pthread_mutex_lock(&m->lock);
             order_fail(m, "could not start a host thread for vCPU %d", started);
             host_unlock(m);
             rc = -1;
             break;
         }
+    }
     for (int i = 0; i < started; i++)
         pthread_join(tid[i], NULL);
     free(tid);
