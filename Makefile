@@ -1,6 +1,6 @@
 # rcsim - build, tests, benchmarks and runs.
 #
-#   make          build build/rcsim
+#   make          build build/rcsim and its man page, build/rcsim.1 (man -l build/rcsim.1)
 #   make run      the main job (see README)
 #   make test     every test, plain and under ASan+UBSan (build/asan/), the threaded
 #                 ones under TSan too (build/tsan/)
@@ -73,7 +73,7 @@ LTO := $(if $(SAN),,-flto=auto -ffat-lto-objects)
 LTO_LINK := $(if $(LTO),-flto=auto $(CFLAGS))
 
 PACKAGES := gcc make libembree-dev libsqlite3-dev sqlite3 gnuplot-nox libpng-dev \
-            libinih-dev libcmocka-dev libboost-context-dev povray-examples parallel
+            libinih-dev libcmocka-dev libboost-context-dev povray-examples parallel man-db
 
 LAYERS   := sim/base sim/engine model src/config src/scene src/rcache src/harness src/cli
 SRC      := $(foreach d,$(LAYERS),$(wildcard $(d)/*.c))
@@ -83,7 +83,7 @@ TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
 BENCHES  := $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(wildcard tests/bench/*.c))
 
 .PHONY: all deps run plots paper scale512 findings findings-ranges experiments sweep validate sensitivity mutants images fuzz fuzz-build test test-plain test-asan test-tsan bench clean
-all: $(BUILD)/rcsim
+all: $(BUILD)/rcsim $(BUILD)/rcsim.1
 
 deps:
 	@missing=""; for p in $(PACKAGES); do \
@@ -102,6 +102,10 @@ deps:
 
 $(BUILD)/rcsim: $(APP_OBJ) | deps
 	$(CC) $(SANFLAGS) $(LTO_LINK) -o $@ $^ $(LDLIBS)
+
+# The man page, from the same table as `rcsim help` (src/cli/help.c).
+$(BUILD)/rcsim.1: $(BUILD)/rcsim
+	$< help --man > $@.tmp && mv $@.tmp $@
 
 # The version the database records (git describe): only results_db.o
 # carries it, and it is rebuilt whenever the describe changes.

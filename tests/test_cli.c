@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "helpers.h"
+#include "cli.h"
 #include "render.h"
 
 static char last_stdout[65536];
@@ -253,6 +254,119 @@ static void bad_flags(void **state)
     assert_non_null(strstr(err, "--time"));
 }
 
+/* How many entries a folder holds (not . and ..). */
+static int entries(const char *dir)
+{
+    char cmd[512];
+    snprintf(cmd, sizeof cmd, "ls -A '%s' | wc -l > '%s/count.txt'", dir, test_dir());
+    assert_int_equal(system(cmd), 0);
+    char path[300];
+    snprintf(path, sizeof path, "%s/count.txt", test_dir());
+    char *t = read_all(path);
+    int n = t ? atoi(t) : -1;
+    free(t);
+    return n;
+}
+
+/* `rcsim COMMAND --help` and `rcsim help COMMAND` for every command of
+ * the table: exit 0, the usage, every option with its line, an example,
+ * nothing on stderr, nothing written (run in an empty folder). */
+static void help_for_every_command(void **state)
+{
+    (void)state;
+    char dir[300];
+    snprintf(dir, sizeof dir, "%s/helpdir", test_dir());
+    mkdir(dir, 0755);
+    int n = 0;
+    for (const cli_command *c = cli_commands; c->name; c++, n++) {
+        const char *a1[] = {c->name, "--help", NULL}, *a2[] = {"help", c->name, NULL};
+        rcsim_outcome o1, o2;
+        rcsim_exec(&o1, dir, 30, a1);
+        rcsim_exec(&o2, dir, 30, a2);
+        if (o1.code != 0 || o2.code != 0 || o1.err[0] || o2.err[0])
+            fail_msg("%s --help: exit %d, %d: %s%s", c->name, o1.code, o2.code, o1.err, o2.err);
+        assert_string_equal(o1.out, o2.out);
+        char want[128];
+        snprintf(want, sizeof want, "usage: rcsim %s ", c->name);
+        assert_non_null(strstr(o1.out, want));
+        assert_non_null(strstr(o1.out, "\nexample:\n  rcsim "));
+        for (const cli_option *opt = c->options; opt->flag; opt++) {
+            char line[256];
+            snprintf(line, sizeof line, "%s%s%s", opt->flag, opt->arg ? " " : "",
+                     opt->arg ? opt->arg : "");
+            const char *at = strstr(o1.out, line);
+            if (!at || !strstr(at, opt->what))
+                fail_msg("%s --help lacks %s: %s", c->name, line, o1.out);
+        }
+        assert_int_equal(entries(dir), 0);
+    }
+    assert_true(n >= 10);
+    /* the list of commands, and its short forms */
+    const char *all[] = {"help", NULL}, *dash[] = {"--help", NULL};
+    rcsim_outcome o, od;
+    rcsim_exec(&o, dir, 30, all);
+    rcsim_exec(&od, dir, 30, dash);
+    assert_int_equal(o.code, 0);
+    assert_string_equal(o.out, od.out);
+    for (const cli_command *c = cli_commands; c->name; c++) {
+        char line[64];
+        snprintf(line, sizeof line, "\n  %s ", c->name);
+        assert_non_null(strstr(o.out, line));
+    }
+}
+
+/* A misspelt command or option names the nearest one; one far from all
+ * names none. */
+static void misspelt_names_suggest_the_nearest(void **state)
+{
+    (void)state;
+    struct {
+        const char *args[6], *want;
+    } cases[] = {
+        {{"swep", "x", NULL}, "did you mean 'sweep'?"},
+        {{"fidnings", NULL}, "did you mean 'findings'?"},
+        {{"report", "--dv", "x.db", NULL}, "did you mean '--db'?"},
+        {{"run", "configs/experiments/quickstart.ini", "--natvie", NULL}, "did you mean '--native'?"},
+        {{"help", "valdate", NULL}, "did you mean 'validate'?"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        rcsim_outcome o;
+        rcsim_exec(&o, NULL, 30, cases[i].args);
+        if (o.code != 2 || !strstr(o.err, cases[i].want))
+            fail_msg("%s: exit %d: %s", cases[i].args[0], o.code, o.err);
+    }
+    const char *far[] = {"xyzzyplugh", NULL};
+    rcsim_outcome o;
+    rcsim_exec(&o, NULL, 30, far);
+    assert_int_equal(o.code, 2);
+    assert_null(strstr(o.err, "did you mean"));
+}
+
+/* The man page from the same table: man -l renders it, with every command. */
+static void man_page_from_the_help(void **state)
+{
+    (void)state;
+    if (system("command -v man > /dev/null 2>&1") != 0) {
+        print_message("skipped: no man (Debian's man-db)\n");
+        skip();
+    }
+    char cmd[1024], out[300];
+    snprintf(out, sizeof out, "%s/man.txt", test_dir());
+    snprintf(cmd, sizeof cmd, "%s help --man > %s/rcsim.1 && MANWIDTH=80 man -l %s/rcsim.1 > %s 2>&1",
+             rcsim_path(), test_dir(), test_dir(), out);
+    assert_int_equal(system(cmd), 0);
+    char *text = read_all(out);
+    assert_non_null(text);
+    assert_non_null(strstr(text, "RCSIM(1)"));
+    for (const cli_command *c = cli_commands; c->name; c++) {
+        char want[64];
+        snprintf(want, sizeof want, "rcsim %s", c->name);
+        if (!strstr(text, want))
+            fail_msg("man page lacks '%s'", want);
+    }
+    free(text);
+}
+
 /* Runs write into the test's own database, never into results/. */
 static const char *cli_db(void)
 {
@@ -410,6 +524,9 @@ int main(void)
         cmocka_unit_test(progress_line_on_a_terminal_only),
         cmocka_unit_test(run_bad_input),
         cmocka_unit_test(calibrate_writes_a_machine),
+        cmocka_unit_test(help_for_every_command),
+        cmocka_unit_test(misspelt_names_suggest_the_nearest),
+        cmocka_unit_test(man_page_from_the_help),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

@@ -20,12 +20,35 @@ static const cli_opt *find_opt(const cli_opt *opts, const char *flag)
     return NULL;
 }
 
-int cli_parse(const char *cmd, const char *usage, int argc, char **argv, const cli_opt *opts,
-              const char **words, int nwords)
+/* "unknown option '--dv'; did you mean '--db'?" and the usage. */
+static void bad_option(const char *cmd, const char *a, const cli_opt *opts)
 {
+    const char *flags[64];
+    int n = 0;
+    for (const cli_opt *o = opts; o->flag && n < 63; o++)
+        flags[n++] = o->flag;
+    flags[n++] = "--help";
+    const cli_opt *o = find_opt(opts, a);
+    const char *near = o ? NULL : cli_nearest(a, flags, n);
+    fprintf(stderr, "rcsim %s: %s option '%s'", cmd, o ? "incomplete (no value after it)"
+                                                      : "unknown", a);
+    if (near)
+        fprintf(stderr, "; did you mean '%s'?", near);
+    fprintf(stderr, "\n");
+}
+
+int cli_parse(const char *cmd, int argc, char **argv, const cli_opt *opts, const char **words,
+              int nwords)
+{
+    const cli_command *c = cli_command_named(cmd);
     int nword = 0;
     for (int i = 0; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            if (c)
+                cli_help(stdout, c);
+            return CLI_HELP;
+        }
         const cli_opt *o = a[0] == '-' ? find_opt(opts, a) : NULL;
         if (o && o->kind == CLI_SWITCH) {
             *(int *)o->out = 1;
@@ -38,9 +61,12 @@ int cli_parse(const char *cmd, const char *usage, int argc, char **argv, const c
         } else if (a[0] != '-' && nword < nwords) {
             words[nword++] = a;
         } else {
-            fprintf(stderr, a[0] == '-' ? "rcsim %s: unknown or incomplete option '%s'\n%s"
-                                        : "rcsim %s: unexpected argument '%s'\n%s",
-                    cmd, a, usage);
+            if (a[0] == '-')
+                bad_option(cmd, a, opts);
+            else
+                fprintf(stderr, "rcsim %s: unexpected argument '%s'\n", cmd, a);
+            if (c)
+                cli_usage(stderr, c);
             return 2;
         }
     }

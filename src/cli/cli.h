@@ -21,11 +21,40 @@ typedef struct {
 } cli_opt;
 
 /* Fills opts (a NULL flag ends them) from argv; bare words go to
- * words[0..nwords-1] in order. Returns 0, or 2 after printing "rcsim
- * CMD: unknown or incomplete option 'X'" (or "unexpected argument") and
- * the usage. */
-int cli_parse(const char *cmd, const char *usage, int argc, char **argv, const cli_opt *opts,
-              const char **words, int nwords);
+ * words[0..nwords-1] in order. Returns 0; CLI_HELP after printing the
+ * command's help on stdout (for --help or -h); or 2 after printing "rcsim
+ * CMD: unknown or incomplete option 'X'" (with the nearest option, if one
+ * is near) or "unexpected argument", and the usage. */
+#define CLI_HELP (-1)
+int cli_parse(const char *cmd, int argc, char **argv, const cli_opt *opts, const char **words,
+              int nwords);
+/* The exit code for what cli_parse returned: 0 for CLI_HELP. */
+static inline int cli_exit(int parsed) { return parsed == CLI_HELP ? 0 : parsed; }
+
+/* ---- help.c: every command's help, written once ---- */
+
+typedef struct {
+    const char *flag, *arg, *what; /* arg NULL: a switch */
+} cli_option;
+typedef struct {
+    const char *name;
+    const char *synopsis; /* after "rcsim NAME "; one form a line */
+    const char *summary;  /* one line, no full stop */
+    const cli_option *options;
+    const char *example;
+    int (*run)(int argc, char **argv);
+} cli_command;
+/* The commands, in the order help lists them; a NULL name ends them. */
+extern const cli_command cli_commands[];
+const cli_command *cli_command_named(const char *name);
+/* The choice nearest to word, or NULL when none is near. */
+const char *cli_nearest(const char *word, const char *const *choices, int n);
+void cli_usage(FILE *f, const cli_command *c);
+void cli_help(FILE *f, const cli_command *c);
+void cli_help_all(FILE *f);
+void cli_man(FILE *f);
+/* "rcsim: unknown command 'X'; did you mean 'Y'?" and the commands, on stderr. */
+void cli_unknown_command(const char *name);
 
 int cli_long(const char *flag, const char *value, long lo, long hi, long *out, rc_err *err);
 int cli_double(const char *flag, const char *value, double lo, double hi, double *out,
@@ -50,6 +79,7 @@ int cmd_calibrate(int argc, char **argv);
 int cmd_findings(int argc, char **argv);
 int cmd_sensitivity(int argc, char **argv);
 int cmd_validate(int argc, char **argv);
+int cmd_help(int argc, char **argv);
 
 /* argv[0] as rcsim was started, for the commands a sweep emits. */
 extern const char *cli_program;

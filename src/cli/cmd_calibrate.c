@@ -18,7 +18,6 @@
 #include "sweep.h"
 #include "validation.h"
 
-static const char *usage = "usage: rcsim calibrate [--out FILE] [--config FILE]\n";
 
 /* The machine config the experiment names (resolved against its folder):
  * what calibrate writes, unless --out says otherwise. */
@@ -162,8 +161,9 @@ int cmd_calibrate(int argc, char **argv)
     const char *out = NULL, *config = cli_validate_config(found, sizeof found);
     const cli_opt opts[] = {{"--out", CLI_VALUE, &out}, {"--config", CLI_VALUE, &config},
                             {NULL, 0, NULL}};
-    if (cli_parse("calibrate", usage, argc, argv, opts, NULL, 0))
-        return 2;
+    int parsed = cli_parse("calibrate", argc, argv, opts, NULL, 0);
+    if (parsed)
+        return cli_exit(parsed);
     rc_err err = {""};
     host_memory hm;
     calib_costs cc;

@@ -17,9 +17,9 @@ int cmd_findings(int argc, char **argv)
     int ranges = 0;
     const cli_opt opts[] = {{"--db", CLI_VALUE, &db_path}, {"--ranges", CLI_SWITCH, &ranges},
                             {NULL, 0, NULL}};
-    if (cli_parse("findings", "usage: rcsim findings [--db FILE] [--ranges]\n", argc, argv, opts,
-                  NULL, 0))
-        return 2;
+    int parsed = cli_parse("findings", argc, argv, opts, NULL, 0);
+    if (parsed)
+        return cli_exit(parsed);
     rc_err err = {""};
     sqlite3 *db;
     if (db_open_readonly(db_path, &db, &err)) {

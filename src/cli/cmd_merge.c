@@ -1,13 +1,13 @@
 /* cmd_merge.c - `rcsim merge OUT.db SHARD.db...`: the shards of a sweep
  * that ran as separate jobs, merged into one results database. */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
 #include "cli.h"
 #include "results_db.h"
 
-static const char *usage = "usage: rcsim merge OUT.db SHARD.db...\n";
 
 /* Every shard is checked against the schema, in a database held in
  * memory, before OUT is created or touched: a bad shard writes nothing. */
@@ -31,8 +31,17 @@ static int check_all(int nshards, char **shards)
 
 int cmd_merge(int argc, char **argv)
 {
-    if (argc < 2 || argv[0][0] == '-') {
-        fprintf(stderr, "rcsim merge: an output and at least one shard are required\n%s", usage);
+    /* the paths in order, through the one parser (for --help and a
+     * misspelt option); argv keeps them as they were given */
+    const char **words = calloc((size_t)argc + 1, sizeof *words);
+    const cli_opt opts[] = {{NULL, 0, NULL}};
+    int parsed = words ? cli_parse("merge", argc, argv, opts, words, argc) : 1;
+    free(words);
+    if (parsed)
+        return cli_exit(parsed);
+    if (argc < 2) {
+        fprintf(stderr, "rcsim merge: an output and at least one shard are required\n");
+        cli_usage(stderr, cli_command_named("merge"));
         return 2;
     }
     /* OUT named again as a shard would wait on its own lock: refused at

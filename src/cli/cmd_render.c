@@ -7,9 +7,6 @@
 
 #define MAX_SIDE 16384
 
-static const char *usage =
-    "usage: rcsim render --scene FILE --width W --height H --out FILE.png [--time T] "
-    "[--stats]\n";
 
 /* What --stats prints: the tracer's work for the image, one "stat: NAME
  * VALUE" line each (the cost model charges these counts). */
@@ -38,8 +35,9 @@ int cmd_render(int argc, char **argv)
                             {"--width", CLI_VALUE, &wt},         {"--height", CLI_VALUE, &ht},
                             {"--time", CLI_VALUE, &tt},          {"--stats", CLI_SWITCH, &stats},
                             {NULL, 0, NULL}};
-    if (cli_parse("render", usage, argc, argv, opts, NULL, 0))
-        return 2;
+    int parsed = cli_parse("render", argc, argv, opts, NULL, 0);
+    if (parsed)
+        return cli_exit(parsed);
     if ((wt && cli_long("--width", wt, 1, MAX_SIDE, &w, &err)) ||
         (ht && cli_long("--height", ht, 1, MAX_SIDE, &h, &err)) ||
         (tt && cli_double("--time", tt, 0, 1e9, &t, &err))) {
@@ -47,8 +45,8 @@ int cmd_render(int argc, char **argv)
         return 2;
     }
     if (!scene_path || !out || !wt || !ht) {
-        fprintf(stderr, "rcsim render: --scene, --width, --height and --out are required\n%s",
-                usage);
+        fprintf(stderr, "rcsim render: --scene, --width, --height and --out are required\n");
+        cli_usage(stderr, cli_command_named("render"));
         return 2;
     }
     if (cli_output_path("--out", out, &err)) { /* before the tracing, not after */

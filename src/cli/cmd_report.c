@@ -11,9 +11,9 @@ int cmd_report(int argc, char **argv)
     const char *db_path = DB_DEFAULT_PATH, *where = NULL;
     const cli_opt opts[] = {{"--db", CLI_VALUE, &db_path}, {"--where", CLI_VALUE, &where},
                             {NULL, 0, NULL}};
-    if (cli_parse("report", "usage: rcsim report [--db FILE] [--where SQL]\n", argc, argv, opts,
-                  NULL, 0))
-        return 2;
+    int parsed = cli_parse("report", argc, argv, opts, NULL, 0);
+    if (parsed)
+        return cli_exit(parsed);
     rc_err err = {""};
     sqlite3 *db;
     if (db_open_readonly(db_path, &db, &err)) { /* a report never writes */

@@ -73,8 +73,6 @@ static void progress_stop(progress *p)
         fprintf(stderr, "\n");
 }
 
-static const char *usage = "usage: rcsim run CONFIG [--set KEY=VALUE]... [--db FILE] [--native] "
-                           "[--frames-dir DIR]\n";
 
 int cmd_run(int argc, char **argv)
 {
@@ -89,10 +87,14 @@ int cmd_run(int argc, char **argv)
                             {"--frames-dir", CLI_VALUE, &frames_dir},
                             {"--db", CLI_VALUE, &db_path},
                             {NULL, 0, NULL}};
-    if (cli_parse("run", usage, argc, argv, opts, &config, 1))
+    int parsed = cli_parse("run", argc, argv, opts, &config, 1);
+    if (parsed) {
+        status = cli_exit(parsed);
         goto out;
+    }
     if (!config) {
-        fprintf(stderr, "rcsim run: CONFIG is required\n%s", usage);
+        fprintf(stderr, "rcsim run: CONFIG is required\n");
+        cli_usage(stderr, cli_command_named("run"));
         goto out;
     }
     rc_err err = {""};

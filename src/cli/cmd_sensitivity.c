@@ -17,13 +17,6 @@
 #include "sensitivity.h"
 #include "sweep.h"
 
-static const char *usage =
-    "usage: rcsim sensitivity CONFIG [--params KEY,KEY,...] [--set KEY=VALUE]... [--db FILE]\n"
-    "                         [--jobs N]\n"
-    "       rcsim sensitivity CONFIG [--params ...] [--set ...] [--db FILE] --emit-jobs\n"
-    "                         [--shard-dir DIR]\n"
-    "  (after emitted jobs have run and been merged, the same command without\n"
-    "   --emit-jobs finds every run done and writes the table)\n";
 
 /* One machine: the base file or a variant, and what it sets. */
 typedef struct {
@@ -209,10 +202,14 @@ int cmd_sensitivity(int argc, char **argv)
     const sens_param **ps = NULL;
     variant *vs = NULL;
     int np = 0;
-    if (cli_parse("sensitivity", usage, argc, argv, opts, &config, 1))
+    int parsed = cli_parse("sensitivity", argc, argv, opts, &config, 1);
+    if (parsed) {
+        status = cli_exit(parsed);
         goto out;
+    }
     if (!config) {
-        fprintf(stderr, "rcsim sensitivity: CONFIG is required\n%s", usage);
+        fprintf(stderr, "rcsim sensitivity: CONFIG is required\n");
+        cli_usage(stderr, cli_command_named("sensitivity"));
         goto out;
     }
     long njobs;

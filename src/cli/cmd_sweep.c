@@ -17,10 +17,6 @@
 #include "scene.h"
 #include "sweep.h"
 
-static const char *usage =
-    "usage: rcsim sweep CONFIG [--set KEY=VALUE]... [--db FILE] [--jobs N] [--native]\n"
-    "       rcsim sweep CONFIG... [--set KEY=VALUE]... [--db FILE] --emit-jobs [--shard-dir DIR]\n"
-    "       rcsim sweep CONFIG [--set KEY=VALUE]... --only HASH --db SHARD.db\n";
 
 /* SIGINT: the run under way finishes (its transaction commits, or a kill
  * rolls it back), then the sweep stops and says how far it got. */
@@ -347,8 +343,11 @@ int cmd_sweep(int argc, char **argv)
                             {"--shard-dir", CLI_VALUE, &shard_dir}, {"--only", CLI_VALUE, &only},
                             {"--jobs", CLI_VALUE, &jobs_text}, {NULL, 0, NULL}};
     const char *configs[MAX_CONFIGS + 1] = {NULL};
-    if (cli_parse("sweep", usage, argc, argv, opts, configs, MAX_CONFIGS))
+    int parsed = cli_parse("sweep", argc, argv, opts, configs, MAX_CONFIGS);
+    if (parsed) {
+        status = cli_exit(parsed);
         goto out;
+    }
     nsets = set.n;
     if (only && !is_hash(only)) {
         fprintf(stderr, "rcsim sweep: --only '%s': not a config hash (allowed: 16 "
@@ -360,7 +359,8 @@ int cmd_sweep(int argc, char **argv)
         goto out;
     }
     if (!configs[0]) {
-        fprintf(stderr, "rcsim sweep: CONFIG is required\n%s", usage);
+        fprintf(stderr, "rcsim sweep: CONFIG is required\n");
+        cli_usage(stderr, cli_command_named("sweep"));
         goto out;
     }
     if (emit && jobs_text) {
@@ -374,8 +374,9 @@ int cmd_sweep(int argc, char **argv)
         goto out;
     }
     if (configs[1]) {
-        fprintf(stderr, "rcsim sweep: '%s': one CONFIG only, unless with --emit-jobs\n%s",
-                configs[1], usage);
+        fprintf(stderr, "rcsim sweep: '%s': one CONFIG only, unless with --emit-jobs\n",
+                configs[1]);
+        cli_usage(stderr, cli_command_named("sweep"));
         goto out;
     }
     config = configs[0];

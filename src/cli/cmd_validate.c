@@ -16,7 +16,6 @@
 #include "sweep.h"
 #include "validation.h"
 
-static const char *usage = "usage: rcsim validate [CONFIG] [--db FILE] [--repeats N]\n";
 
 /* One sweep of config through cmd_sweep, natively or simulated, with one
  * --set (or none). */
@@ -88,8 +87,9 @@ int cmd_validate(int argc, char **argv)
     const char *config = NULL, *db_path = DB_DEFAULT_PATH, *repeats_text = "3";
     const cli_opt opts[] = {{"--db", CLI_VALUE, &db_path}, {"--repeats", CLI_VALUE, &repeats_text},
                             {NULL, 0, NULL}};
-    if (cli_parse("validate", usage, argc, argv, opts, &config, 1))
-        return 2;
+    int parsed = cli_parse("validate", argc, argv, opts, &config, 1);
+    if (parsed)
+        return cli_exit(parsed);
     if (!config)
         config = cli_validate_config(found, sizeof found);
     rc_err err = {""};
