@@ -138,4 +138,29 @@ static void sql(const char *db, const char *text)
     sqlite3_close(h);
 }
 
+/* rcsim with args (NULL-terminated, at most 8) run as the user nobody,
+ * from root, its stdout and stderr into log (NULL: /dev/null); its wait
+ * status, or -1 when nobody could not be had. */
+static inline int rcsim_as_nobody(const char *const *args, const char *log)
+{
+    char exe[PATH_MAX];
+    assert_non_null(realpath(rcsim_path(), exe));
+    pid_t pid = fork();
+    if (pid == 0) {
+        if (setgid(65534) != 0 || setuid(65534) != 0)
+            _exit(3);
+        int fd = log ? open(log, O_WRONLY | O_CREAT | O_TRUNC, 0644) : open("/dev/null", O_WRONLY);
+        dup2(fd, 1);
+        dup2(fd, 2);
+        const char *argv[10] = {"rcsim"};
+        for (int i = 0; i < 8 && args[i]; i++)
+            argv[i + 1] = args[i];
+        execv(exe, (char *const *)argv);
+        _exit(127);
+    }
+    int st;
+    waitpid(pid, &st, 0);
+    return WIFEXITED(st) && WEXITSTATUS(st) == 3 ? -1 : st;
+}
+
 #endif

@@ -287,20 +287,9 @@ static void report_never_writes(void **state)
         db = strdup(moved);
         sql(db, "PRAGMA journal_mode=WAL;");
         chmod(db, 0444);
-        pid_t pid = fork();
-        if (pid == 0) {
-            if (setgid(65534) != 0 || setuid(65534) != 0)
-                _exit(3);
-            int null = open("/dev/null", O_WRONLY);
-            dup2(null, 1);
-            dup2(null, 2);
-            execl(rcsim_path()[0] == '/' ? rcsim_path() : realpath(rcsim_path(), NULL),
-                  "rcsim", "report", "--db", db, (char *)NULL);
-            _exit(127);
-        }
-        int st;
-        waitpid(pid, &st, 0);
-        if (WIFEXITED(st) && WEXITSTATUS(st) == 3)
+        const char *args[] = {"report", "--db", db, NULL};
+        int st = rcsim_as_nobody(args, NULL);
+        if (st == -1)
             printf("  skipped the other-user case: cannot become nobody\n");
         else
             assert_true(WIFEXITED(st) && WEXITSTATUS(st) == 0);

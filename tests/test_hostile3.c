@@ -487,27 +487,13 @@ static void merge_reads_shards_it_cannot_write(void **state)
     chmod(shard, 0444);
     chmod(shards, 0555);                 /* nobody may read the shard, not write beside it */
     assert_int_equal(chown(outdir, 65534, 65534), 0); /* the output's folder is nobody's */
-    char exe[PATH_MAX];
-    assert_non_null(realpath(rcsim_path(), exe));
-    pid_t pid = fork();
-    if (pid == 0) {
-        if (setgid(65534) != 0 || setuid(65534) != 0)
-            _exit(3);
-        char log[PATH_MAX + 16];
-        snprintf(log, sizeof log, "%s/merge.log", outdir);
-        int fd = open(log, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        dup2(fd, 1);
-        dup2(fd, 2);
-        execl(exe, "rcsim", "merge", out, shard, (char *)NULL);
-        _exit(127);
-    }
-    int st;
-    waitpid(pid, &st, 0);
-    if (WIFEXITED(st) && WEXITSTATUS(st) == 3) {
+    char log[PATH_MAX + 16];
+    snprintf(log, sizeof log, "%s/merge.log", outdir);
+    const char *args[] = {"merge", out, shard, NULL};
+    int st = rcsim_as_nobody(args, log);
+    if (st == -1) {
         printf("  skipped: cannot become nobody\n");
     } else {
-        char log[PATH_MAX + 16];
-        snprintf(log, sizeof log, "%s/merge.log", outdir);
         char *said = read_all(log);
         if (!WIFEXITED(st) || WEXITSTATUS(st) != 0)
             fail_msg("merge as nobody: status %d: %s", st, said ? said : "");
