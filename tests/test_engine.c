@@ -1112,6 +1112,35 @@ static void releases_in_order_keep_the_map_right(void **state)
         sim_release(q[j]);
     for (int k = N / 2; k < N; k++)
         sim_release(p[k]);
+    /* Arrays too large for the allocator's per-size caches: freed side by
+     * side they merge, and a larger one made after them starts at one
+     * released range and covers the starts of the next. Found at every
+     * 1 KiB of it, as the map would have it. */
+    enum { BIG = 600, FREED = 299, LARGE = 60 };
+    for (int k = 0; k < BIG; k++)
+        p[k] = sim_alloc(2048, 1);
+    for (int k = 0; k < FREED; k++)
+        sim_release(p[k]);
+    for (int j = 0; j < LARGE; j++) {
+        q[j] = sim_alloc(6000, 2);
+        assert_non_null(q[j]);
+    }
+    for (int j = 0; j < LARGE; j++) {
+        memmap_recent r = {0};
+        uint64_t first, at;
+        int owner, reader;
+        assert_true(memmap_lookup(&r, q[j], &first, &owner, &reader));
+        for (size_t off = 1024; off < 6000; off += 1024) {
+            memmap_recent fresh = {0};
+            assert_true(memmap_lookup(&fresh, q[j] + off, &at, &owner, &reader));
+            assert_true(at == first + off);
+            assert_int_equal(owner, 2);
+        }
+    }
+    for (int j = 0; j < LARGE; j++)
+        sim_release(q[j]);
+    for (int k = FREED; k < BIG; k++)
+        sim_release(p[k]);
     free(p);
     free(va);
 }
