@@ -9,7 +9,7 @@
 
 #define DB_DEFAULT_PATH "results/results.db"
 
-/* Opens (creating folder, file and schema as needed) in WAL mode with a
+/* Opens (creating folder, file and schema as needed) with a rollback journal and a
  * busy timeout, so several processes can write one database. Checks first,
  * writing nothing, that path can hold results: not empty, not in memory,
  * and, if it exists, an SQLite file with no tables or with rcsim's; those
