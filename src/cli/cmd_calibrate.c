@@ -60,14 +60,6 @@ static int load_cases(const char *config, const char *path, run_config **cases, 
     return 0;
 }
 
-static void print_rates(const char *what, const run_result *r)
-{
-    printf("%-22s", what);
-    for (int c = 0; c < C_COUNT; c++)
-        printf(" %12.4g", r->rate[c]);
-    printf("\n");
-}
-
 /* A case natively, REPEATS times, pooled: seconds and events summed, so
  * the fit meets their mean time per event. A first run goes before them,
  * unrecorded: the first run in a process takes page faults for every tile
@@ -97,53 +89,30 @@ static int run_native(const run_config *rc, scene *s, run_result *pooled, rc_err
     return 0;
 }
 
-/* The cases' runs on the provisional machine file at prov (rewritten by
- * each pass of the fit), into cc. */
-static int fit_cases(run_config *cases, int n, scene *s, const char *prov, const host_memory *hm,
-                     calib_costs *cc, rc_err *err)
+/* The cases measured natively, then the fit's passes on the provisional
+ * machine file at prov, into cc. */
+static int fit_cases(run_config *cases, int n, scene *s, const char *prov, calib_costs *cc,
+                     rc_err *err)
 {
-    /* the clock calibrate wrote (the passes below change only costs) */
-    double clock_hz;
-    if (calibrate_costs_of(cases[0].machine_path, NULL, &clock_hz, err))
-        return -1;
-    run_result native[CALIB_MAX_CASES], sim[CALIB_MAX_CASES];
-    calib_case fit[CALIB_MAX_CASES];
+    run_result native[CALIB_MAX_CASES];
+    scene *scenes[CALIB_MAX_CASES];
     int measured = 0, bad = 0;
-    printf("%-22s", "component");
-    for (int c = 0; c < C_COUNT; c++)
-        printf(" %12s", component_names[c]);
-    printf("\n");
+    calibrate_print_header(stdout);
     for (; measured < n && !bad; measured++) {
         fprintf(stderr, "calibrate: calibration case %d of %d (%s) natively, %d times...\n",
                 measured + 1, n, cases[measured].scene_path, REPEATS);
+        scenes[measured] = &s[measured];
         bad = run_native(&cases[measured], &s[measured], &native[measured], err) != 0;
         if (!bad) {
             char what[32];
             snprintf(what, sizeof what, "case %d measured", measured + 1);
-            print_rates(what, &native[measured]);
+            calibrate_print_rates(stdout, what, &native[measured]);
         }
     }
     if (bad)
         measured--;
-    for (int pass = 0; pass < 4 && !bad; pass++) {
-        int ran = 0;
-        for (; ran < n && !bad; ran++) {
-            /* run_execute reads the machine file as the last pass wrote it */
-            bad = run_execute(&cases[ran], &s[ran], 0, NULL, &sim[ran], err) != 0;
-            if (bad)
-                break;
-            char what[40];
-            snprintf(what, sizeof what, "case %d, pass %d", ran + 1, pass + 1);
-            print_rates(what, &sim[ran]);
-            fit[ran] = (calib_case){&native[ran], &sim[ran]};
-        }
-        if (!bad && pass < 3) {
-            calibrate_fit(fit, n, clock_hz, OP_COUNT, cc);
-            bad = calibrate_write(prov, hm, cc, op_names, OP_COUNT, err) != 0;
-        }
-        for (int k = 0; k < ran; k++)
-            run_result_free(&sim[k]);
-    }
+    else
+        bad = calibrate_passes(cases, scenes, native, n, prov, cc, stdout, err) != 0;
     for (int k = 0; k < measured; k++)
         run_result_free(&native[k]);
     return bad ? -1 : 0;
@@ -213,7 +182,7 @@ int cmd_calibrate(int argc, char **argv)
         status = 2;
         goto fail;
     }
-    if (fit_cases(cases, n, s, prov, &hm, &cc, &err) ||
+    if (fit_cases(cases, n, s, prov, &cc, &err) ||
         calibrate_write(out, &hm, &cc, op_names, OP_COUNT, &err))
         goto fail;
     printf("calibrate: wrote %s\n", out);

@@ -41,6 +41,8 @@
 
 #include "config.h"
 #include "machine.h"
+#include "readfile.h"
+#include "sensitivity.h"
 #include "rng.h"
 
 static double now_s(void)
@@ -329,6 +331,62 @@ int calibrate_costs_of(const char *path, calib_costs *cc, double *clock_hz, rc_e
     if (clock_hz)
         *clock_hz = sc.clock_hz;
     return 0;
+}
+
+void calibrate_print_header(FILE *out)
+{
+    fprintf(out, "%-22s", "component");
+    for (int c = 0; c < C_COUNT; c++)
+        fprintf(out, " %12s", component_names[c]);
+    fprintf(out, "\n");
+}
+
+void calibrate_print_rates(FILE *out, const char *what, const run_result *r)
+{
+    fprintf(out, "%-22s", what);
+    for (int c = 0; c < C_COUNT; c++)
+        fprintf(out, " %12.4g", r->rate[c]);
+    fprintf(out, "\n");
+}
+
+int calibrate_passes(const run_config *cases, scene *const *scenes, const run_result *native,
+                     int n, const char *path, calib_costs *cc, FILE *out, rc_err *err)
+{
+    assert(n >= 1 && n <= CALIB_MAX_CASES);
+    /* the clock of the file (the passes change only its costs) */
+    double clock_hz;
+    char *text;
+    size_t len;
+    if (calibrate_costs_of(path, NULL, &clock_hz, err) ||
+        read_file(path, CFG_MAX_BYTES, "machine file", &text, &len, err))
+        return -1;
+    run_result sim[CALIB_MAX_CASES];
+    calib_case fit[CALIB_MAX_CASES];
+    int status = 0;
+    for (int pass = 0; pass < 4 && !status; pass++) {
+        int ran = 0;
+        for (; ran < n && !status; ran++) {
+            /* run_execute reads the machine file as the last pass wrote it */
+            status = run_execute(&cases[ran], scenes[ran], 0, NULL, &sim[ran], err);
+            if (status)
+                break;
+            char what[40];
+            snprintf(what, sizeof what, "case %d, pass %d", ran + 1, pass + 1);
+            calibrate_print_rates(out, what, &sim[ran]);
+            fit[ran] = (calib_case){&native[ran], &sim[ran]};
+        }
+        if (!status && pass < 3) {
+            calibrate_fit(fit, n, clock_hz, OP_COUNT, cc);
+            char *fitted = calibrate_costs_text(text, cc, op_names, OP_COUNT);
+            status = !fitted ? rc_fail(err, "%s: a cost of the table is not in its [costs]", path)
+                             : sens_write_file(path, fitted, err);
+            free(fitted);
+        }
+        for (int k = 0; k < ran; k++)
+            run_result_free(&sim[k]);
+    }
+    free(text);
+    return status ? -1 : 0;
 }
 
 char *calibrate_costs_text(const char *machine_text, const calib_costs *cc,

@@ -4,6 +4,7 @@
 #define RC_CALIBRATE_H
 
 #include <stdint.h>
+#include <stdio.h>
 
 #include "run.h"
 
@@ -56,6 +57,19 @@ int calibrate_costs_of(const char *path, calib_costs *cc, double *clock_hz, rc_e
  * cost is not in the file. Caller frees. */
 char *calibrate_costs_text(const char *machine_text, const calib_costs *cc,
                            const char *const *names, int nops);
+
+/* The rates table calibrate and validate print: the header of the
+ * components, then a row of one run's events per second per processor. */
+void calibrate_print_header(FILE *out);
+void calibrate_print_rates(FILE *out, const char *what, const run_result *r);
+
+/* The fit's passes: every case (cases[k] on scenes[k], its native side
+ * native[k]) simulated on the machine file at path, the costs cc fitted
+ * to the natives and path's [costs] rewritten, three times; then one more
+ * simulation to show where the fit landed. Each pass's rates are printed
+ * to out. 0, or -1 with err. */
+int calibrate_passes(const run_config *cases, scene *const *scenes, const run_result *native,
+                     int n, const char *path, calib_costs *cc, FILE *out, rc_err *err);
 
 /* Writes the machine config (through a temporary file and a rename). */
 int calibrate_write(const char *path, const host_memory *hm, const calib_costs *cc,

@@ -343,20 +343,11 @@ static int native_medians(sqlite3 *db, const run_config *rc, int repeats, run_re
     return 0;
 }
 
-static void print_rates(FILE *out, const char *what, const run_result *r)
-{
-    fprintf(out, "%-22s", what);
-    for (int c = 0; c < C_COUNT; c++)
-        fprintf(out, " %12.4g", r->rate[c]);
-    fprintf(out, "\n");
-}
-
 int val_fit_machine(sqlite3 *db, const run_config *cases, int n, int repeats, scene *scenes,
                     const char *out_path, FILE *out, rc_err *err)
 {
     run_config cal[CALIB_MAX_CASES];
-    run_result native[CALIB_MAX_CASES], sim[CALIB_MAX_CASES];
-    calib_case fit[CALIB_MAX_CASES];
+    run_result native[CALIB_MAX_CASES];
     scene *cal_scene[CALIB_MAX_CASES];
     int ncal = 0;
     for (int i = 0; i < n && ncal < CALIB_MAX_CASES; i++)
@@ -370,48 +361,27 @@ int val_fit_machine(sqlite3 *db, const run_config *cases, int n, int repeats, sc
                 return rc_fail(err, "%s: path too long", out_path);
             ncal++;
         }
-    /* the costs to start from: the machine the cases name, as it is */
+    /* the costs to start from: the machine the cases name, as it is, copied
+     * to out_path for the passes to rewrite */
     calib_costs cc;
-    double clock_hz;
-    if (calibrate_costs_of(cases[0].machine_path, &cc, &clock_hz, err))
-        return -1;
     char *text;
     size_t len;
-    if (read_file(cases[0].machine_path, CFG_MAX_BYTES, "machine file", &text, &len, err))
+    if (calibrate_costs_of(cases[0].machine_path, &cc, NULL, err) ||
+        read_file(cases[0].machine_path, CFG_MAX_BYTES, "machine file", &text, &len, err))
         return -1;
-    fprintf(out, "%-22s", "component");
-    for (int c = 0; c < C_COUNT; c++)
-        fprintf(out, " %12s", component_names[c]);
-    fprintf(out, "\n");
+    char *start = calibrate_costs_text(text, &cc, op_names, OP_COUNT);
+    free(text);
+    int status = !start ? rc_fail(err, "%s: a cost of the table is not in its [costs]",
+                                  cases[0].machine_path)
+                        : sens_write_file(out_path, start, err);
+    free(start);
+    if (status)
+        return -1;
+    calibrate_print_header(out);
     for (int k = 0; k < ncal; k++) {
         char what[40];
         snprintf(what, sizeof what, "case %d median", k + 1);
-        print_rates(out, what, &native[k]);
+        calibrate_print_rates(out, what, &native[k]);
     }
-    int status = 0;
-    for (int pass = 0; pass < 4 && !status; pass++) {
-        char *fitted = calibrate_costs_text(text, &cc, op_names, OP_COUNT);
-        status = !fitted ? rc_fail(err, "%s: a cost of the table is not in its [costs]",
-                                   cases[0].machine_path)
-                         : sens_write_file(out_path, fitted, err);
-        free(fitted);
-        if (status || pass == 3)
-            break;
-        int ran = 0;
-        for (; ran < ncal && !status; ran++) {
-            status = run_execute(&cal[ran], cal_scene[ran], 0, NULL, &sim[ran], err);
-            if (status)
-                break;
-            char what[40];
-            snprintf(what, sizeof what, "case %d, pass %d", ran + 1, pass + 1);
-            print_rates(out, what, &sim[ran]);
-            fit[ran] = (calib_case){&native[ran], &sim[ran]};
-        }
-        if (!status)
-            calibrate_fit(fit, ncal, clock_hz, OP_COUNT, &cc);
-        for (int k = 0; k < ran; k++)
-            run_result_free(&sim[k]);
-    }
-    free(text);
-    return status;
+    return calibrate_passes(cal, cal_scene, native, ncal, out_path, &cc, out, err);
 }
