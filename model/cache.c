@@ -8,33 +8,20 @@
 
 static int pow2(uint64_t x) { return x && !(x & (x - 1)); }
 
-/* A way's tag: the line without its set's bits, plus one (0 is empty). */
-static uint32_t tag_of(const cache *c, uint64_t line)
-{
-    assert(line <= c->max_line);
-    return (uint32_t)(line >> c->set_shift) + 1;
-}
+/* A way's tag: the line without its set's bits, plus one (0 is empty).
+ * A line number is below 2^61 (a 64-bit address over a line of at least
+ * 8 bytes), so the tag plus one, shifted past the dirty bit, fits. */
+static uint64_t tag_of(const cache *c, uint64_t line) { return (line >> c->set_shift) + 1; }
 
-static uint32_t key_tag(uint32_t key) { return key >> 1; }
+static uint64_t key_tag(uint64_t key) { return key >> 1; }
 
-uint64_t cache_addr_limit(uint64_t size_bytes, uint32_t ways, uint32_t line_bytes)
-{
-    if (!pow2(size_bytes) || !pow2(ways) || !pow2(line_bytes) ||
-        size_bytes < (uint64_t)ways * line_bytes)
-        return 0;
-    /* a tag plus one and the dirty bit fill at most a way's 32 bits: tags
-     * up to 2^31 - 2, each naming sets x line_bytes = size / ways bytes */
-    uint64_t span = size_bytes / ways, tags = (UINT32_MAX >> 1);
-    return span > UINT64_MAX / tags ? UINT64_MAX : tags * span;
-}
-
-/* One cache's geometry, without storage; -1 if cache_addr_limit refuses. */
-static int shape(cache *c, uint64_t size_bytes, uint32_t ways, uint32_t line_bytes,
-                 uint64_t addr_limit)
+/* One cache's geometry, without storage; -1 for a bad one. */
+static int shape(cache *c, uint64_t size_bytes, uint32_t ways, uint32_t line_bytes)
 {
     memset(c, 0, sizeof *c);
-    /* the geometry's checks are cache_addr_limit's: 0 for a bad one */
-    if (addr_limit == 0 || addr_limit > cache_addr_limit(size_bytes, ways, line_bytes))
+    if (!pow2(size_bytes) || !pow2(ways) || !pow2(line_bytes) || line_bytes < 8 ||
+        line_bytes > (1u << 20) || size_bytes < (uint64_t)ways * line_bytes ||
+        size_bytes / ((uint64_t)ways * line_bytes) > UINT32_MAX)
         return -1;
     c->ways = ways;
     c->sets = (uint32_t)(size_bytes / ((uint64_t)ways * line_bytes));
@@ -45,18 +32,15 @@ static int shape(cache *c, uint64_t size_bytes, uint32_t ways, uint32_t line_byt
     /* sets x ways x line = size, and sets a power of two (the set index
      * is the line's low bits) */
     assert(pow2(c->sets) && (uint64_t)c->sets * ways * line_bytes == size_bytes);
-    c->max_line = (addr_limit - 1) >> c->line_shift;
-    assert((c->max_line >> c->set_shift) + 1 <= UINT32_MAX >> 1);
     return 0;
 }
 
 enum { HUGE_PAGE = 2 << 20 };
 
-int cache_init(cache *c, int n, uint64_t size_bytes, uint32_t ways, uint32_t line_bytes,
-               uint64_t addr_limit)
+int cache_init(cache *c, int n, uint64_t size_bytes, uint32_t ways, uint32_t line_bytes)
 {
     assert(n >= 1);
-    if (shape(&c[0], size_bytes, ways, line_bytes, addr_limit))
+    if (shape(&c[0], size_bytes, ways, line_bytes))
         return -1;
     /* All n caches' tags in one anonymous mapping: its pages are zero, and
      * untouched ones cost nothing. Where it spans huge pages it asks for
@@ -81,7 +65,7 @@ int cache_init(cache *c, int n, uint64_t size_bytes, uint32_t ways, uint32_t lin
     for (int i = 0; i < n; i++) {
         if (i > 0)
             c[i] = c[0];
-        c[i].way = (uint32_t *)(base + (size_t)i * stride);
+        c[i].way = (uint64_t *)(base + (size_t)i * stride);
     }
     c[0].mem = map;
     c[0].mem_bytes = bytes + pad;
@@ -96,14 +80,14 @@ void cache_free(cache *c)
     c->way = NULL;
 }
 
-static uint32_t *set_of(const cache *c, uint64_t line)
+static uint64_t *set_of(const cache *c, uint64_t line)
 {
     return &c->way[(size_t)(line & (c->sets - 1)) * c->ways];
 }
 
 /* Puts key at the front of a set (most recently used), moving the ways
  * before position w one back; what was at w is overwritten. */
-static void to_front(uint32_t *way, uint32_t w, uint32_t key)
+static void to_front(uint64_t *way, uint32_t w, uint64_t key)
 {
     for (; w > 0; w--)
         way[w] = way[w - 1];
@@ -114,8 +98,8 @@ cache_result cache_access(cache *c, uint64_t addr, int write)
 {
     cache_result r = {0, 0, 0, 0};
     uint64_t line = addr >> c->line_shift;
-    uint32_t tag = tag_of(c, line), dirty = (uint32_t)(write != 0);
-    uint32_t *way = set_of(c, line);
+    uint64_t tag = tag_of(c, line), dirty = (uint64_t)(write != 0);
+    uint64_t *way = set_of(c, line);
     uint32_t w = 0;
     for (; w < c->ways && way[w]; w++)
         if (key_tag(way[w]) == tag) {
@@ -126,7 +110,7 @@ cache_result cache_access(cache *c, uint64_t addr, int write)
         }
     c->misses++;
     if (w == c->ways) { /* no empty way: the last is the least recently used */
-        uint32_t old = way[--w];
+        uint64_t old = way[--w];
         r.evicted = 1;
         r.evicted_line = (uint64_t)(key_tag(old) - 1) << c->set_shift | (line & (c->sets - 1));
         r.evicted_dirty = (int)(old & 1);
@@ -140,7 +124,7 @@ cache_result cache_access(cache *c, uint64_t addr, int write)
 }
 
 /* The way of a set holding the line of tag, or -1 (valid ways come first). */
-static int holding_way(const uint32_t *way, uint32_t ways, uint32_t tag)
+static int holding_way(const uint64_t *way, uint32_t ways, uint64_t tag)
 {
     for (uint32_t w = 0; w < ways && way[w]; w++)
         if (key_tag(way[w]) == tag)
@@ -155,7 +139,7 @@ void cache_prefetch(const cache *c, uint64_t addr)
 
 int cache_invalidate(cache *c, uint64_t line)
 {
-    uint32_t *way = set_of(c, line);
+    uint64_t *way = set_of(c, line);
     int w = holding_way(way, c->ways, tag_of(c, line));
     if (w < 0)
         return 0;

@@ -8,36 +8,30 @@
 #include <stdint.h>
 
 /* A set's ways lie together, most recently used first and empty ways
- * last, so LRU order is the order of the ways and a way is one 32-bit
+ * last, so LRU order is the order of the ways and a way is one 64-bit
  * word: (tag + 1) << 1 | dirty, or 0 when empty, where the tag is the line
- * number without the set's bits (the set gives those back). A 2-way set is
- * 8 bytes, eight to a host cache line: 511 vCPUs' caches (256 KiB each)
- * are far beyond the host's, and an access touches one host line for the
- * model's state, often one a neighbouring set has brought in. */
+ * number without the set's bits (the set gives those back). 64 bits name
+ * every line of any address space sim/ gives out, whatever the geometry:
+ * an L1 of a few sets too. A 2-way set is 16 bytes, four to a host cache
+ * line: an access touches one host line for the model's state. */
 typedef struct {
-    uint32_t *way;       /* sets * ways, set by set */
+    uint64_t *way;       /* sets * ways, set by set */
     void *mem;           /* the mapping way lies in; set in the first cache of
                           * those cache_init made together, NULL in the rest */
     size_t mem_bytes;
     uint32_t sets, ways;
     uint32_t line_shift; /* log2 of the line size */
     uint32_t set_shift;  /* log2 of sets */
-    uint64_t max_line;   /* the highest line a tag can name */
     uint64_t hits, misses, evictions, writebacks;
 } cache;
 
 /* Sets up n caches of one geometry, c[0] to c[n - 1], whose tags share one
  * mapping (one for each of n vCPUs). size, ways and line must be powers of
- * two with size >= ways * line; every address asked about is below
- * addr_limit, whose tags must fit a way. Returns 0, or -1 if any of that
- * fails (or memory ran out). */
-int cache_init(cache *c, int n, uint64_t size_bytes, uint32_t ways, uint32_t line_bytes,
-               uint64_t addr_limit);
+ * two with size >= ways * line and a line of at most 2^20 bytes. Returns
+ * 0, or -1 if any of that fails (or memory ran out). */
+int cache_init(cache *c, int n, uint64_t size_bytes, uint32_t ways, uint32_t line_bytes);
 /* Frees the tags of the caches that cache_init made with c (the first). */
 void cache_free(cache *c);
-/* The highest addr_limit that cache_init accepts for that geometry (0 if
- * the geometry is refused). */
-uint64_t cache_addr_limit(uint64_t size_bytes, uint32_t ways, uint32_t line_bytes);
 
 typedef struct {
     int hit;

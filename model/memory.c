@@ -43,7 +43,8 @@
 struct mem_model {
     mem_params p;
     int vcpus;
-    cache *l2;
+    cache *l1, *l2;
+    uint32_t sub_shift; /* log2 of the L1 lines in an L2 line */
     int *cpu;   /* the physical CPU each vCPU runs on now */
     rng *mig;   /* each vCPU's migration stream */
     mem_stats *st;
@@ -66,6 +67,7 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
         return NULL;
     m->p = *p;
     m->vcpus = vcpus;
+    m->l1 = calloc((size_t)vcpus, sizeof *m->l1);
     m->l2 = calloc((size_t)vcpus, sizeof *m->l2);
     m->cpu = calloc((size_t)vcpus, sizeof *m->cpu);
     m->mig = calloc((size_t)vcpus, sizeof *m->mig);
@@ -76,17 +78,18 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
     int nodes = p->topo.nodes;
     m->hops = calloc((size_t)nodes * (size_t)nodes, sizeof *m->hops);
     m->miss_cycles = calloc((size_t)nodes * (size_t)nodes, sizeof *m->miss_cycles);
-    if (!m->l2 || !m->cpu || !m->mig || !m->st || !m->stale || !m->bw || !m->hops ||
+    if (!m->l1 || !m->l2 || !m->cpu || !m->mig || !m->st || !m->stale || !m->bw || !m->hops ||
         !m->miss_cycles) {
         mem_model_free(m);
         return NULL;
     }
-    /* the tags name every address */
-    uint64_t limit = SIM_VADDR_LIMIT(vcpus);
-    if (cache_init(m->l2, vcpus, p->l2_bytes, p->l2_ways, p->line_bytes, limit)) {
+    assert(p->l1_line_bytes <= p->line_bytes && p->l1_bytes <= p->l2_bytes);
+    if (cache_init(m->l2, vcpus, p->l2_bytes, p->l2_ways, p->line_bytes) ||
+        cache_init(m->l1, vcpus, p->l1_bytes, p->l1_ways, p->l1_line_bytes)) {
         mem_model_free(m);
         return NULL;
     }
+    m->sub_shift = m->l2[0].line_shift - m->l1[0].line_shift;
     for (int v = 0; v < vcpus; v++) {
         linemap_init(&m->stale[v]);
         if (bw_init(&m->bw[v], p->topo.nodes)) {
@@ -115,7 +118,9 @@ void mem_model_free(mem_model *m)
 {
     if (!m)
         return;
-    if (m->l2)
+    if (m->l1 && m->l1[0].mem)
+        cache_free(m->l1);
+    if (m->l2 && m->l2[0].mem)
         cache_free(m->l2);
     for (int v = 0; v < m->vcpus; v++) {
         if (m->stale)
@@ -128,6 +133,7 @@ void mem_model_free(mem_model *m)
     free(m->miss_cycles);
     free(m->stale);
     free(m->bw);
+    free(m->l1);
     free(m->l2);
     free(m->cpu);
     free(m->mig);
@@ -146,17 +152,9 @@ int mem_home(const mem_model *m, uint64_t vaddr, int owner)
     return (int)((vaddr / m->p.page_bytes) % (uint64_t)nodes);
 }
 
-static uint64_t overlapped(const mem_model *m, uint64_t latency, int follows)
-{
-    return follows ? (latency + m->outstanding - 1) / m->outstanding : latency;
-}
-
-/* A line from node at's memory: latency by hops, plus the queue there. A
- * line after the first of one contiguous access overlaps with the misses
- * before it: it adds 1/outstanding of its latency (the CPU keeps that many
- * misses in flight, see outstanding_misses in the machine config). The
- * queueing is not hidden. */
-static uint64_t fetch(mem_model *m, int vcpu, int here, int at, uint64_t now, int follows)
+/* A line from node at's memory: latency by hops; the queue there is
+ * added to *wait, which no overlap hides. */
+static uint64_t fetch(mem_model *m, int vcpu, int here, int at, uint64_t now, uint64_t *wait)
 {
     mem_stats *st = &m->st[vcpu];
     size_t pair = (size_t)here * (size_t)m->p.topo.nodes + (size_t)at;
@@ -165,30 +163,35 @@ static uint64_t fetch(mem_model *m, int vcpu, int here, int at, uint64_t now, in
         st->local_misses++;
     else
         st->remote_misses[hops > 4 ? 3 : hops - 1]++;
-    uint64_t wait = bw_fetch(&m->bw[vcpu], &m->bwp, at, now);
-    st->bandwidth_stall_cycles += wait;
-    return overlapped(m, m->miss_cycles[pair], follows) + wait;
+    uint64_t queued = bw_fetch(&m->bw[vcpu], &m->bwp, at, now);
+    st->bandwidth_stall_cycles += queued;
+    *wait += queued;
+    return m->miss_cycles[pair];
 }
 
 /* A line held dirty in the cache of a vCPU on node owner_node. */
-static uint64_t intervention(mem_model *m, int vcpu, int here, int home, int owner_node,
-                             int follows)
+static uint64_t intervention(mem_model *m, int vcpu, int here, int home, int owner_node)
 {
     m->st[vcpu].interventions++;
-    return overlapped(m, topo_dirty_cycles(&m->p.topo, here, home, owner_node), follows);
+    return topo_dirty_cycles(&m->p.topo, here, home, owner_node);
+}
+
+static uint64_t l2_hit(mem_model *m, int vcpu)
+{
+    m->st[vcpu].l2_hits++;
+    return m->p.l2_hit_cycles;
 }
 
 static uint64_t locked_line(mem_model *m, int vcpu, int here, uint64_t line, int home,
-                            const sim_mem_op *op, int follows)
+                            const sim_mem_op *op, uint64_t *wait)
 {
     dir_result r = directory_access(&m->dir, line, vcpu, here, op->write);
     m->st[vcpu].invalidations += (uint64_t)r.invalidated;
     if (r.kind == DIR_DIRTY)
-        return intervention(m, vcpu, here, home, r.owner_node, follows);
+        return intervention(m, vcpu, here, home, r.owner_node);
     if (r.kind == DIR_MISS)
-        return fetch(m, vcpu, here, home, op->now, follows);
-    m->st[vcpu].l2_hits++;
-    return m->p.l2_hit_cycles;
+        return fetch(m, vcpu, here, home, op->now, wait);
+    return l2_hit(m, vcpu);
 }
 
 /* The node a line's memory lives on: only a miss asks (a division by the
@@ -198,59 +201,113 @@ static int home_of(const mem_model *m, uint64_t addr, const sim_mem_op *op)
     return op->home >= 0 ? op->home : mem_home(m, addr, op->owner);
 }
 
+/* Drops an L2 line's L1 lines: the L2 holds all the L1 does (inclusion,
+ * as the R10000's secondary cache keeps it: MIPS R10000 user's manual). */
+static void l1_drop(mem_model *m, int vcpu, uint64_t line)
+{
+    uint64_t sub = line << m->sub_shift;
+    for (uint64_t k = 0; k < (uint64_t)1 << m->sub_shift; k++)
+        cache_invalidate(&m->l1[vcpu], sub + k);
+}
+
+/* The L2's part of one line: its latency (no overlap applied); a
+ * fetch's queueing goes to *wait. */
 static uint64_t one_line(mem_model *m, int vcpu, int here, uint64_t line, const sim_mem_op *op,
-                         int follows)
+                         uint64_t *wait)
 {
     uint64_t addr = line << m->l2[vcpu].line_shift;
     if (op->locked)
-        return locked_line(m, vcpu, here, line, home_of(m, addr, op), op, follows);
+        return locked_line(m, vcpu, here, line, home_of(m, addr, op), op, wait);
     cache_result r = cache_access(&m->l2[vcpu], addr, op->write);
+    if (r.evicted)
+        l1_drop(m, vcpu, r.evicted_line);
     int shared_write = op->reader >= 0 && op->write && op->reader != vcpu;
     if (shared_write && op->writer == vcpu) {
         /* still dirty in this cache from our own last write, unread since */
-        if (r.hit) {
-            m->st[vcpu].l2_hits++;
-            return m->p.l2_hit_cycles;
-        }
-        return fetch(m, vcpu, here, home_of(m, addr, op), op->now, follows);
+        if (r.hit)
+            return l2_hit(m, vcpu);
+        return fetch(m, vcpu, here, home_of(m, addr, op), op->now, wait);
     }
     if (shared_write && op->writer >= 0) {
         /* dirty in another writer's cache: take it from there (that
          * writer's first node: where it runs now is its own business) */
         m->st[vcpu].invalidations++;
         int owner_node = topo_node_of_cpu(&m->p.topo, op->writer % m->p.cpus);
-        return intervention(m, vcpu, here, home_of(m, addr, op), owner_node, follows);
+        return intervention(m, vcpu, here, home_of(m, addr, op), owner_node);
     }
     if (shared_write) {
         /* the reader holds the line: take it exclusive, removing its copy */
         m->st[vcpu].invalidations++;
         if (r.hit)
             m->st[vcpu].l2_hits++;
-        return fetch(m, vcpu, here, home_of(m, addr, op), op->now, follows);
+        return fetch(m, vcpu, here, home_of(m, addr, op), op->now, wait);
     }
-    if (r.hit) {
-        m->st[vcpu].l2_hits++;
-        return m->p.l2_hit_cycles;
-    }
+    if (r.hit)
+        return l2_hit(m, vcpu);
     if (op->writer >= 0 && op->writer != vcpu)
-        return intervention(m, vcpu, here, home_of(m, addr, op), op->home, follows);
+        return intervention(m, vcpu, here, home_of(m, addr, op), op->home);
     uint64_t writer_node;
     if (linemap_get(&m->stale[vcpu], line, &writer_node) && writer_node) {
         linemap_put(&m->stale[vcpu], line, 0);
-        return intervention(m, vcpu, here, home_of(m, addr, op), (int)writer_node - 1, follows);
+        return intervention(m, vcpu, here, home_of(m, addr, op), (int)writer_node - 1);
     }
-    return fetch(m, vcpu, here, home_of(m, addr, op), op->now, follows);
+    return fetch(m, vcpu, here, home_of(m, addr, op), op->now, wait);
+}
+
+/* What one contiguous access costs, line by line: the first line's
+ * latency in full; every later line's, hit or miss, overlapped with the
+ * lines before it (the CPU keeps outstanding_misses lines in flight, see
+ * the machine config), summed and divided once; queueing is not hidden. */
+typedef struct {
+    uint64_t first, rest, wait;
+    int lines;
+} access_cost;
+
+static void add_line(access_cost *c, uint64_t latency)
+{
+    if (c->lines++ == 0)
+        c->first = latency;
+    else
+        c->rest += latency;
+}
+
+/* Private memory goes through the L1 first. An L1 miss asks the L2 for
+ * its line once an access: the L1 lines after it in the same L2 line
+ * find it there (the L2 has just served or filled it). */
+static void through_l1(mem_model *m, int vcpu, int here, const sim_mem_op *op, access_cost *c)
+{
+    cache *l1 = &m->l1[vcpu];
+    uint64_t shift = l1->line_shift, asked = UINT64_MAX;
+    uint64_t first = op->vaddr >> shift, last = (op->vaddr + op->bytes - 1) >> shift;
+    for (uint64_t sub = first; sub <= last; sub++) {
+        if (cache_access(l1, sub << shift, op->write).hit) {
+            m->st[vcpu].l1_hits++;
+            add_line(c, m->p.l1_hit_cycles);
+            continue;
+        }
+        uint64_t line = sub >> m->sub_shift;
+        add_line(c, line == asked ? l2_hit(m, vcpu) : one_line(m, vcpu, here, line, op, &c->wait));
+        asked = line;
+    }
 }
 
 static uint64_t access(void *state, int vcpu, const sim_mem_op *op)
 {
     mem_model *m = state;
     int here = topo_node_of_cpu(&m->p.topo, m->cpu[vcpu]);
-    uint64_t shift = m->l2[vcpu].line_shift, cycles = 0;
-    uint64_t first = op->vaddr >> shift, last = (op->vaddr + op->bytes - 1) >> shift;
-    for (uint64_t line = first; line <= last; line++)
-        cycles += one_line(m, vcpu, here, line, op, line > first);
-    return cycles;
+    access_cost c = {0, 0, 0, 0};
+    /* Shared, locked and other vCPUs' message lines are decided line by
+     * line at the L2 (the coherence cases above) and never held in the L1,
+     * so no L1 copy can go stale. */
+    if (!op->locked && op->reader < 0 && (op->writer < 0 || op->writer == vcpu)) {
+        through_l1(m, vcpu, here, op, &c);
+    } else {
+        uint64_t shift = m->l2[vcpu].line_shift;
+        uint64_t first = op->vaddr >> shift, last = (op->vaddr + op->bytes - 1) >> shift;
+        for (uint64_t line = first; line <= last; line++)
+            add_line(&c, one_line(m, vcpu, here, line, op, &c.wait));
+    }
+    return c.first + (c.rest + m->outstanding - 1) / m->outstanding + c.wait;
 }
 
 static void written_by(void *state, int vcpu, uint64_t vaddr, uint64_t bytes, int writer,
@@ -262,6 +319,7 @@ static void written_by(void *state, int vcpu, uint64_t vaddr, uint64_t bytes, in
     uint64_t shift = m->l2[vcpu].line_shift;
     for (uint64_t line = vaddr >> shift; line <= (vaddr + bytes - 1) >> shift; line++) {
         cache_invalidate(&m->l2[vcpu], line);
+        l1_drop(m, vcpu, line);
         linemap_put(&m->stale[vcpu], line, (uint64_t)writer_node + 1);
     }
 }
@@ -276,6 +334,7 @@ static void syscall_point(void *state, int vcpu)
     /* another CPU, uniformly; the cache left behind is lost */
     int to = (int)(rng_next(&m->mig[vcpu]) % (uint64_t)(m->p.cpus - 1));
     m->cpu[vcpu] = to >= m->cpu[vcpu] ? to + 1 : to;
+    cache_flush(&m->l1[vcpu]);
     cache_flush(&m->l2[vcpu]);
     m->st[vcpu].migrations++;
 }
@@ -289,6 +348,7 @@ static int node_of(void *state, int vcpu)
 static void prefetch(void *state, int vcpu, uint64_t vaddr)
 {
     mem_model *m = state;
+    cache_prefetch(&m->l1[vcpu], vaddr);
     cache_prefetch(&m->l2[vcpu], vaddr);
 }
 

@@ -1,5 +1,5 @@
 /* memory.h - the Origin 3800's memory as the render cache feels it: a
- * tags-only L2 per vCPU, pages homed on nodes by the placement policy,
+ * tags-only L1 and L2 per vCPU (the L2 inclusive of the L1), pages homed on nodes by the placement policy,
  * misses costing node-local or remote latency by router hops, and process
  * migration at system calls, write-invalidate coherence for shared data,
  * and queueing at each node's memory. Plugs into sim/ as a
@@ -18,6 +18,9 @@ enum { PLACE_FIRST_TOUCH, PLACE_ROUND_ROBIN, PLACE_PINNED };
 typedef struct {
     topology topo;
     int cpus;                /* physical CPUs: nodes x cpus_per_node */
+    uint64_t l1_bytes;
+    uint32_t l1_ways, l1_line_bytes;
+    uint64_t l1_hit_cycles;
     uint64_t l2_bytes;
     uint32_t l2_ways, line_bytes;
     uint64_t l2_hit_cycles;
@@ -28,13 +31,17 @@ typedef struct {
     uint64_t seed;
     double node_bandwidth_gbs;   /* a node's memory bandwidth, 10^9 bytes/s */
     double bandwidth_window_us;  /* the window of the contention estimate; 0: none */
-    int outstanding_misses;      /* misses a CPU keeps in flight within one
-                                  * contiguous access (1: each pays in full) */
+    int outstanding_misses;      /* lines a CPU keeps in flight within one
+                                  * contiguous access, hits and misses alike
+                                  * (1: each pays in full) */
 } mem_params;
 
-/* The model's statistics of one vCPU (it keeps them; sim/ never sees them). */
+/* The model's statistics of one vCPU (it keeps them; sim/ never sees them).
+ * l1_hits is the model's own (the database's vcpus table has no column for
+ * it); l2_hits counts the lines the L2 served, L1 misses and the accesses
+ * that go past the L1 (shared, locked and other vCPUs' messages). */
 typedef struct {
-    uint64_t l2_hits, local_misses, remote_misses[4], migrations;
+    uint64_t l1_hits, l2_hits, local_misses, remote_misses[4], migrations;
     uint64_t invalidations, interventions, bandwidth_stall_cycles;
 } mem_stats;
 

@@ -57,15 +57,18 @@ static void machines_no_hardware_could_be(void **state)
     run_refused(kept(base_config("e4.ini", m2, NULL)), NULL, "page_bytes", "smaller than a line");
     free(m);
     free(m2);
-    /* the model's 4-byte tags: 512 CPUs, but a way of 64 KB names the
-     * addresses of 125 vCPUs only, 124 renderers and the display */
-    char big[PATH_MAX];
-    assert_non_null(realpath("configs/machines/origin3800-512.ini", big));
-    m = variant("tags.ini", kept(read_all(big)), "l2_bytes = 8388608", "l2_bytes = 1048576");
-    m2 = variant("tags2.ini", kept(read_all(m)), "l2_ways = 2", "l2_ways = 16");
-    run_refused(kept(base_config("e5.ini", m2, NULL)), "vcpus=200", "vcpus", "at most 124");
+    /* the L2 holds all the L1 does: an L1 larger than the L2, or with
+     * lines longer than the L2's, is no such pair */
+    m = machine_with("l1a.ini", "l1_bytes = 32768", "l1_bytes = 16777216");
+    run_refused(kept(base_config("e5.ini", m, NULL)), NULL, "l1_bytes", "larger than the L2");
     free(m);
-    free(m2);
+    m = machine_with("l1b.ini", "l1_line_bytes = 32", "l1_line_bytes = 256");
+    run_refused(kept(base_config("e6.ini", m, NULL)), NULL, "l1_line_bytes",
+                "larger than the L2's line");
+    free(m);
+    m = machine_with("l1c.ini", "l1_ways = 2", "l1_ways = 3");
+    run_refused(kept(base_config("e7.ini", m, NULL)), NULL, "l1_ways", "power of two");
+    free(m);
 }
 
 static void recording_is_bounded(void **state)

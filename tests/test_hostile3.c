@@ -590,25 +590,24 @@ static void paths_kept_whole_or_refused(void **state)
     free(dir);
 }
 
-/* A machine on which not even one renderer can run was refused through
- * the run's vcpus with "at most -1 renderers"; it is refused at its own
- * file, line and key. */
-static void machine_too_small_for_one_renderer(void **state)
+/* A machine whose L2 has few sets ran out of tag bits and was refused
+ * (at most N renderers, or none); the tags are 64 bits, so any geometry
+ * names every address: a 1 KB L2 runs 31 renderers. */
+static void tiny_caches_name_every_address(void **state)
 {
     (void)state;
-    /* 2 ways of 512 bytes: the model's tags name the addresses of one vCPU */
-    char *m = machine_with("tiny_l2.ini", "l2_bytes = 8388608", "l2_bytes = 1024");
-    char *c = base_config("tiny_l2_run.ini", m, NULL);
-    char want[PATH_MAX + 32];
-    snprintf(want, sizeof want, "%s:", m);
-    run_refused(c, "vcpus=1", want, "l2_bytes");
+    char *m2 = machine_with("tiny_l2b.ini", "l1_bytes = 32768", "l1_bytes = 64");
+    char *both = kept(variant("tiny_both.ini", kept(read_all(m2)), "l2_bytes = 8388608",
+                              "l2_bytes = 1024"));
+    char *c = base_config("tiny_l2_run.ini", both, NULL);
     rcsim_outcome o;
-    char *db = tmp_path("refused.db");
-    const char *args[] = {"run", c, "--db", db, "--set", "vcpus=1", NULL};
-    rcsim_exec(&o, NULL, 60, args);
-    assert_null(strstr(o.err, "at most -"));
-    assert_null(strstr(o.err, "at most 0 renderers"));
-    free(m);
+    char *db = tmp_path("tiny.db");
+    const char *args[] = {"run", c, "--db", db, "--set", "vcpus=31", "--set", "tile_size=4",
+                          "--set", "duration=0.1", NULL};
+    rcsim_exec(&o, NULL, 120, args);
+    if (o.code != 0)
+        fail_msg("exit %d: %s", o.code, o.err);
+    free(m2);
     free(c);
 }
 
@@ -660,7 +659,7 @@ int main(void)
         cmocka_unit_test(readers_leave_no_files),
         cmocka_unit_test(merge_reads_shards_it_cannot_write),
         cmocka_unit_test(paths_kept_whole_or_refused),
-        cmocka_unit_test(machine_too_small_for_one_renderer),
+        cmocka_unit_test(tiny_caches_name_every_address),
         cmocka_unit_test(messages_name_the_cause),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -19,9 +19,7 @@ static void lru_stream(void **state)
 {
     (void)state;
     cache c;
-    /* the tags of a 2-set cache name lines below 2^31 only */
-    assert_int_equal(cache_init(&c, 1, 512, 2, 128, SIM_VADDR_LIMIT(1)), -1);
-    assert_int_equal(cache_init(&c, 1, 512, 2, 128, (uint64_t)1 << 32), 0);
+    assert_int_equal(cache_init(&c, 1, 512, 2, 128), 0);
     assert_int_equal(c.sets, 2);
     struct {
         uint64_t addr;
@@ -58,6 +56,13 @@ static void lru_stream(void **state)
     assert_true(cache_holds(&c, 1));
     cache_flush(&c);
     assert_false(cache_holds(&c, 1) || cache_holds(&c, 2));
+    /* a 2-set cache's tags name every address sim/ gives out: the last
+     * line of 1023 vCPUs' arenas and the first are told apart */
+    uint64_t top = SIM_VADDR_LIMIT(SIM_MAX_VCPUS) - 128;
+    assert_int_equal(cache_access(&c, top, 0).hit, 0);
+    assert_int_equal(cache_access(&c, top - 2 * 128 * ((uint64_t)1 << 40), 0).hit, 0);
+    assert_int_equal(cache_access(&c, top, 0).hit, 1);
+    assert_true(cache_holds(&c, top >> 7));
     cache_free(&c);
 }
 
@@ -107,7 +112,7 @@ static void lru_matches_time_stamps_on_long_streams(void **state)
     for (int ways = 1; ways <= 8; ways *= 2) {
         cache c;
         uint64_t bytes = (uint64_t)4 * ways * 128;
-        assert_int_equal(cache_init(&c, 1, bytes, (uint32_t)ways, 128, (uint64_t)1 << 32), 0);
+        assert_int_equal(cache_init(&c, 1, bytes, (uint32_t)ways, 128), 0);
         ref_set ref[4] = {0};
         uint64_t x = 12345;
         for (uint64_t now = 1; now <= 50000; now++) {
@@ -143,17 +148,12 @@ static void bad_geometry(void **state)
 {
     (void)state;
     cache c;
-    const uint64_t all = SIM_VADDR_LIMIT(SIM_MAX_VCPUS);
-    assert_int_equal(cache_init(&c, 1, 3 << 20, 2, 128, all), -1); /* size not a power of two */
-    assert_int_equal(cache_init(&c, 1, 1 << 20, 3, 128, all), -1); /* ways */
-    assert_int_equal(cache_init(&c, 1, 1 << 20, 2, 100, all), -1); /* line */
-    assert_int_equal(cache_init(&c, 1, 128, 2, 128, all), -1);     /* smaller than one set */
-    /* 4-byte ways: 2^31 - 1 tags of sets x line bytes each */
-    assert_int_equal(cache_addr_limit(1 << 20, 2, 128), (uint64_t)((1u << 31) - 1) << 19);
-    assert_int_equal(cache_init(&c, 1, 1 << 20, 2, 128, all), -1); /* too few sets to tag it all */
-    assert_int_equal(cache_init(&c, 1, 1 << 20, 2, 128, SIM_VADDR_LIMIT(200)), 0);
-    cache_free(&c);
-    assert_int_equal(cache_init(&c, 1, 8 << 20, 2, 128, all), 0); /* the R12000's L2 */
+    assert_int_equal(cache_init(&c, 1, 3 << 20, 2, 128), -1); /* size not a power of two */
+    assert_int_equal(cache_init(&c, 1, 1 << 20, 3, 128), -1); /* ways */
+    assert_int_equal(cache_init(&c, 1, 1 << 20, 2, 100), -1); /* line */
+    assert_int_equal(cache_init(&c, 1, 128, 2, 128), -1);     /* smaller than one set */
+    assert_int_equal(cache_init(&c, 1, 1 << 10, 2, 4), -1);   /* a line below 8 bytes */
+    assert_int_equal(cache_init(&c, 1, 8 << 20, 2, 128), 0); /* the R12000's L2 */
     assert_int_equal(c.sets, 32768);
     cache_free(&c);
 }
@@ -169,7 +169,7 @@ static void caches_made_together_are_apart(void **state)
     for (int g = 0; g < 2; g++) {
         enum { N = 5 };
         cache c[N];
-        assert_int_equal(cache_init(c, N, sizes[g], 2, 128, (uint64_t)1 << 32), 0);
+        assert_int_equal(cache_init(c, N, sizes[g], 2, 128), 0);
         for (int i = 0; i < N; i++) {
             assert_int_equal(c[i].sets, c[0].sets);
             assert_int_equal((uintptr_t)c[i].way % 8, 0); /* a set is aligned */
@@ -245,8 +245,18 @@ static void intervention_within_a_node(void **state)
 
 static mem_params origin16(int placement, int migration)
 {
-    mem_params p = {{16, 4, 4, 300.0, 1.5, 50.0, 400e6, 0}, 64, 8u << 20, 2, 128, 11, 16384,
-                    placement, migration, 1.0, 7, 0, 0, 1};
+    mem_params p = {.topo = {16, 4, 4, 300.0, 1.5, 50.0, 400e6, 0},
+                    .cpus = 64,
+                    .l1_bytes = 32768, .l1_ways = 2, .l1_line_bytes = 32, .l1_hit_cycles = 2,
+                    .l2_bytes = 8u << 20, .l2_ways = 2, .line_bytes = 128, .l2_hit_cycles = 11,
+                    .page_bytes = 16384,
+                    .placement = placement,
+                    .migration = migration,
+                    .migrate_probability = 1.0,
+                    .seed = 7,
+                    .node_bandwidth_gbs = 0,
+                    .bandwidth_window_us = 0,
+                    .outstanding_misses = 1};
     return p;
 }
 
@@ -326,15 +336,19 @@ static void remote_latency_through_the_model(void **state)
      * hypercube dimensions away */
     assert_int_equal(h.node_of(h.state, 0), 0);
     assert_int_equal(acc(&h, 0, 1 << 20, 0, 3), 180);
-    assert_int_equal(acc(&h, 0, 1 << 20, 0, 3), 11); /* now in L2 */
+    assert_int_equal(acc(&h, 0, 1 << 20, 0, 3), 2); /* now in the L1: its 2-cycle load */
     assert_int_equal(acc(&h, 0, 2 << 20, 0, 12), 220);
     assert_int_equal(acc(&h, 0, 3 << 20, 0, 0), 120); /* local */
-    /* 256 bytes from a line boundary + 64: three lines */
+    /* 256 bytes from an L2 line's boundary + 64: eight 32-byte L1 lines
+     * in three L2 lines (2, 4 and 2 of them). Each L2 line misses at its
+     * first L1 line (120) and serves the L1 lines after it from the L2
+     * (11 each); one line in flight at a time (outstanding_misses = 1) */
     sim_mem_op three = {.vaddr = (4 << 20) + 64, .bytes = 256, .write = 0, .owner = -1, .home = 0,
                         .writer = -1, .locked = 0, .reader = -1, .now = 0};
-    assert_int_equal(h.access(h.state, 0, &three), 3 * 120);
+    assert_int_equal(h.access(h.state, 0, &three), 3 * 120 + (1 + 3 + 1) * 11);
     const mem_stats *st = mem_model_stats(m, 0);
-    assert_int_equal(st->l2_hits, 1);
+    assert_int_equal(st->l1_hits, 1);
+    assert_int_equal(st->l2_hits, 5);
     assert_int_equal(st->local_misses, 4);
     assert_int_equal(st->remote_misses[0], 1);
     assert_int_equal(st->remote_misses[2], 1);
@@ -349,10 +363,12 @@ static void migration_empties_the_cache(void **state)
     mem_model *m = mem_model_new(&p, 2);
     sim_memory_model h = mem_model_hooks(m);
     acc(&h, 1, 1 << 20, 0, 0);
-    assert_int_equal(acc(&h, 1, 1 << 20, 0, 0), 11);
+    assert_int_equal(acc(&h, 1, 1 << 20, 0, 0), 2); /* an L1 hit */
     h.syscall(h.state, 1);
     assert_int_equal(mem_model_stats(m, 1)->migrations, 1);
-    assert_true(acc(&h, 1, 1 << 20, 0, 0) > 11); /* a miss again */
+    /* both levels are left behind: a miss again, not an L2 hit */
+    assert_int_equal(acc(&h, 1, 1 << 20, 0, 0),
+                     topo_miss_cycles(&p.topo, h.node_of(h.state, 1), 0));
     /* Each move changes the node a miss is served from: over 20 moves
      * among 64 CPUs on 16 nodes the vCPU is on several nodes, and every
      * miss to node 0's memory costs the latency from where it is now. */
@@ -541,10 +557,9 @@ static void bandwidth_waits_by_node(void **state)
     }
 }
 
-/* Four misses in flight (the R10000's limit): in one contiguous access the
- * lines after the first that miss add a quarter of their latency, 30
- * cycles of 120; a dirty line of the display's array read after the first
- * adds a quarter of its 240. */
+/* Four lines in flight (the R10000's limit): in one contiguous access the
+ * lines after the first add a quarter of their latency, hits and misses
+ * alike, summed and rounded up once; the first pays in full. */
 static void contiguous_lines_overlap(void **state)
 {
     (void)state;
@@ -554,14 +569,45 @@ static void contiguous_lines_overlap(void **state)
     sim_memory_model h = mem_model_hooks(m);
     sim_mem_op op = {.vaddr = 1 << 20, .bytes = 3 * 128, .write = 0, .owner = -1, .home = -1,
                      .writer = -1, .locked = 0, .reader = -1, .now = 0};
-    assert_int_equal(h.access(h.state, 0, &op), 120 + 2 * 30);
-    assert_int_equal(h.access(h.state, 0, &op), 3 * 11); /* all three now hit */
+    /* 384 bytes: 12 L1 lines in 3 L2 lines. The first L1 line misses
+     * both (120, in full); then 3 L1 lines from the L2 (11 each), a miss
+     * (120), 3 from the L2, a miss, 3 from the L2: (2 x 120 + 9 x 11) / 4
+     * = 84.75, 85 cycles */
+    assert_int_equal(h.access(h.state, 0, &op), 120 + (2 * 120 + 9 * 11 + 3) / 4);
+    /* all 12 L1 lines now hit: 2, then 11 x 2 / 4 = 5.5, 6 */
+    assert_int_equal(h.access(h.state, 0, &op), 2 + 6);
     assert_int_equal(mem_model_stats(m, 0)->local_misses, 3);
-    /* vCPU 1 (node 0) reads two lines vCPU 4 (node 1) wrote */
+    assert_int_equal(mem_model_stats(m, 0)->l2_hits, 9);
+    assert_int_equal(mem_model_stats(m, 0)->l1_hits, 12);
+    /* vCPU 1 (node 0) reads two lines vCPU 4 (node 1) wrote: each comes
+     * from vCPU 4's cache (240), its first L1 line's miss asks for it and
+     * its other three find it in the L2 */
     h.written_by(h.state, 1, 5 << 20, 256, 4, 1);
     sim_mem_op two = {.vaddr = 5 << 20, .bytes = 256, .write = 0, .owner = -1, .home = -1,
                       .writer = -1, .locked = 0, .reader = -1, .now = 0};
-    assert_int_equal(h.access(h.state, 1, &two), 240 + 60);
+    assert_int_equal(h.access(h.state, 1, &two), 240 + (240 + 6 * 11 + 3) / 4);
+    assert_int_equal(mem_model_stats(m, 1)->interventions, 2);
+    mem_model_free(m);
+}
+
+/* The L2 holds whatever the L1 does (the R10000's inclusion). A line the
+ * L1 keeps hitting is not touched in the L2, so the L2 can make it its
+ * least recently used and evict it: the L1's copy must go with it. Lines
+ * 4 MB apart share a set in both (8 MB 2-way L2, 32 KB 2-way L1). */
+static void l2_eviction_empties_the_l1(void **state)
+{
+    (void)state;
+    mem_params p = origin16(PLACE_FIRST_TOUCH, 0);
+    mem_model *m = mem_model_new(&p, 1);
+    sim_memory_model h = mem_model_hooks(m);
+    const uint64_t a = 1 << 20, b = a + (4u << 20), c = a + (8u << 20);
+    assert_int_equal(acc(&h, 0, a, 0, 0), 120);
+    assert_int_equal(acc(&h, 0, b, 0, 0), 120);
+    assert_int_equal(acc(&h, 0, a, 0, 0), 2); /* L1 hit: the L2 still has b newer */
+    assert_int_equal(acc(&h, 0, c, 0, 0), 120); /* the L2 evicts a, the L1 b */
+    /* a is in neither now: without inclusion it would be an L1 hit (2) */
+    assert_int_equal(acc(&h, 0, a, 0, 0), 120);
+    assert_int_equal(mem_model_stats(m, 0)->local_misses, 4);
     mem_model_free(m);
 }
 
@@ -632,6 +678,7 @@ int main(void)
         cmocka_unit_test(bandwidth_queueing),
         cmocka_unit_test(bandwidth_waits_by_node),
         cmocka_unit_test(contiguous_lines_overlap),
+        cmocka_unit_test(l2_eviction_empties_the_l1),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -356,11 +356,13 @@ static void serial_rc_fixed_requests(void **state)
     assert_int_equal(r.traced % 58, 0);
     /* the front end depth-tests the whole image once a frame, and the
      * tracers keep up: both are asked for 58 in every frame but the
-     * last one or two (still in flight at the end) */
+     * last few (still in flight at the end: a request is answered a
+     * frame or more after it is made, as the tracers' 58 rays take
+     * longer than the front end's frame) */
     uint64_t frames = r.events[C_DEPTH_TEST] / (48 * 48);
     printf("  %llu front-end frames: %llu samples expected at most\n",
            (unsigned long long)frames, (unsigned long long)(frames * 2 * 58));
-    assert_true(r.traced <= frames * 2 * 58 && r.traced >= (frames - 2) * 2 * 58);
+    assert_true(r.traced <= frames * 2 * 58 && r.traced >= (frames - 3) * 2 * 58);
     char *adaptive[] = {"method=serial_rc", "vcpus=3", "trace_fraction=0.05", "duration=0.5",
                         "requests=adaptive", "batch=50"};
     run_sim(&a, "", adaptive, 6);

@@ -19,8 +19,10 @@
 #include "camera.h"
 #include <sys/stat.h>
 
+#include "calibrate.h"
 #include "dbq.h"
 #include "helpers.h"
+#include "rcache.h"
 #include "run.h"
 #include "sweep.h"
 
@@ -148,6 +150,57 @@ static void new_keys_keep_old_identities(void **state)
 }
 
 /* rcsim validate: 2 cases, 2 repetitions each, and the table from them. */
+/* A case of the fit, made by hand: calls of clear_tile over tiles of
+ * px pixels, mem cycles of memory per call that the model has right, a
+ * host whose true costs are 3 cycles a pixel and 200 a call, and a
+ * simulated side costed at 10 and 10. */
+typedef struct {
+    run_result native, sim;
+    sim_vcpu_stats v;
+} fit_case;
+
+static void fit_case_make(fit_case *fc, uint64_t calls, uint64_t px, uint64_t mem)
+{
+    memset(fc, 0, sizeof *fc);
+    uint64_t pixels = calls * px;
+    fc->v.region_ops[C_CLEAR_TILE][OP_PIXEL_CLEAR] = pixels;
+    fc->v.region_ops[C_CLEAR_TILE][OP_CALL + C_CLEAR_TILE] = calls;
+    fc->sim.vcpu = &fc->v;
+    fc->sim.nvcpus = 1;
+    fc->native.events[C_CLEAR_TILE] = fc->sim.events[C_CLEAR_TILE] = pixels;
+    fc->native.seconds[C_CLEAR_TILE] = (double)(3 * pixels + 200 * calls + mem * calls) * 1e-9;
+    fc->sim.seconds[C_CLEAR_TILE] = (double)(10 * pixels + 10 * calls + mem * calls) * 1e-9;
+}
+
+/* Per-call and per-event costs told apart by tiles of two sizes: one fit
+ * finds both true costs (3 and 200, where a scale common to both ops
+ * would miss each tile size by itself), leaves memory to the model and
+ * the ops of components without events as they were. */
+static void fit_separates_calls_from_events(void **state)
+{
+    (void)state;
+    static fit_case small, large;
+    fit_case_make(&small, 4000, 64, 90);
+    fit_case_make(&large, 250, 1024, 700);
+    calib_case cases[2] = {{&small.native, &small.sim}, {&large.native, &large.sim}};
+    calib_costs cc;
+    for (int op = 0; op < OP_COUNT; op++)
+        cc.cycles[op] = 10;
+    calibrate_fit(cases, 2, 1e9, OP_COUNT, &cc);
+    assert_int_equal(cc.cycles[OP_PIXEL_CLEAR], 3);
+    assert_int_equal(cc.cycles[OP_CALL + C_CLEAR_TILE], 200);
+    assert_int_equal(cc.cycles[OP_POINT_COPY], 10);
+    assert_int_equal(cc.cycles[OP_CALL + C_DISPLAY_TILE], 10);
+    /* one tile size alone cannot tell them apart: the fit then keeps
+     * their ratio near what it was and still meets that case's time */
+    for (int op = 0; op < OP_COUNT; op++)
+        cc.cycles[op] = 10;
+    calibrate_fit(cases, 1, 1e9, OP_COUNT, &cc);
+    double per_pixel = (double)cc.cycles[OP_PIXEL_CLEAR] + cc.cycles[OP_CALL + C_CLEAR_TILE] / 64.0;
+    assert_true(fabs(per_pixel - (3 + 200 / 64.0)) < 0.2);
+    assert_true(cc.cycles[OP_PIXEL_CLEAR] > 3);
+}
+
 static void validate_end_to_end(void **state)
 {
     (void)state;
@@ -342,6 +395,7 @@ int main(void)
         cmocka_unit_test(zip_refused),
         cmocka_unit_test(path_start_shifts_the_path),
         cmocka_unit_test(new_keys_keep_old_identities),
+        cmocka_unit_test(fit_separates_calls_from_events),
         cmocka_unit_test(validate_end_to_end),
         cmocka_unit_test(validate_fits_its_own_rounds),
     };

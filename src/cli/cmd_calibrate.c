@@ -1,7 +1,7 @@
 /* cmd_calibrate.c - `rcsim calibrate [--out FILE] [--config FILE]`: this
  * host as a machine config. The calibration cases are the first run of the
  * validate experiment (configs/experiments/validate.ini) and the same run
- * on its other scenes (validation.h), each measured natively 3 times; the
+ * on its other scenes and with other tiles (validation.h), each measured natively 3 times; the
  * other runs of that experiment are what the calibration then predicts. */
 #include <errno.h>
 #include <limits.h>
@@ -167,10 +167,12 @@ int cmd_calibrate(int argc, char **argv)
         rc_fail(&err, "a memory measurement failed");
         goto fail;
     }
-    printf("calibrate: beyond L2 %.1f ns (DRAM %.1f ns), L2 hit %.2f ns (%ld KB, %ld-way, %ld B lines), %.2f GB/s, "
+    printf("calibrate: beyond L2 %.1f ns (DRAM %.1f ns), L1 hit %.2f ns (%ld KB, %ld-way, %ld B "
+           "lines), L2 hit %.2f ns (%ld KB, %ld-way, %ld B lines), %.2f GB/s, "
            "lock %.1f ns, message %.1f ns, a line between cores %.1f ns, a message from the other "
            "core %.1f ns\n",
-           hm.local_ns, hm.dram_ns, hm.l2_hit_ns, hm.l2_bytes >> 10, hm.l2_ways, hm.line_bytes,
+           hm.local_ns, hm.dram_ns, hm.l1_hit_ns, hm.l1_bytes >> 10, hm.l1_ways,
+           hm.l1_line_bytes, hm.l2_hit_ns, hm.l2_bytes >> 10, hm.l2_ways, hm.line_bytes,
            hm.bandwidth_gbs, hm.lock_ns, hm.message_ns, hm.handoff_ns, hm.cross_message_ns);
     if (calibrate_write(prov, &hm, &cc, op_names, OP_COUNT, &err))
         goto fail;

@@ -217,30 +217,51 @@ static long pow2_below(long v)
     return p;
 }
 
+/* A cache level's geometry from the C library (powers of two at or
+ * below what it says; guesses where it says nothing), kept within what
+ * a machine file may say. Returns whether the library reported it. */
+static int cache_geometry(int size_name, int ways_name, int line_name, long guess, long *bytes,
+                          long *ways, long *line)
+{
+    long b = sysconf(size_name), w = sysconf(ways_name), l = sysconf(line_name);
+    *bytes = pow2_below(b > 0 ? b : guess);
+    *ways = pow2_below(w > 0 ? w : 8);
+    *line = pow2_below(l > 0 ? l : 64);
+    if (*bytes < *ways * *line)
+        *ways = *bytes / *line;
+    return b > 0 && w > 0 && l > 0;
+}
+
 int calibrate_memory(host_memory *hm)
 {
-    /* The model has one cache level; the host's L2 stands for it (the
-     * last level's size is often misreported inside virtual machines).
-     * Its misses are charged what a miss costs for a working set of 8 MB:
-     * mostly the host's L3, which is where the validate runs' data lives;
-     * DRAM (256 MB) is measured and reported beside it. */
-    long l2 = sysconf(_SC_LEVEL2_CACHE_SIZE), ways = sysconf(_SC_LEVEL2_CACHE_ASSOC);
-    long line = sysconf(_SC_LEVEL2_CACHE_LINESIZE);
-    hm->l2_from_libc = l2 > 0 && ways > 0 && line > 0;
-    hm->l2_bytes = pow2_below(l2 > 0 ? l2 : 1 << 20);
-    hm->l2_ways = pow2_below(ways > 0 ? ways : 8);
-    hm->line_bytes = pow2_below(line > 0 ? line : 64);
-    if (hm->l2_bytes < hm->l2_ways * hm->line_bytes)
-        hm->l2_ways = hm->l2_bytes / hm->line_bytes;
+    /* The model has two cache levels; the host's L1 and L2 stand for them
+     * (the last level's size is often misreported inside virtual
+     * machines). Its misses are charged what a miss costs for a working
+     * set of 8 MB: mostly the host's L3, which is where the validate runs'
+     * data lives; DRAM (256 MB) is measured and reported beside it. */
+    hm->l2_from_libc = cache_geometry(_SC_LEVEL2_CACHE_SIZE, _SC_LEVEL2_CACHE_ASSOC,
+                                      _SC_LEVEL2_CACHE_LINESIZE, 1 << 20, &hm->l2_bytes,
+                                      &hm->l2_ways, &hm->line_bytes);
+    hm->l1_from_libc = cache_geometry(_SC_LEVEL1_DCACHE_SIZE, _SC_LEVEL1_DCACHE_ASSOC,
+                                      _SC_LEVEL1_DCACHE_LINESIZE, 32 << 10, &hm->l1_bytes,
+                                      &hm->l1_ways, &hm->l1_line_bytes);
+    /* the model's L2 holds whole L1 lines and is the larger (machine.c) */
+    if (hm->l1_line_bytes > hm->line_bytes)
+        hm->l1_line_bytes = hm->line_bytes;
+    if (hm->l1_bytes > hm->l2_bytes / 2)
+        hm->l1_bytes = hm->l2_bytes / 2;
+    if (hm->l1_bytes < hm->l1_ways * hm->l1_line_bytes)
+        hm->l1_ways = hm->l1_bytes / hm->l1_line_bytes;
     hm->page_bytes = pow2_below(sysconf(_SC_PAGESIZE) > 0 ? sysconf(_SC_PAGESIZE) : 4096);
     hm->local_ns = chase_ns((size_t)8 << 20, 4000000);
     hm->dram_ns = chase_ns((size_t)256 << 20, 4000000);
     hm->l2_hit_ns = chase_ns((size_t)hm->l2_bytes / 2, 4000000);
+    hm->l1_hit_ns = chase_ns((size_t)hm->l1_bytes / 2, 4000000);
     hm->bandwidth_gbs = read_gbs((size_t)256 << 20);
     hm->lock_ns = lock_ns();
     hm->message_ns = message_ns();
     hm->handoff_ns = handoff_ns(&hm->cross_message_ns);
-    return hm->local_ns > 0 && hm->dram_ns > 0 && hm->l2_hit_ns > 0 && hm->bandwidth_gbs > 0 && hm->message_ns > 0
+    return hm->local_ns > 0 && hm->dram_ns > 0 && hm->l1_hit_ns > 0 && hm->l2_hit_ns > 0 && hm->bandwidth_gbs > 0 && hm->message_ns > 0
                ? 0
                : -1;
 }
@@ -274,7 +295,12 @@ int calibrate_write(const char *path, const host_memory *hm, const calib_costs *
                "[machine]\nname = host\ncpus = %ld\nnodes = 1\ncpus_per_node = %ld\n"
                "nodes_per_router = 1\nclock_mhz = 1000\n\n[memory]\n",
             when, host, cores, cores + 1, cores + 1);
-    fprintf(f, "; the model's one cache level stands for the host's L2\n");
+    fprintf(f, "; the model's two cache levels stand for the host's L1 data cache and L2\n");
+    fprintf(f, "l1_bytes = %ld           ; %s\n", hm->l1_bytes,
+            hm->l1_from_libc ? "sysconf, power of two below" : "not reported: a guess");
+    fprintf(f, "l1_ways = %ld\nl1_line_bytes = %ld\n", hm->l1_ways, hm->l1_line_bytes);
+    fprintf(f, "l1_hit_cycles = %.0f         ; pointer chase inside half of it: %.2f ns\n",
+            clamped("l1_hit_cycles", round(hm->l1_hit_ns)), hm->l1_hit_ns);
     fprintf(f, "l2_bytes = %ld           ; %s\n", hm->l2_bytes,
             hm->l2_from_libc ? "sysconf, power of two below" : "not reported: a guess");
     fprintf(f, "l2_ways = %ld\nline_bytes = %ld\n", hm->l2_ways, hm->line_bytes);
@@ -484,76 +510,122 @@ static void op_homes(const calib_case *cases, int ncases, const uint64_t *cycles
 
 static double clamp_scale(double k) { return !isfinite(k) ? 1 : k < 0.01 ? 0.01 : k > 100 ? 100 : k; }
 
-/* Component c in one case, per event: what the ops every case uses cost
- * (shared), what the ops only some cases use cost (own), and what the two
- * should cost together (target: the measured time less what is held:
- * memory, waiting, and ops whose home is another component). */
-typedef struct {
-    int used;
-    double shared, own, target;
-} fit_row;
-
-/* Whether op (home c) is used by every case in which c has events. */
-static int used_everywhere(const calib_case *cases, int ncases, int c, int op)
+/* Solves the n x n system a x = b in place (a symmetric positive
+ * definite: a Cholesky factorisation); returns -1 if it is not. */
+static int solve_spd(double *a, double *b, int n)
 {
-    for (int k = 0; k < ncases; k++)
-        if (cases[k].native->events[c] && cases[k].sim->events[c] &&
-            !(op_count(cases[k].sim, c, op) > 0))
-            return 0;
-    return 1;
+    for (int j = 0; j < n; j++) {
+        double d = a[j * n + j];
+        for (int k = 0; k < j; k++)
+            d -= a[j * n + k] * a[j * n + k];
+        if (!(d > 0))
+            return -1;
+        a[j * n + j] = sqrt(d);
+        for (int i = j + 1; i < n; i++) {
+            double v = a[i * n + j];
+            for (int k = 0; k < j; k++)
+                v -= a[i * n + k] * a[j * n + k];
+            a[i * n + j] = v / a[j * n + j];
+        }
+    }
+    for (int i = 0; i < n; i++) { /* L y = b */
+        for (int k = 0; k < i; k++)
+            b[i] -= a[i * n + k] * b[k];
+        b[i] /= a[i * n + i];
+    }
+    for (int i = n - 1; i >= 0; i--) { /* L^T x = y */
+        for (int k = i + 1; k < n; k++)
+            b[i] -= a[k * n + i] * b[k];
+        b[i] /= a[i * n + i];
+    }
+    return 0;
 }
 
-static fit_row fit_row_of(const calib_case *cc_case, int c, const int *home, const int *shared,
-                          double clock_hz, int nops, const calib_costs *cc)
-{
-    fit_row r = {0, 0, 0, 0};
-    const run_result *native = cc_case->native, *sim = cc_case->sim;
-    if (!native->events[c] || !sim->events[c])
-        return r;
-    double ev = (double)sim->events[c];
-    for (int op = 0; op < nops; op++)
-        if (home[op] == c)
-            *(shared[op] ? &r.shared : &r.own) += op_count(sim, c, op) * (double)cc->cycles[op] / ev;
-    double want = native->seconds[c] / (double)native->events[c] * clock_hz;
-    double have = sim->seconds[c] / ev * clock_hz;
-    /* where memory and the rest alone take longer than the host did, the
-     * ops go as low as they may (a tiny target: the scale's lower bound) */
-    r.used = r.shared + r.own > 0;
-    r.target = fmax(want - (have - r.shared - r.own), 1e-9 * (r.shared + r.own));
-    return r;
-}
+/* How strongly a fitted op is held to the value it had, in units of its
+ * share of the time (an op that takes 1% of a component's time is held
+ * by its change of that 1%, not of its own value): small, so that what
+ * the cases determine they determine, while what no case tells apart
+ * (two ops always used in one ratio) moves together instead of running
+ * off in opposite directions. */
+#define FIT_PRIOR 1e-4
 
-/* The shared ops are fitted on the cases that have no ops of their own
- * (least squares in relative terms; where every case has some, they stay
- * as they are), then each case's own ops take the rest of its time. One
- * solution, not a race between cases, so the passes settle. */
+/* Component c's ops (those whose home it is) fitted to every calibration
+ * case at once: with s[j] the scale of op j, each case asks that
+ * sum_j a[k][j] s[j] = 1, where a[k][j] is op j's share of the time the
+ * ops must take in case k (the measured time per event less what the
+ * model holds: memory, waiting, other components' ops). Least squares in
+ * those relative terms, held to s = 1 by FIT_PRIOR; a scale that would
+ * fall below the floor is held there and the rest fitted again (an
+ * active set, so the fit never asks an op for negative time). Per-call
+ * and per-event ops are told apart by cases with different tiles. */
 static void fit_component(const calib_case *cases, int ncases, int c, const int *home,
                           double clock_hz, int nops, calib_costs *cc)
 {
-    int shared[SIM_MAX_OPS];
+    int ops[SIM_MAX_OPS], n = 0;
     for (int op = 0; op < nops; op++)
-        shared[op] = home[op] == c && used_everywhere(cases, ncases, c, op);
-    fit_row row[CALIB_MAX_CASES];
-    double num = 0, den = 0;
+        if (home[op] == c)
+            ops[n++] = op;
+    double a[CALIB_MAX_CASES][SIM_MAX_OPS];
+    int rows = 0;
     for (int k = 0; k < ncases; k++) {
-        row[k] = fit_row_of(&cases[k], c, home, shared, clock_hz, nops, cc);
-        if (row[k].used && row[k].own == 0) {
-            num += row[k].shared / row[k].target;
-            den += row[k].shared * row[k].shared / (row[k].target * row[k].target);
-        }
-    }
-    double ks = den > 0 ? clamp_scale(num / den) : 1;
-    for (int op = 0; op < nops; op++) {
-        if (home[op] != c)
+        const run_result *native = cases[k].native, *sim = cases[k].sim;
+        if (!native->events[c] || !sim->events[c])
             continue;
-        double k = shared[op] ? ks : 1;
-        for (int j = 0; j < ncases && !shared[op]; j++)
-            if (row[j].used && row[j].own > 0 && op_count(cases[j].sim, c, op) > 0) {
-                k = clamp_scale((row[j].target - ks * row[j].shared) / row[j].own);
-                break; /* the first case that uses it */
+        double ev = (double)sim->events[c], mine = 0;
+        for (int j = 0; j < n; j++)
+            mine += a[rows][j] = op_count(sim, c, ops[j]) * (double)cc->cycles[ops[j]] / ev;
+        if (!(mine > 0))
+            continue;
+        double want = native->seconds[c] / (double)native->events[c] * clock_hz;
+        double held = sim->seconds[c] / ev * clock_hz - mine;
+        /* where memory and the rest alone take longer than the host did,
+         * the ops go as low as they may (a tiny target) */
+        double target = fmax(want - held, 1e-9 * mine);
+        for (int j = 0; j < n; j++)
+            a[rows][j] /= target;
+        rows++;
+    }
+    if (!rows)
+        return;
+    double s[SIM_MAX_OPS], prior[SIM_MAX_OPS];
+    for (int j = 0; j < n; j++) { /* FIT_PRIOR x the op's mean square share */
+        prior[j] = 0;
+        for (int k = 0; k < rows; k++)
+            prior[j] += a[k][j] * a[k][j] / rows;
+        prior[j] = FIT_PRIOR * (prior[j] > 0 ? prior[j] : 1);
+    }
+    int floored[SIM_MAX_OPS] = {0};
+    for (int round = 0; round <= n; round++) {
+        double m[SIM_MAX_OPS * SIM_MAX_OPS] = {0}, rhs[SIM_MAX_OPS];
+        for (int i = 0; i < n; i++) {
+            rhs[i] = floored[i] ? 0.01 : prior[i];
+            m[i * n + i] = floored[i] ? 1 : prior[i];
+            for (int k = 0; k < rows && !floored[i]; k++) {
+                double left = 1; /* what the free ops must make up */
+                for (int j = 0; j < n; j++)
+                    if (floored[j])
+                        left -= a[k][j] * 0.01;
+                rhs[i] += a[k][i] * left;
+                for (int j = 0; j < n; j++)
+                    if (!floored[j])
+                        m[i * n + j] += a[k][i] * a[k][j];
             }
-        double scaled = round((double)cc->cycles[op] * k);
-        cc->cycles[op] = scaled < 1 ? 1 : (uint64_t)scaled;
+        }
+        if (solve_spd(m, rhs, n))
+            return; /* cannot happen with the prior on the diagonal */
+        int worst = -1;
+        for (int i = 0; i < n; i++) {
+            s[i] = rhs[i];
+            if (!floored[i] && s[i] < 0.01 && (worst < 0 || s[i] < s[worst]))
+                worst = i;
+        }
+        if (worst < 0)
+            break;
+        floored[worst] = 1;
+    }
+    for (int j = 0; j < n; j++) {
+        double scaled = round((double)cc->cycles[ops[j]] * clamp_scale(s[j]));
+        cc->cycles[ops[j]] = scaled < 1 ? 1 : (uint64_t)scaled;
     }
 }
 

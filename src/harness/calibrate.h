@@ -9,9 +9,10 @@
 #include "run.h"
 
 typedef struct {
+    long l1_bytes, l1_ways, l1_line_bytes;
     long l2_bytes, l2_ways, line_bytes, page_bytes;
-    int l2_from_libc; /* 0: the C library did not report the cache; guessed */
-    double local_ns, dram_ns, l2_hit_ns, bandwidth_gbs, lock_ns, message_ns;
+    int l1_from_libc, l2_from_libc; /* 0: the C library did not report the cache; guessed */
+    double local_ns, dram_ns, l1_hit_ns, l2_hit_ns, bandwidth_gbs, lock_ns, message_ns;
     /* between two cores (0 when there is one core): a line handed from one
      * to the other (half a ping-pong round trip), and a 256-byte message
      * the other core has just written, read */
@@ -27,7 +28,7 @@ typedef struct {
  * L3 sizes the C library reports (what calibrate reads). */
 void calibrate_host_description(char *out, size_t n);
 
-/* Measures latency, L2 geometry and hit time, bandwidth, lock and message
+/* Measures latency, L1 and L2 geometry and hit times, bandwidth, lock and message
  * costs of this host (a few seconds). */
 int calibrate_memory(host_memory *hm);
 
@@ -40,11 +41,12 @@ typedef struct {
 
 /* Scales the ops so that each case's simulated seconds per event meet its
  * native ones, per component (an op belongs to the component where it
- * costs the most). The ops every case uses are fitted on the cases that
- * use nothing else, and each case's own ops take the rest of its time:
- * the room's rays are Embree's alone, and fix primary_ray and shadow_ray;
- * the teapot's Newton iterations and leaf tests then take what is left of
- * its tracing. */
+ * costs the most): one least-squares fit over all the cases at once, in
+ * relative terms, each op held lightly to its value and never below a
+ * hundredth of it. Cases that use ops in different ratios tell them
+ * apart: tiles of two sizes separate a component's per-call cost from
+ * its per-event one, and the room's rays, Embree's alone, fix primary_ray
+ * and shadow_ray where the teapot adds its Newton iterations. */
 void calibrate_fit(const calib_case *cases, int ncases, double clock_hz, int nops,
                    calib_costs *cc);
 

@@ -54,6 +54,10 @@ static const machine_key machine_keys[] = {
     {"memory", "line_cycles", 1, 0, 1e6, 0},
     {"memory", "message_cycles", 1, 0, 1e8, 0},
     {"memory", "lock_cycles", 1, 0, 1e8, 0},
+    {"memory", "l1_bytes", 1, 64, 1073741824.0, 0},
+    {"memory", "l1_ways", 1, 1, 64, 0},
+    {"memory", "l1_line_bytes", 1, 8, 4096, 0},
+    {"memory", "l1_hit_cycles", 1, 0, 1000, 0},
     {"memory", "l2_bytes", 1, 1024, 4294967296.0, 0},
     {"memory", "l2_ways", 1, 1, 64, 0},
     {"memory", "l2_hit_cycles", 1, 1, 1000, 0},
@@ -141,7 +145,7 @@ static int load_costs(cfg_file *mf, run_machine *m, rc_err *err)
 
 static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
 {
-    long lb, lc, mc, kc, l2, ways, hit, page;
+    long lb, lc, mc, kc, l2, ways, hit, page, l1, l1_ways, l1_line, l1_hit;
     double local_ns, factor, hop_ns, mig, gbs, window_us, intervention_ns;
     long outstanding;
     /* Physical ranges: a machine that no hardware could be is refused
@@ -150,6 +154,10 @@ static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
         get_long(mf, "memory", "line_cycles", &lc, err) ||
         get_long(mf, "memory", "message_cycles", &mc, err) ||
         get_long(mf, "memory", "lock_cycles", &kc, err) ||
+        get_long(mf, "memory", "l1_bytes", &l1, err) ||
+        get_long(mf, "memory", "l1_ways", &l1_ways, err) ||
+        get_long(mf, "memory", "l1_line_bytes", &l1_line, err) ||
+        get_long(mf, "memory", "l1_hit_cycles", &l1_hit, err) ||
         get_long(mf, "memory", "l2_bytes", &l2, err) ||
         get_long(mf, "memory", "l2_ways", &ways, err) ||
         get_long(mf, "memory", "l2_hit_cycles", &hit, err) ||
@@ -163,14 +171,26 @@ static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
         get_double(mf, "memory", "intervention_ns", &intervention_ns, err) ||
         get_long(mf, "memory", "outstanding_misses", &outstanding, err))
         return -1;
-    const char *pow2_keys[] = {"line_bytes", "l2_bytes", "l2_ways", "page_bytes"};
-    const long pow2_vals[] = {lb, l2, ways, page};
-    for (int i = 0; i < 4; i++)
+    const char *pow2_keys[] = {"line_bytes", "l2_bytes", "l2_ways", "page_bytes",
+                               "l1_bytes", "l1_ways", "l1_line_bytes"};
+    const long pow2_vals[] = {lb, l2, ways, page, l1, l1_ways, l1_line};
+    for (int i = 0; i < 7; i++)
         if (pow2_vals[i] & (pow2_vals[i] - 1))
             return cfg_bad_key(mf, "memory", pow2_keys[i], err, "not a power of two");
     if (l2 < ways * lb)
         return cfg_bad_key(mf, "memory", "l2_bytes", err,
                            "smaller than one set (l2_ways x line_bytes)");
+    if (l1 < l1_ways * l1_line)
+        return cfg_bad_key(mf, "memory", "l1_bytes", err,
+                           "smaller than one set (l1_ways x l1_line_bytes)");
+    /* the L2 holds everything the L1 does (memory.c): its lines are whole
+     * L1 lines, and it is the larger */
+    if (l1_line > lb)
+        return cfg_bad_key(mf, "memory", "l1_line_bytes", err,
+                           "larger than the L2's line (line_bytes = %ld)", lb);
+    if (l1 > l2)
+        return cfg_bad_key(mf, "memory", "l1_bytes", err, "larger than the L2 (l2_bytes = %ld)",
+                           l2);
     if (l2 / (ways * lb) > (1L << 24))
         return cfg_bad_key(mf, "memory", "l2_bytes", err,
                            "%ld sets of %ld-byte lines: more than 2^24 sets is no cache",
@@ -183,6 +203,10 @@ static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
     m->sim.message_cycles = (uint64_t)mc;
     m->sim.lock_cycles = (uint64_t)kc;
     mem_params *mp = &m->memory;
+    mp->l1_bytes = (uint64_t)l1;
+    mp->l1_ways = (uint32_t)l1_ways;
+    mp->l1_line_bytes = (uint32_t)l1_line;
+    mp->l1_hit_cycles = (uint64_t)l1_hit;
     mp->l2_bytes = (uint64_t)l2;
     mp->l2_ways = (uint32_t)ways;
     mp->line_bytes = (uint32_t)lb;
@@ -234,17 +258,6 @@ run_machine *machine_load(const char *path, rc_err *err)
     if (!bad && m->memory.topo.nodes * m->memory.topo.cpus_per_node != m->cpus)
         bad = cfg_bad_key(&mf, "machine", "cpus", err, "is not nodes x cpus_per_node (%d x %d)",
                           m->memory.topo.nodes, m->memory.topo.cpus_per_node);
-    /* A machine on which not even one renderer and the display can run is
-     * refused here, at the key that makes it so, not by a run's vcpus
-     * with a limit below 1. Regression test: test_hostile3
-     * machine_too_small_for_one_renderer. */
-    if (!bad && machine_tag_vcpus(m) < 2)
-        bad = cfg_bad_key(&mf, "memory", "l2_bytes", err,
-                          "the model's tags of an L2 of %llu bytes, %u-way, name the addresses "
-                          "of %d vCPUs, and a run needs 2 (a renderer and the display): a larger "
-                          "l2_bytes / l2_ways",
-                          (unsigned long long)m->memory.l2_bytes, m->memory.l2_ways,
-                          machine_tag_vcpus(m));
     if (!bad && machine_model_bytes(m, 2) > MACHINE_MAX_MODEL_BYTES)
         bad = cfg_bad_key(&mf, "memory", "l2_bytes", err,
                           "the model's caches of 2 vCPUs (a renderer and the display) would need "
@@ -283,17 +296,8 @@ double machine_model_bytes(const run_machine *m, int vcpus)
      * bit, as a way once was; an upper estimate now that a way is 4 bytes
      * (cache.h), kept so that the host-memory check accepts no run it
      * refused before */
-    return (double)vcpus * (double)(m->memory.l2_bytes / m->memory.line_bytes) * 17;
-}
-
-int machine_tag_vcpus(const run_machine *m)
-{
-    const mem_params *p = &m->memory;
-    uint64_t room = cache_addr_limit(p->l2_bytes, p->l2_ways, p->line_bytes);
-    int v = SIM_MAX_VCPUS;
-    while (v > 0 && SIM_VADDR_LIMIT(v) > room)
-        v--;
-    return v;
+    return (double)vcpus *
+           (double)(m->memory.l2_bytes / m->memory.line_bytes + m->memory.l1_bytes / m->memory.l1_line_bytes) * 17;
 }
 
 void machine_sim_config(const run_machine *m, sim_config *sc) { *sc = m->sim; }

@@ -41,9 +41,6 @@ int machine_node_of_vcpu(const run_machine *m, int vcpu);
 int machine_hops(const run_machine *m, int node_a, int node_b);
 /* Host bytes the model's caches need for a run of vcpus vCPUs. */
 double machine_model_bytes(const run_machine *m, int vcpus);
-/* The most vCPUs whose addresses the model's tags can name (cache.h),
- * at most SIM_MAX_VCPUS. */
-int machine_tag_vcpus(const run_machine *m);
 /* The clock, the cost table and the flat memory costs, as sim/ takes them
  * (the memory model is attached by machine_attach). */
 void machine_sim_config(const run_machine *m, sim_config *sc);

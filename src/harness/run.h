@@ -20,7 +20,6 @@ typedef struct {
     char machine_name[64]; /* the machine file's, for checks and reports; */
     int machine_cpus;      /* a run loads the machine itself (machine.h) */
     double machine_model_bytes; /* host bytes of the model's caches a vCPU */
-    int machine_tag_vcpus;      /* the most vCPUs the model's tags can name */
     int method, vcpus, width, height, tile_size, scheduling, placement, migration, sync;
     long quantum;
     long seed;

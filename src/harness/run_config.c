@@ -161,7 +161,6 @@ static int load_machine(run_config *rc, rc_err *err)
     snprintf(rc->machine_name, sizeof rc->machine_name, "%s", machine_name(m));
     rc->machine_cpus = machine_cpus(m);
     rc->machine_model_bytes = machine_model_bytes(m, 1);
-    rc->machine_tag_vcpus = machine_tag_vcpus(m);
     machine_free(m);
     return 0;
 }
@@ -276,13 +275,6 @@ static int cross_checks(cfg_file *cf, run_config *rc, rc_err *err)
         return cfg_bad_key(cf, "run", "vcpus", err,
                        "the display needs one more CPU: at most %d renderers on %s (%d CPUs)",
                        rc->machine_cpus - 1, rc->machine_name, rc->machine_cpus);
-    /* the model's 4-byte tags name every address of the run's vCPUs */
-    if (rc->vcpus + 1 > rc->machine_tag_vcpus)
-        return cfg_bad_key(cf, "run", "vcpus", err,
-                       "%d vCPUs have more addresses than the model's tags of %s's L2 can "
-                       "name: at most %d renderers with its l2_bytes and l2_ways (an l2_bytes / "
-                       "l2_ways of 1 MB or more allows all %d vCPUs)",
-                       rc->vcpus + 1, rc->machine_name, rc->machine_tag_vcpus - 1, SIM_MAX_VCPUS);
     /* the model's caches, for every vCPU */
     double tag_bytes = (double)(rc->vcpus + 1) * rc->machine_model_bytes;
     if (tag_bytes > RUN_MAX_MODEL_BYTES)

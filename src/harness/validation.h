@@ -3,7 +3,9 @@
  * simulated prediction on the calibrated host machine, per component.
  *
  * A case is one run of the experiment. The calibration cases are its
- * first run and the same run on each other scene of the experiment:
+ * first run and the same run on each other scene and with other tiles
+ * (tiles of two sizes tell a component's per-call cost from its per-event
+ * one):
  * `rcsim calibrate` fits the cost table to them. Its native repetitions and its
  * simulated run are found by config hash (record.h), so the table holds
  * exactly the runs of the machine file as it is now: a new calibration is
@@ -17,7 +19,8 @@
 #include "run.h"
 
 /* 1 when rc is a calibration case of the experiment whose first run is
- * first: the first run itself, or the same run on another scene. */
+ * first: the first run itself, or the same run on another scene or with
+ * another tile size. */
 int val_is_calibration(const run_config *first, const run_config *rc);
 
 /* Replaces the validation table with the rows of cases[0..n) (calibration

@@ -139,7 +139,7 @@ static void rtrt_tile(method_run *mr, rc_tile *t, display_buffer *db)
     vec3 *rgb = malloc((size_t)n * sizeof *rgb);
     if (!rgb)
         abort();
-    sim_region_begin(C_TRACE_RAYS);
+    rc_region_begin(C_TRACE_RAYS);
     trace_counts tc = {0};
     for (int p = 0; p < n; p++) {
         trace_sample smp;
@@ -149,7 +149,7 @@ static void rtrt_tile(method_run *mr, rc_tile *t, display_buffer *db)
     rc_charge_trace(&tc);
     t->visits++;
     sim_region_end(C_TRACE_RAYS, (uint64_t)n);
-    sim_region_begin(C_DISPLAY_TILE);
+    rc_region_begin(C_DISPLAY_TILE);
     for (int p = 0; p < n; p++)
         display_buffer_push(db, (uint32_t)((t->y0 + p / t->w) * mr->sh.width + t->x0 + p % t->w),
                             rgb[p]);
@@ -297,14 +297,14 @@ static void frameless_renderer(method_run *mr, int r)
         if (k % every == 0)
             rc_current_camera(&mr->sh, &c);
         uint32_t idx = mr->pixel_order[(uint64_t)r + (k % mine) * R];
-        sim_region_begin(C_TRACE_RAYS);
+        rc_region_begin(C_TRACE_RAYS);
         trace_counts tc = {0};
         trace_sample smp;
         trace_pixel(mr->sh.s, &c, idx % (uint32_t)mr->sh.width + 0.5,
                     idx / (uint32_t)mr->sh.width + 0.5, &smp, &tc);
         rc_charge_trace(&tc);
         sim_region_end(C_TRACE_RAYS, 1);
-        sim_region_begin(C_DISPLAY_TILE);
+        rc_region_begin(C_DISPLAY_TILE);
         frameless_write(mr, idx, k, t0);
         display_buffer_push(&db, idx, smp.color);
         sim_compute(OP_PIXEL_SEND, 1);
@@ -433,7 +433,7 @@ static void serial_tracer(method_run *mr, int r)
             sim_msg *next = m->next;
             const request_head *h = (const request_head *)m->data;
             const float *xy = (const float *)(m->data + sizeof *h);
-            sim_region_begin(C_TRACE_RAYS);
+            rc_region_begin(C_TRACE_RAYS);
             trace_counts tc = {0};
             for (int i = 0; i < h->n; i++) {
                 trace_sample smp;

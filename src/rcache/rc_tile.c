@@ -20,7 +20,19 @@ const char *const component_names[C_COUNT + 1] = {
 const char *const op_names[OP_COUNT + 1] = {
     "pixel_clear", "point_copy", "point_transform", "ztest", "depth_test_pixel",
     "primary_ray", "shadow_ray", "reflect_ray", "newton_iter", "leaf_test", "shade_light",
-    "pixel_filter", "pixel_send", "display_pixel", NULL};
+    "pixel_filter", "pixel_send", "display_pixel", "depth_test_hole", "add_message",
+    "clear_tile_call", "add_points_call", "project_points_call", "depth_test_call",
+    "trace_rays_call", "display_tile_call", NULL};
+_Static_assert(sizeof op_names / sizeof op_names[0] == OP_COUNT + 1, "an op without a name");
+_Static_assert(C_CLEAR_TILE == 0 && C_DISPLAY_TILE == 5 && C_COUNT == 6,
+               "the call ops follow the components' order");
+
+void rc_region_begin(int c)
+{
+    assert(c >= 0 && c < C_COUNT);
+    sim_region_begin(c);
+    sim_compute(OP_CALL + c, 1);
+}
 
 const char *const evict_names[EV_COUNT + 1] = {"age", "behind", "offscreen", "occluded",
                                                "replaced", "capacity", NULL};
@@ -200,7 +212,7 @@ static void make_room(rc_tile *t, int n)
 void rc_clear_tile(rc_tile *t)
 {
     int n = t->w * t->h;
-    sim_region_begin(C_CLEAR_TILE);
+    rc_region_begin(C_CLEAR_TILE);
     /* through a local: a store through t->priority (bytes) may alias the
      * tile itself, and would make the compiler reload t's pointers */
     float *restrict depth = t->depth;
@@ -218,10 +230,10 @@ void rc_clear_tile(rc_tile *t)
 void rc_add_points(rc_shared *sh, rc_tile *t)
 {
     (void)sh;
-    sim_region_begin(C_ADD_POINTS);
-    uint64_t added = 0;
+    rc_region_begin(C_ADD_POINTS);
+    uint64_t added = 0, messages = 0;
     sim_msg *m = sim_take_all(t->inbox);
-    while (m) {
+    for (; m; messages++) {
         sim_msg *next = m->next;
         int n = (int)(m->bytes / sizeof(rc_point));
         make_room(t, n);
@@ -237,6 +249,9 @@ void rc_add_points(rc_shared *sh, rc_tile *t)
         sim_msg_free(m);
         m = next;
     }
+    /* each message is a list step, a copy's set-up and a free(); points
+     * mostly arrive one or two to a message, so this is most of the cost */
+    sim_compute(OP_ADD_MESSAGE, messages);
     sim_compute(OP_POINT_COPY, added);
     t->added += added;
     sim_region_end(C_ADD_POINTS, added);
@@ -540,7 +555,7 @@ static int zbuffer_run(const int32_t *restrict code, const float *restrict pj_de
 
 void rc_project_points(rc_shared *sh, rc_tile *t, const camera *c)
 {
-    sim_region_begin(C_PROJECT_POINTS);
+    rc_region_begin(C_PROJECT_POINTS);
     int n = t->npoints, processed = n;
     uint64_t evicted[EV_COUNT] = {0};
     const rc_projector pj = rc_projector_of(c);
@@ -624,17 +639,19 @@ static void nearest_depths(const rc_tile *t, float *restrict row, float *restric
 
 void rc_depth_test(rc_shared *sh, rc_tile *t)
 {
-    sim_region_begin(C_DEPTH_TEST);
+    rc_region_begin(C_DEPTH_TEST);
     int w = t->w, h = t->h;
     float thr = (float)(1.0 + sh->p.depth_threshold);
     /* depths do not change below: evicting a point leaves its pixel's depth */
     rc_scratch *sc = scratch_for(w * h);
     float *near = sc->depth;
     nearest_depths(t, (float *)(void *)sc->x, near);
+    uint64_t holes = 0;
     for (int p = 0; p < w * h; p++) {
         int idx = t->pix_point[p];
         if (idx < 0) {
             t->priority[p] = 255; /* a hole: trace here first */
+            holes++;
             continue;
         }
         if (t->depth[p] > near[p] * thr && !t->points[idx].fresh) {
@@ -651,7 +668,10 @@ void rc_depth_test(rc_shared *sh, rc_tile *t)
         }
     }
     compact(t); /* occluded points go now, whatever runs next */
-    sim_compute(OP_DEPTH_TEST_PIXEL, (uint64_t)w * h);
+    /* a hole stores its priority and goes on; a covered pixel compares its
+     * depth with its neighbourhood's and reads its point's state */
+    sim_compute(OP_DEPTH_TEST_PIXEL, (uint64_t)w * h - holes);
+    sim_compute(OP_DEPTH_TEST_HOLE, holes);
     sim_access(t->depth, (size_t)w * h * sizeof(float), 0);
     sim_access(t->priority, (size_t)w * h, 1);
     sim_region_end(C_DEPTH_TEST, (uint64_t)w * h);
@@ -713,7 +733,7 @@ int rc_choose_pixels(rc_tile *t, int budget, int *chosen)
 
 void rc_trace_rays(rc_shared *sh, rc_tile *t, const camera *c)
 {
-    sim_region_begin(C_TRACE_RAYS);
+    rc_region_begin(C_TRACE_RAYS);
     int n = t->w * t->h;
     int budget = (int)ceil(sh->p.trace_fraction * n);
     if (budget < 1)
@@ -914,7 +934,7 @@ static int64_t points_shown(const rc_padded *pd, int W, int h)
  * colour (or nothing, keeping the old). */
 void rc_display_tile(rc_shared *sh, rc_tile *t, display_buffer *db)
 {
-    sim_region_begin(C_DISPLAY_TILE);
+    rc_region_begin(C_DISPLAY_TILE);
     const int w = t->w, h = t->h, W = w + 2;
     rc_padded pd = pad_tile(t);
     const int nmixed = find_mixed(t, &pd);

@@ -45,7 +45,12 @@ enum {
     OP_PIXEL_FILTER,
     OP_PIXEL_SEND,
     OP_DISPLAY_PIXEL,
-    OP_COUNT
+    OP_DEPTH_TEST_HOLE, /* a pixel without a point: its neighbourhood skipped */
+    OP_ADD_MESSAGE,     /* one message of points taken, copied from and freed */
+    /* What one call of each component costs whatever its size (the call,
+     * its set-up, the region's bookkeeping): OP_CALL + the component. */
+    OP_CALL,
+    OP_COUNT = OP_CALL + C_COUNT
 };
 extern const char *const op_names[OP_COUNT + 1];
 
@@ -240,6 +245,9 @@ static inline int rc_project_with(const rc_projector *pj, const float pos[3], do
 
 int rc_project(const camera *c, const float pos[3], double *px, double *py, double *z,
                int *why);
+
+/* Starts component c's region and charges its call (OP_CALL + c). */
+void rc_region_begin(int c);
 
 /* Charges one trace's counts through the interface. */
 void rc_charge_trace(const trace_counts *tc);
