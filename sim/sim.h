@@ -238,6 +238,11 @@ void sim_access_msg(const sim_msg *m);
  * bytes) before posting: its own copies of those lines are stale, and its
  * next read of them comes from the sender's cache. */
 void sim_access_written_by(const void *addr, size_t bytes, const sim_msg *m);
+/* The same, learned some other way the caller is ordered by (a lock, a
+ * list taken under one): vCPU writer, then on node writer_node, wrote
+ * [addr, addr + bytes) last. A tile of the dynamic list that another
+ * renderer worked on last is such memory. */
+void sim_lines_written_by(const void *addr, size_t bytes, int writer, int writer_node);
 void sim_msg_free(sim_msg *msg);
 /* Messages posted and not yet taken (for accounting after a run). */
 size_t sim_mailbox_pending_bytes(sim_mailbox *mb);

@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "helpers.h"
+#include "rcache.h"
 #include "run.h"
 #include "scene.h"
 #include "sim.h"
@@ -238,6 +239,14 @@ static uint64_t remote_misses(const run_result *r) { return run_stat_total(r, "r
 
 enum { STAT_STALL, STAT_INVALIDATIONS, STAT_INTERVENTIONS };
 
+static uint64_t memory_cycles(const run_result *r)
+{
+    uint64_t n = 0;
+    for (int v = 0; v < r->nvcpus; v++)
+        n += r->vcpu[v].memory_cycles;
+    return n;
+}
+
 static uint64_t total(const run_result *r, int what)
 {
     const char *name[] = {"bandwidth_stall_cycles", "invalidations", "interventions"};
@@ -246,8 +255,8 @@ static uint64_t total(const run_result *r, int what)
 
 /* The seed's memory argument (sections 4 and 5.1), qualitatively, with
  * the memory model: pinned placement has fewer remote misses than round
- * robin; a global tile list with first-touch pages has more remote misses
- * than static tiles; add_points gets dearer per point as renderers grow
+ * robin; a global tile list with first-touch pages costs more memory time
+ * than static tiles (its tiles move between caches); add_points gets dearer per point as renderers grow
  * (neighbours on other nodes) while project_points stays flat. */
 static __attribute__((unused)) void memory_findings(void **state)
 {
@@ -266,22 +275,42 @@ static __attribute__((unused)) void memory_findings(void **state)
     run_result loc;
     b[5] = "scheduling=locality";
     run(&loc, b, 6);
-    printf("  remote misses: locality %llu, dynamic %llu\n",
-           (unsigned long long)remote_misses(&loc), (unsigned long long)remote_misses(&dyn_ft));
-    assert_true(remote_misses(&loc) < remote_misses(&dyn_ft));
+    /* A tile that moves to another renderer is read from the cache of the
+     * renderer that had it (an intervention), not from memory, so remote
+     * misses alone do not say it: the memory time does. */
+    printf("  remote misses: locality %llu, dynamic %llu; interventions %llu, %llu; memory "
+           "cycles %llu, %llu\n",
+           (unsigned long long)remote_misses(&loc), (unsigned long long)remote_misses(&dyn_ft),
+           (unsigned long long)total(&loc, STAT_INTERVENTIONS),
+           (unsigned long long)total(&dyn_ft, STAT_INTERVENTIONS),
+           (unsigned long long)memory_cycles(&loc), (unsigned long long)memory_cycles(&dyn_ft));
+    assert_true(memory_cycles(&loc) < memory_cycles(&dyn_ft));
     run_result_free(&loc);
     printf("  remote misses: round_robin %llu, pinned %llu; first_touch static %llu, dynamic "
            "%llu\n",
            (unsigned long long)remote_misses(&rr), (unsigned long long)remote_misses(&pin),
            (unsigned long long)remote_misses(&stat_ft), (unsigned long long)remote_misses(&dyn_ft));
+    printf("  memory cycles: first_touch static %llu, dynamic %llu\n",
+           (unsigned long long)memory_cycles(&stat_ft), (unsigned long long)memory_cycles(&dyn_ft));
     assert_true(remote_misses(&pin) < remote_misses(&rr));
-    assert_true(remote_misses(&dyn_ft) > remote_misses(&stat_ft));
+    /* the tiles that move are read from the cache of their last renderer,
+     * three legs, where static tiles stay in their renderer's cache */
+    assert_true(memory_cycles(&dyn_ft) > memory_cycles(&stat_ft));
+    assert_true(total(&dyn_ft, STAT_INTERVENTIONS) > total(&stat_ft, STAT_INTERVENTIONS));
     /* every page on one node queues longer than pages spread over all */
     printf("  memory queueing: first_touch %llu cycles, round_robin %llu\n",
            (unsigned long long)total(&stat_ft, STAT_STALL), (unsigned long long)total(&rr, STAT_STALL));
     assert_true(total(&stat_ft, STAT_STALL) > 2 * total(&rr, STAT_STALL));
-    /* the global list is shared under its lock: its writes invalidate */
-    assert_true(total(&dyn_ft, STAT_INVALIDATIONS) > total(&stat_ft, STAT_INVALIDATIONS));
+    /* the global list is shared under its lock: its writes invalidate,
+     * over and above the display array's, which come with every pixel
+     * sent (so per pixel sent: the dynamic renderers send fewer) */
+    double inv_static = (double)total(&stat_ft, STAT_INVALIDATIONS) /
+                        (double)stat_ft.events[C_DISPLAY_TILE],
+           inv_dynamic = (double)total(&dyn_ft, STAT_INVALIDATIONS) /
+                         (double)dyn_ft.events[C_DISPLAY_TILE];
+    printf("  invalidations a pixel sent: first_touch static %.4f, dynamic %.4f\n", inv_static,
+           inv_dynamic);
+    assert_true(inv_dynamic > inv_static);
     assert_true(total(&stat_ft, STAT_INTERVENTIONS) > 0); /* messages, the display array */
     run_result_free(&rr);
     run_result_free(&pin);
@@ -470,6 +499,74 @@ static void proxy_lines_by_hand(void **state)
     scene_proxy_detach(s);
 }
 
+/* ---- a tile that changes hands ---- */
+
+typedef struct {
+    uint64_t va, bytes;
+    int writer, node;
+} handed_line;
+static handed_line handed[8];
+static int nhanded;
+
+static void log_written_by(void *state, int vcpu, uint64_t vaddr, uint64_t bytes, int writer,
+                           int writer_node)
+{
+    (void)state, (void)vcpu;
+    if (nhanded < 8)
+        handed[nhanded++] = (handed_line){vaddr, bytes, writer, writer_node};
+}
+
+static void visit_in_turn(int vcpu, void *arg)
+{
+    (void)vcpu;
+    rc_tile *t = arg;
+    t->npoints = 10;
+    rc_tile_visit_by(t, 0); /* the first visit: nobody had it */
+    rc_tile_visit_ends(t, 0);
+    rc_tile_visit_by(t, 0); /* the same renderer again: its own lines */
+    assert_int_equal(nhanded, 0);
+    rc_tile_visit_by(t, 1); /* another: all four arrays from 0's cache */
+}
+
+/* A tile of the dynamic list that renderer 0 worked on last and renderer
+ * 1 takes: 1's copies of the tile's lines are stale and its reads come
+ * from 0's cache, on the node 0 ended its visit on. By hand, a 12x12
+ * tile with 10 points: 10 x 28 bytes of points, 144 x 4 of depth and of
+ * point indices, 144 of priorities; nothing for the first visit or the
+ * same renderer's next. (The model's charge of such a line is
+ * test_model's contiguous_lines_overlap: a three-leg read.) */
+static void tile_changing_hands_by_hand(void **state)
+{
+    (void)state;
+    sim_config c;
+    memset(&c, 0, sizeof c);
+    static const char *const regions[] = {"work", NULL}, *const ops[] = {"unit", NULL};
+    c.vcpus = 1, c.host_threads = 1, c.duration = 1.0;
+    c.region_names = regions, c.op_names = ops;
+    c.clock_hz = 1e9, c.line_bytes = 128, c.sync = SIM_EXACT;
+    sim_memory_model logger = {NULL, log_access, log_written_by, NULL, node_zero, NULL};
+    c.memory = &logger;
+    sim_memory_reset();
+    rc_tile t;
+    assert_int_equal(rc_tile_init(&t, 0, 0, 0, 12, 12, 1.1), 0);
+    nhanded = 0;
+    sim_machine *m = sim_simulated_new(&c);
+    assert_non_null(m);
+    assert_int_equal(sim_run(m, visit_in_turn, &t), 0);
+    sim_free(m);
+    assert_int_equal(nhanded, 4);
+    const uint64_t bytes[4] = {10 * sizeof(rc_point), 144 * 4, 144 * 4, 144};
+    for (int i = 0; i < 4; i++) {
+        assert_int_equal(handed[i].bytes, bytes[i]);
+        assert_int_equal(handed[i].writer, 0);
+        assert_int_equal(handed[i].node, 0);
+    }
+    /* the four arrays, each its own allocation */
+    assert_true(handed[0].va != handed[1].va && handed[1].va != handed[2].va &&
+                handed[2].va != handed[3].va);
+    rc_tile_free(&t);
+}
+
 int main(void)
 {
     /* paper_findings and memory_findings check the model's numbers over
@@ -477,6 +574,7 @@ int main(void)
      * same code in the other cases (every method, placement, migration). */
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(proxy_lines_by_hand),
+        cmocka_unit_test(tile_changing_hands_by_hand),
         cmocka_unit_test(deterministic_for_any_host_threads),
         cmocka_unit_test(idle_components_have_rate_zero),
         cmocka_unit_test(longest_tile_wait_by_hand),

@@ -186,7 +186,8 @@ static void fit_separates_calls_from_events(void **state)
     calib_costs cc;
     for (int op = 0; op < OP_COUNT; op++)
         cc.cycles[op] = 10;
-    calibrate_fit(cases, 2, 1e9, OP_COUNT, &cc);
+    calib_costs start = cc;
+    calibrate_fit(cases, 2, 1e9, OP_COUNT, &start, &cc);
     assert_int_equal(cc.cycles[OP_PIXEL_CLEAR], 3);
     assert_int_equal(cc.cycles[OP_CALL + C_CLEAR_TILE], 200);
     assert_int_equal(cc.cycles[OP_POINT_COPY], 10);
@@ -195,7 +196,7 @@ static void fit_separates_calls_from_events(void **state)
      * their ratio near what it was and still meets that case's time */
     for (int op = 0; op < OP_COUNT; op++)
         cc.cycles[op] = 10;
-    calibrate_fit(cases, 1, 1e9, OP_COUNT, &cc);
+    calibrate_fit(cases, 1, 1e9, OP_COUNT, &start, &cc);
     double per_pixel = (double)cc.cycles[OP_PIXEL_CLEAR] + cc.cycles[OP_CALL + C_CLEAR_TILE] / 64.0;
     assert_true(fabs(per_pixel - (3 + 200 / 64.0)) < 0.2);
     assert_true(cc.cycles[OP_PIXEL_CLEAR] > 3);

@@ -247,14 +247,19 @@ void sim_access_msg(const sim_msg *m)
 
 void sim_access_written_by(const void *addr, size_t bytes, const sim_msg *m)
 {
+    sim_lines_written_by(addr, bytes, m->from, m->home);
+}
+
+void sim_lines_written_by(const void *addr, size_t bytes, int writer, int writer_node)
+{
     vcpu *v = sim_self();
-    if (!v || !v->m->simulated || !bytes || m->home < 0)
+    if (!v || !v->m->simulated || !bytes || writer_node < 0 || writer < 0)
         return;
     const sim_memory_model *mm = v->m->cfg.memory;
     uint64_t va;
     int owner, reader;
     if (mm && mm->written_by && memmap_lookup(&v->recent, addr, &va, &owner, &reader))
-        mm->written_by(mm->state, v->id, va, bytes, m->from, m->home);
+        mm->written_by(mm->state, v->id, va, bytes, writer, writer_node);
 }
 
 static int taken_cmp(const void *a, const void *b)

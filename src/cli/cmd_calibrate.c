@@ -145,7 +145,9 @@ int cmd_calibrate(int argc, char **argv)
         cli_output_path("--out", out, &err))
         goto fail;
     origin_beside(machine, origin, sizeof origin);
-    /* the cost table to start from: the Origin's, one cycle read as 1 ns */
+    /* the cost table to start from (and the ratios a fit keeps where its
+     * cases cannot tell two ops apart): the Origin's, a cycle read as one
+     * of the host's nominal cycles */
     if (load_cases(config, origin, &cases, &n, &err) ||
         calibrate_costs_of(cases[0].machine_path, &cc, NULL, &err))
         goto fail;

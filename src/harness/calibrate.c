@@ -21,8 +21,10 @@
  * what they are made of (op counts and memory cycles per region). The ops
  * are scaled until prediction meets measurement (calibrate_fit says how
  * two cases share the work); three times, since memory and waiting do not
- * scale. The clock is nominal: 1000 MHz, so a cycle is a
- * nanosecond. */
+ * scale. The clock is nominal: 10 GHz, so a cycle is a tenth of a
+ * nanosecond, fine enough for what the host does in under a nanosecond
+ * (it clears a pixel in about 0.3 ns), which whole cycles of 1 ns could
+ * not say. */
 #define _GNU_SOURCE /* pthread_setaffinity_np */
 #include "calibrate.h"
 
@@ -44,6 +46,11 @@
 #include "readfile.h"
 #include "sensitivity.h"
 #include "rng.h"
+
+/* The host's nominal clock (calibrate's machine files): cycles per ns. */
+#define HOST_CYCLES_PER_NS 10
+
+static double cycles_of(double ns) { return round(ns * HOST_CYCLES_PER_NS); }
 
 static double now_s(void)
 {
@@ -288,24 +295,25 @@ int calibrate_write(const char *path, const host_memory *hm, const calib_costs *
     char when[32];
     strftime(when, sizeof when, "%Y-%m-%d", gmtime(&t));
     fprintf(f, "; This host, measured by `rcsim calibrate` on %s (%s, %ld cores).\n"
-               "; One node; the clock is nominal (1000 MHz: a cycle is a nanosecond).\n"
+               "; One node; the clock is nominal (%d MHz: a cycle is 1/%d ns).\n"
                "; Regenerate it on your machine; it describes the machine it ran on.\n"
                "; cpus is one more than the cores: natively the display thread, asleep\n"
                "; between its frames, shares a core with as many renderers as cores.\n"
                "[machine]\nname = host\ncpus = %ld\nnodes = 1\ncpus_per_node = %ld\n"
-               "nodes_per_router = 1\nclock_mhz = 1000\n\n[memory]\n",
-            when, host, cores, cores + 1, cores + 1);
+               "nodes_per_router = 1\nclock_mhz = %d\n\n[memory]\n",
+            when, host, cores, 1000 * HOST_CYCLES_PER_NS, HOST_CYCLES_PER_NS, cores + 1, cores + 1,
+            1000 * HOST_CYCLES_PER_NS);
     fprintf(f, "; the model's two cache levels stand for the host's L1 data cache and L2\n");
     fprintf(f, "l1_bytes = %ld           ; %s\n", hm->l1_bytes,
             hm->l1_from_libc ? "sysconf, power of two below" : "not reported: a guess");
     fprintf(f, "l1_ways = %ld\nl1_line_bytes = %ld\n", hm->l1_ways, hm->l1_line_bytes);
     fprintf(f, "l1_hit_cycles = %.0f         ; pointer chase inside half of it: %.2f ns\n",
-            clamped("l1_hit_cycles", round(hm->l1_hit_ns)), hm->l1_hit_ns);
+            clamped("l1_hit_cycles", cycles_of(hm->l1_hit_ns)), hm->l1_hit_ns);
     fprintf(f, "l2_bytes = %ld           ; %s\n", hm->l2_bytes,
             hm->l2_from_libc ? "sysconf, power of two below" : "not reported: a guess");
     fprintf(f, "l2_ways = %ld\nline_bytes = %ld\n", hm->l2_ways, hm->line_bytes);
     fprintf(f, "l2_hit_cycles = %.0f         ; pointer chase inside half of it: %.2f ns\n",
-            clamped("l2_hit_cycles", round(hm->l2_hit_ns)), hm->l2_hit_ns);
+            clamped("l2_hit_cycles", cycles_of(hm->l2_hit_ns)), hm->l2_hit_ns);
     fprintf(f, "local_ns = %.1f             ; pointer chase over 8 MB (256 MB, DRAM: %.1f ns)\n",
             clamped("local_ns", hm->local_ns), hm->dram_ns);
     fprintf(f, "remote_factor = 1\nhop_ns = 0\npage_bytes = %ld\nmigration_probability = 0\n",
@@ -321,11 +329,11 @@ int calibrate_write(const char *path, const host_memory *hm, const calib_costs *
                "(%.2f ns a line), within the key's range\n",
             clamped("outstanding_misses", round(hm->local_ns / per_line_ns)), per_line_ns);
     fprintf(f, "line_cycles = %.0f           ; memory not placed by the model: a local miss\n",
-            clamped("line_cycles", round(hm->local_ns)));
+            clamped("line_cycles", cycles_of(hm->local_ns)));
     fprintf(f, "message_cycles = %.0f        ; malloc + copy + free of a 256-byte buffer\n",
-            clamped("message_cycles", fmax(1, round(hm->message_ns))));
+            clamped("message_cycles", fmax(1, cycles_of(hm->message_ns))));
     fprintf(f, "lock_cycles = %.0f           ; an uncontended mutex lock and unlock\n",
-            clamped("lock_cycles", fmax(1, round(hm->lock_ns))));
+            clamped("lock_cycles", fmax(1, cycles_of(hm->lock_ns))));
     if (hm->handoff_ns > 0)
         fprintf(f, "intervention_ns = %.1f      ; a line between two cores: half a ping-pong "
                    "round trip (a 256-byte message the other core wrote: %.1f ns to read)\n\n",
@@ -388,6 +396,7 @@ int calibrate_passes(const run_config *cases, scene *const *scenes, const run_re
         return -1;
     run_result sim[CALIB_MAX_CASES];
     calib_case fit[CALIB_MAX_CASES];
+    const calib_costs start = *cc;
     int status = 0;
     for (int pass = 0; pass < 4 && !status; pass++) {
         int ran = 0;
@@ -402,7 +411,7 @@ int calibrate_passes(const run_config *cases, scene *const *scenes, const run_re
             fit[ran] = (calib_case){&native[ran], &sim[ran]};
         }
         if (!status && pass < 3) {
-            calibrate_fit(fit, n, clock_hz, OP_COUNT, cc);
+            calibrate_fit(fit, n, clock_hz, OP_COUNT, &start, cc);
             char *fitted = calibrate_costs_text(text, cc, op_names, OP_COUNT);
             status = !fitted ? rc_fail(err, "%s: a cost of the table is not in its [costs]", path)
                              : sens_write_file(path, fitted, err);
@@ -554,12 +563,14 @@ static int solve_spd(double *a, double *b, int n)
  * sum_j a[k][j] s[j] = 1, where a[k][j] is op j's share of the time the
  * ops must take in case k (the measured time per event less what the
  * model holds: memory, waiting, other components' ops). Least squares in
- * those relative terms, held to s = 1 by FIT_PRIOR; a scale that would
+ * those relative terms, held lightly (FIT_PRIOR) to the table the
+ * passes started from, so that passes do not wander where the cases say
+ * nothing; a scale that would
  * fall below the floor is held there and the rest fitted again (an
  * active set, so the fit never asks an op for negative time). Per-call
  * and per-event ops are told apart by cases with different tiles. */
 static void fit_component(const calib_case *cases, int ncases, int c, const int *home,
-                          double clock_hz, int nops, calib_costs *cc)
+                          double clock_hz, int nops, const calib_costs *start, calib_costs *cc)
 {
     int ops[SIM_MAX_OPS], n = 0;
     for (int op = 0; op < nops; op++)
@@ -598,7 +609,9 @@ static void fit_component(const calib_case *cases, int ncases, int c, const int 
     for (int round = 0; round <= n; round++) {
         double m[SIM_MAX_OPS * SIM_MAX_OPS] = {0}, rhs[SIM_MAX_OPS];
         for (int i = 0; i < n; i++) {
-            rhs[i] = floored[i] ? 0.01 : prior[i];
+            /* held to the start's value: s = start / now */
+            rhs[i] = floored[i] ? 0.01
+                                : prior[i] * (double)start->cycles[ops[i]] / (double)cc->cycles[ops[i]];
             m[i * n + i] = floored[i] ? 1 : prior[i];
             for (int k = 0; k < rows && !floored[i]; k++) {
                 double left = 1; /* what the free ops must make up */
@@ -630,11 +643,11 @@ static void fit_component(const calib_case *cases, int ncases, int c, const int 
 }
 
 void calibrate_fit(const calib_case *cases, int ncases, double clock_hz, int nops,
-                   calib_costs *cc)
+                   const calib_costs *start, calib_costs *cc)
 {
     assert(ncases >= 1 && ncases <= CALIB_MAX_CASES);
     int home[SIM_MAX_OPS];
     op_homes(cases, ncases, cc->cycles, nops, home);
     for (int c = 0; c < C_COUNT; c++)
-        fit_component(cases, ncases, c, home, clock_hz, nops, cc);
+        fit_component(cases, ncases, c, home, clock_hz, nops, start, cc);
 }

@@ -42,13 +42,13 @@ typedef struct {
 /* Scales the ops so that each case's simulated seconds per event meet its
  * native ones, per component (an op belongs to the component where it
  * costs the most): one least-squares fit over all the cases at once, in
- * relative terms, each op held lightly to its value and never below a
- * hundredth of it. Cases that use ops in different ratios tell them
+ * relative terms, each op held lightly to its value in start (the table
+ * the passes began from) and never below a hundredth of its value now. Cases that use ops in different ratios tell them
  * apart: tiles of two sizes separate a component's per-call cost from
  * its per-event one, and the room's rays, Embree's alone, fix primary_ray
  * and shadow_ray where the teapot adds its Newton iterations. */
 void calibrate_fit(const calib_case *cases, int ncases, double clock_hz, int nops,
-                   calib_costs *cc);
+                   const calib_costs *start, calib_costs *cc);
 
 /* The cost table of the machine file at path (a cost of 0 read as 1, so
  * that a fit can scale it) and its clock; either may be NULL. */

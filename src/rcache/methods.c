@@ -158,14 +158,17 @@ static void rtrt_tile(method_run *mr, rc_tile *t, display_buffer *db)
     free(rgb);
 }
 
-static void work_tile(method_run *mr, int tile, display_buffer *db)
+static void work_tile(method_run *mr, int tile, display_buffer *db, int r)
 {
     rc_tile *t = &mr->sh.tiles[tile];
     rc_tile_visit_begins(t, sim_now());
-    if (mr->method == M_RTRT)
-        rtrt_tile(mr, t, db);
-    else
-        rc_visit_tile(&mr->sh, t, db);
+    if (mr->method == M_RTRT) {
+        rtrt_tile(mr, t, db); /* keeps nothing in the tile */
+        return;
+    }
+    rc_tile_visit_by(t, r);
+    rc_visit_tile(&mr->sh, t, db);
+    rc_tile_visit_ends(t, r);
 }
 
 static void tiled_renderer(method_run *mr, int r)
@@ -180,7 +183,7 @@ static void tiled_renderer(method_run *mr, int r)
                 sim_sleep_until(mr->duration); /* more renderers than tiles */
                 break;
             }
-            work_tile(mr, tsched_static_tile(&mr->sched, r, k++), &db);
+            work_tile(mr, tsched_static_tile(&mr->sched, r, k++), &db, r);
         } else {
             /* locality: the list of the node this renderer runs on now
              * (it may have migrated); dynamic ignores the node */
@@ -189,7 +192,7 @@ static void tiled_renderer(method_run *mr, int r)
                 sim_sleep_until(sim_now() + IDLE_WAIT);
                 continue;
             }
-            work_tile(mr, tile, &db);
+            work_tile(mr, tile, &db, r);
             tsched_return(&mr->sched, tile);
         }
     }

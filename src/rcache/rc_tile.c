@@ -989,6 +989,7 @@ int rc_tile_init(rc_tile *t, int id, int x0, int y0, int w, int h, double capaci
     memset(t, 0, sizeof *t);
     t->id = id;
     t->x0 = x0, t->y0 = y0, t->w = w, t->h = h;
+    t->last_visitor = t->last_node = -1;
     int n = w * h;
     /* "slightly more than the pixel count" (Walter et al.); at least one
      * point more, so a 1x1 tile can hold a new sample beside an old one */
@@ -1003,6 +1004,28 @@ int rc_tile_init(rc_tile *t, int id, int x0, int y0, int w, int h, double capaci
     for (int q = 0; q < n; q++)
         t->pix_point[q] = -1;
     return 0;
+}
+
+void rc_tile_visit_by(rc_tile *t, int visitor)
+{
+    if (t->last_visitor < 0 || t->last_visitor == visitor)
+        return;
+    /* The previous visitor wrote all four arrays (the clear writes every
+     * pixel; the points it kept were compacted in place): each line the
+     * new visitor touches is read from that cache, a three-leg read, not
+     * from memory. Ordered by the tile list's lock, so deterministic. */
+    const size_t n = (size_t)t->w * t->h;
+    sim_lines_written_by(t->points, (size_t)t->npoints * sizeof *t->points, t->last_visitor,
+                         t->last_node);
+    sim_lines_written_by(t->depth, n * sizeof *t->depth, t->last_visitor, t->last_node);
+    sim_lines_written_by(t->pix_point, n * sizeof *t->pix_point, t->last_visitor, t->last_node);
+    sim_lines_written_by(t->priority, n, t->last_visitor, t->last_node);
+}
+
+void rc_tile_visit_ends(rc_tile *t, int visitor)
+{
+    t->last_visitor = visitor;
+    t->last_node = sim_node();
 }
 
 void rc_tile_visit_begins(rc_tile *t, double now)

@@ -135,6 +135,9 @@ typedef struct {
     out_buffer *out;
     int nout, capout, last_out;
     uint64_t visits;
+    /* the vCPU that visited the tile last and the node it ended the visit
+     * on (-1 before the first): its cache holds the tile's lines dirty */
+    int last_visitor, last_node;
     /* seconds on the visiting vCPU's clock: the last visit's start, and the
      * longest time between two visits' starts (from 0 before the first) */
     double last_visit_s, longest_wait_s;
@@ -173,6 +176,12 @@ void rc_tile_place(rc_tile *t, int owner);
 /* A visit of t begins at now (seconds on the visitor's clock): the wait
  * since the last one's start (or since 0) counts toward its longest. */
 void rc_tile_visit_begins(rc_tile *t, double now);
+/* vCPU visitor begins a visit of t: where another vCPU visited it last
+ * (a tile of the dynamic list), the tile's lines come from that vCPU's
+ * cache, dirty there; rc_tile_visit_ends records the visitor and its
+ * node. */
+void rc_tile_visit_by(rc_tile *t, int visitor);
+void rc_tile_visit_ends(rc_tile *t, int visitor);
 /* The longest any of the n tiles went between two visits' starts, the
  * run's start and its end (seconds) counting as visits; 0 when none of
  * them was visited. */
