@@ -476,8 +476,8 @@ static void calibrate_writes_a_machine(void **state)
     assert_non_null(realpath("configs/machines/host.ini", host));
     char cfgtext[4 * PATH_MAX];
     snprintf(cfgtext, sizeof cfgtext,
-             "[run]\nscene = %s, %s\nmachine = %s\nmethod = parallel_rc\nvcpus = 1\n"
-             "width = 32\nheight = 32\ntile_size = 16, 8\npath_start = 0, 0.5\nduration = %s\n"
+             "[run]\nscene = %s, %s\nmachine = %s\nmethod = parallel_rc\nvcpus = 1, 2\n"
+             "width = 32\nheight = 32\ntile_size = 16, 8\nduration = %s\n"
              "[display]\nframe_interval = 0.1\n",
              teapot, room, host, SAN_SMALL("0.3", "0.15"));
     char cfg[PATH_MAX];
@@ -487,8 +487,8 @@ static void calibrate_writes_a_machine(void **state)
     if (rc != 0)
         fail_msg("exit %d: %s", rc, err);
     /* both scenes' first runs are calibration cases, and the same with
-     * 8x8 tiles (per-call and per-event costs told apart); the runs that
-     * start half a second into the path are not */
+     * 8x8 tiles (per-call and per-event costs told apart); the runs with
+     * 2 renderers are not */
     assert_non_null(strstr(last_stdout, "case 4, pass 3"));
     assert_null(strstr(last_stdout, "case 5,"));
     char *text = read_all(out);

@@ -912,6 +912,36 @@ static void heap_orders_by_clock_then_id(void **state)
     free(v);
 }
 
+/* Allocations start at a different 128-byte colour of their first 16 KB
+ * page each, 128 in a row all different, and still never share a page:
+ * 128 arrays of 1 KB, each from its own page on, at 128 distinct offsets
+ * (a 1 MB 8-way cache of 64-byte lines then sees their first lines in
+ * 128 sets, not in 8). */
+static void allocations_take_colours(void **state)
+{
+    (void)state;
+    sim_memory_reset();
+    enum { N = 128 };
+    char *p[N];
+    int seen[N] = {0};
+    uint64_t last_end = 0;
+    memmap_recent r = {0};
+    for (int i = 0; i < N; i++) {
+        p[i] = sim_alloc(1024, -1);
+        assert_non_null(p[i]);
+        uint64_t va;
+        int owner, reader;
+        assert_true(memmap_lookup(&r, p[i], &va, &owner, &reader));
+        uint64_t offset = va % (16u << 10);
+        assert_int_equal(offset % 128, 0);
+        assert_int_equal(seen[offset / 128]++, 0);
+        assert_true(va / (16u << 10) > last_end / (16u << 10) || i == 0); /* its own page */
+        last_end = va + 1024 - 1;
+    }
+    for (int i = 0; i < N; i++)
+        sim_release(p[i]);
+}
+
 /* memmap_lookup keeps a vCPU's recent lookups: each change to the map
  * (placement, sharing, release, a new allocation) must be seen by the
  * next lookup of the same address, never the remembered mapping. */
@@ -1165,6 +1195,7 @@ int main(void)
         cmocka_unit_test(blocked_forever_is_an_error),
         cmocka_unit_test(locks_in_time_order),
         cmocka_unit_test(heap_orders_by_clock_then_id),
+        cmocka_unit_test(allocations_take_colours),
         cmocka_unit_test(lookups_see_map_changes),
         cmocka_unit_test(lookups_remembered_answer_as_the_map),
         cmocka_unit_test(lookups_find_every_mapping),

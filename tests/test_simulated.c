@@ -439,7 +439,27 @@ static void touch_path(int vcpu, void *arg)
     (void)vcpu;
     const scene *s = arg;
     sim_access(s->proxy, 1, 0);
+    if (touched_prim == -2) { /* two shadow rays to the one light: one walk */
+        const int lights[2] = {0, 0};
+        scene_proxy_shadows(s, lights, 2);
+        return;
+    }
     scene_proxy_touch(s, s->bezier_geom, touched_prim);
+}
+
+/* The teapot's leaf nearest its light, by brute force over box centres. */
+static long nearest_leaf(const scene *s)
+{
+    long best = -1;
+    double bd = 0;
+    for (int i = 0; i < s->bezier.nleaves; i++) {
+        const bezier_leaf *l = &s->bezier.leaves[i];
+        vec3 c = v_sub(v_mul(v_add(l->lo, l->hi), 0.5), s->lights[0].pos);
+        double d = v_dot(c, c);
+        if (best < 0 || d < bd)
+            best = i, bd = d;
+    }
+    return best;
 }
 
 /* The proxy of scene_proxy.c: records first (6 lines of 64 bytes a
@@ -447,7 +467,8 @@ static void touch_path(int vcpu, void *arg)
  * order, root first, each level holding ceil(leaves / 2^(levels - k))
  * nodes. A ray that hits leaf p reads the node over p at every level from
  * the root down, then p's record; one that misses reads the root and the
- * first node below it. */
+ * first node below it; a shaded point's shadow rays walk to the leaf
+ * nearest their light, once for rays that share it. */
 static void proxy_lines_by_hand(void **state)
 {
     (void)state;
@@ -465,8 +486,13 @@ static void proxy_lines_by_hand(void **state)
         nodes += (leaves + (1ULL << (levels - k)) - 1) >> (levels - k);
     }
     assert_true(nodes >= 2 * leaves - 1 && nodes <= 2 * leaves - 1 + (uint64_t)levels);
-    const long prims[] = {0, (long)leaves / 3, (long)leaves - 1, -1};
-    for (int i = 0; i < 4; i++) {
+    assert_int_equal(s->nlights, 1);
+    const long toward_light = nearest_leaf(s);
+    assert_true(toward_light >= 0 && (uint64_t)s->light_prim[0] == (uint64_t)toward_light);
+    /* -2: the shadow rays of a point, which walk to the leaf nearest the
+     * light, toward_light */
+    const long prims[] = {0, (long)leaves / 3, (long)leaves - 1, -1, -2};
+    for (int i = 0; i < 5; i++) {
         sim_config c;
         memset(&c, 0, sizeof c);
         static const char *const regions[] = {"work", NULL}, *const ops[] = {"unit", NULL};
@@ -488,7 +514,7 @@ static void proxy_lines_by_hand(void **state)
             continue;
         }
         assert_int_equal(nlogged, 1 + levels + 1 + 1);
-        const uint64_t p = (uint64_t)prims[i];
+        const uint64_t p = (uint64_t)(prims[i] == -2 ? toward_light : prims[i]);
         for (int k = 0; k <= levels; k++) {
             assert_true(logged_va[1 + k] == tree + (start[k] + (p >> (levels - k))) * 64);
             assert_true(logged_bytes[1 + k] == 64);

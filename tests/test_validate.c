@@ -188,8 +188,9 @@ static void fit_separates_calls_from_events(void **state)
         cc.cycles[op] = 10;
     calib_costs start = cc;
     calibrate_fit(cases, 2, 1e9, OP_COUNT, &start, &cc);
+    /* to the prior's light pull toward the start (10), a percent or two */
     assert_int_equal(cc.cycles[OP_PIXEL_CLEAR], 3);
-    assert_int_equal(cc.cycles[OP_CALL + C_CLEAR_TILE], 200);
+    assert_true(cc.cycles[OP_CALL + C_CLEAR_TILE] >= 196 && cc.cycles[OP_CALL + C_CLEAR_TILE] <= 200);
     assert_int_equal(cc.cycles[OP_POINT_COPY], 10);
     assert_int_equal(cc.cycles[OP_CALL + C_DISPLAY_TILE], 10);
     /* one tile size alone cannot tell them apart: the fit then keeps

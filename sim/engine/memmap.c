@@ -6,7 +6,12 @@
  * Origin's page under IRIX, so allocations never share a page and dplace-
  * style placement can put each on its own node (a model with larger pages
  * would see allocations share them); sim_access finds the range by the
- * host pointer. */
+ * host pointer. Within its first page an allocation starts at one of 128
+ * offsets of 128 bytes, a different one each time (a colour, as a
+ * malloc that packs small arrays together spreads them over a cache's
+ * sets): aligned to 16 KB, the first lines of a run's thousands of tile
+ * arrays all fell in 8 of a 1 MB 8-way cache's 2,048 sets, and in one of
+ * a 32 KB L1's, missing where the host hits. */
 #include <assert.h>
 #include <pthread.h>
 #include <stdatomic.h>
@@ -18,6 +23,9 @@
 
 #define VA_ALIGN (16u << 10)
 #define VA_BASE (1ull << 32)
+#define VA_COLOUR_BYTES 128u /* the largest line a machine here has */
+#define VA_COLOURS (VA_ALIGN / VA_COLOUR_BYTES)
+#define VA_COLOUR_STEP 37u   /* odd: the colours of 128 allocations in a row differ */
 
 typedef memmap_entry mapping;
 
@@ -33,6 +41,7 @@ static int nmaps, capmaps;
  * test_engine many_releases_are_linear. */
 static int ndead;
 static uint64_t next_va = VA_BASE;
+static uint64_t nallocs; /* since the last reset: the next allocation's colour */
 
 /* Each vCPU keeps its last few lookups (memmap_recent), so that a
  * component's accesses find its arrays without the lock and a search of
@@ -69,6 +78,7 @@ void sim_memory_reset(void)
 {
     pthread_rwlock_wrlock(&map_lock);
     next_va = VA_BASE;
+    nallocs = 0;
     memset(arena_next, 0, sizeof arena_next);
     map_changed();
     pthread_rwlock_unlock(&map_lock);
@@ -93,8 +103,9 @@ void *sim_alloc(size_t bytes, int owner)
         maps[i] = maps[i - 1];
         i--;
     }
-    maps[i] = (mapping){(uintptr_t)p, bytes ? bytes : 1, next_va, owner, -1};
-    next_va += ((bytes ? bytes : 1) + VA_ALIGN - 1) / VA_ALIGN * VA_ALIGN;
+    uint64_t colour = (nallocs++ * VA_COLOUR_STEP) % VA_COLOURS * VA_COLOUR_BYTES;
+    maps[i] = (mapping){(uintptr_t)p, bytes ? bytes : 1, next_va + colour, owner, -1};
+    next_va += (colour + (bytes ? bytes : 1) + VA_ALIGN - 1) / VA_ALIGN * VA_ALIGN;
     assert(next_va <= SIM_ARENA_BASE(0)); /* below vCPU 0's arena */
     map_changed();
     pthread_rwlock_unlock(&map_lock);

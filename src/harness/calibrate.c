@@ -556,7 +556,7 @@ static int solve_spd(double *a, double *b, int n)
  * the cases determine they determine, while what no case tells apart
  * (two ops always used in one ratio) moves together instead of running
  * off in opposite directions. */
-#define FIT_PRIOR 1e-4
+#define FIT_PRIOR 1e-3
 
 /* Component c's ops (those whose home it is) fitted to every calibration
  * case at once: with s[j] the scale of op j, each case asks that

@@ -257,6 +257,7 @@ int val_is_calibration(const run_config *first, const run_config *rc)
     memcpy(same.scene_path, first->scene_path, sizeof same.scene_path);
     memcpy(same.patch_path, first->patch_path, sizeof same.patch_path);
     same.tile_size = first->tile_size;
+    same.path_start = first->path_start;
     char *a = run_config_text(first, 0), *b = run_config_text(&same, 0);
     int equal = strcmp(a, b) == 0;
     free(a);

@@ -3,9 +3,10 @@
  * simulated prediction on the calibrated host machine, per component.
  *
  * A case is one run of the experiment. The calibration cases are its
- * first run and the same run on each other scene and with other tiles
- * (tiles of two sizes tell a component's per-call cost from its per-event
- * one):
+ * first run and the same run on each other scene, with other tiles and
+ * from another point of the camera path (tiles of two sizes tell a
+ * component's per-call cost from its per-event one, a span of motion its
+ * holes from its covered pixels):
  * `rcsim calibrate` fits the cost table to them. Its native repetitions and its
  * simulated run are found by config hash (record.h), so the table holds
  * exactly the runs of the machine file as it is now: a new calibration is
@@ -19,8 +20,8 @@
 #include "run.h"
 
 /* 1 when rc is a calibration case of the experiment whose first run is
- * first: the first run itself, or the same run on another scene or with
- * another tile size. */
+ * first: the first run itself, or the same run on another scene, with
+ * another tile size or from another path_start. */
 int val_is_calibration(const run_config *first, const run_config *rc);
 
 /* Replaces the validation table with the rows of cases[0..n) (calibration
