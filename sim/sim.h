@@ -243,6 +243,9 @@ void sim_access_written_by(const void *addr, size_t bytes, const sim_msg *m);
  * [addr, addr + bytes) last. A tile of the dynamic list that another
  * renderer worked on last is such memory. */
 void sim_lines_written_by(const void *addr, size_t bytes, int writer, int writer_node);
+/* Simulated, a message another vCPU posted goes back to its sender's
+ * allocator: the caller is charged that allocator's line, taken from the
+ * sender's cache, and a lock. */
 void sim_msg_free(sim_msg *msg);
 /* Messages posted and not yet taken (for accounting after a run). */
 size_t sim_mailbox_pending_bytes(sim_mailbox *mb);

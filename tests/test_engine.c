@@ -923,7 +923,7 @@ static void allocations_take_colours(void **state)
     sim_memory_reset();
     enum { N = 128 };
     char *p[N];
-    int seen[N] = {0};
+    int colour_seen[N] = {0};
     uint64_t last_end = 0;
     memmap_recent r = {0};
     for (int i = 0; i < N; i++) {
@@ -934,12 +934,95 @@ static void allocations_take_colours(void **state)
         assert_true(memmap_lookup(&r, p[i], &va, &owner, &reader));
         uint64_t offset = va % (16u << 10);
         assert_int_equal(offset % 128, 0);
-        assert_int_equal(seen[offset / 128]++, 0);
+        assert_int_equal(colour_seen[offset / 128]++, 0);
         assert_true(va / (16u << 10) > last_end / (16u << 10) || i == 0); /* its own page */
         last_end = va + 1024 - 1;
     }
     for (int i = 0; i < N; i++)
         sim_release(p[i]);
+}
+
+/* ---- a buffer freed by another vCPU than its sender ---- */
+
+typedef struct {
+    uint64_t va, bytes;
+    int id, write, writer, kind; /* kind 0: access, 1: written_by */
+} model_call;
+static model_call calls[32];
+static int ncalls;
+
+static uint64_t logging_access(void *state, int id, const sim_mem_op *op)
+{
+    (void)state;
+    if (ncalls < 32)
+        calls[ncalls++] = (model_call){op->vaddr, op->bytes, id, op->write, op->writer, 0};
+    return 1000; /* every access: 1000 cycles */
+}
+
+static void logging_written_by(void *state, int id, uint64_t va, uint64_t bytes, int writer,
+                               int node)
+{
+    (void)state, (void)node;
+    if (ncalls < 32)
+        calls[ncalls++] = (model_call){va, bytes, id, 0, writer, 1};
+}
+
+static int node_of_zero(void *state, int id)
+{
+    (void)state, (void)id;
+    return 0;
+}
+
+static sim_mailbox *free_box;
+
+static void post_take_free(int id, void *arg)
+{
+    (void)arg;
+    const char text[40] = "points";
+    if (id == 0) {
+        sim_post(free_box, text, sizeof text); /* to vCPU 1, which frees it */
+        return;
+    }
+    sim_sleep_until(100000);
+    sim_msg *m = sim_take_all(free_box);
+    assert_non_null(m);
+    double before = sim_now();
+    sim_msg_free(m);
+    end_clock[1] = sim_now() - before;
+}
+
+/* vCPU 1 frees the buffer vCPU 0 posted: the sender's allocator line (the
+ * first line of its arena, SIM_ARENA_BASE(0)) is declared written by vCPU
+ * 0 and then written, one access of 1000 cycles here, and the lock's 77:
+ * 1077 cycles by hand. The post wrote the buffer after that line. */
+static void free_of_anothers_buffer_by_hand(void **state)
+{
+    (void)state;
+    sim_config c = config(2, 1, 1e6);
+    c.lock_cycles = 77;
+    sim_memory_model logger = {NULL, logging_access, logging_written_by, NULL, node_of_zero, NULL};
+    c.memory = &logger;
+    ncalls = 0;
+    free_box = sim_mailbox_new();
+    sim_machine *m = sim_simulated_new(&c);
+    assert_non_null(m);
+    assert_int_equal(sim_run(m, post_take_free, NULL), 0);
+    sim_free(m);
+    sim_mailbox_free(free_box);
+    assert_int_equal(ncalls, 3);
+    /* the post: vCPU 0 writes its buffer, past the allocator's line */
+    assert_int_equal(calls[0].kind, 0);
+    assert_int_equal(calls[0].id, 0);
+    assert_true(calls[0].va >= SIM_ARENA_BASE(0) + 128 && calls[0].write);
+    /* the free, on vCPU 1 */
+    assert_int_equal(calls[1].kind, 1);
+    assert_int_equal(calls[1].id, 1);
+    assert_int_equal(calls[1].va, SIM_ARENA_BASE(0));
+    assert_int_equal(calls[1].writer, 0);
+    assert_int_equal(calls[2].kind, 0);
+    assert_int_equal(calls[2].va, SIM_ARENA_BASE(0));
+    assert_int_equal(calls[2].write, 1);
+    assert_true(end_clock[1] == 1077.0);
 }
 
 /* memmap_lookup keeps a vCPU's recent lookups: each change to the map
@@ -1196,6 +1279,7 @@ int main(void)
         cmocka_unit_test(locks_in_time_order),
         cmocka_unit_test(heap_orders_by_clock_then_id),
         cmocka_unit_test(allocations_take_colours),
+        cmocka_unit_test(free_of_anothers_buffer_by_hand),
         cmocka_unit_test(lookups_see_map_changes),
         cmocka_unit_test(lookups_remembered_answer_as_the_map),
         cmocka_unit_test(lookups_find_every_mapping),

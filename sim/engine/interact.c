@@ -166,6 +166,12 @@ sim_msg *sim_msg_alloc(size_t room)
     if (!m)
         abort(); /* a lost message would silently lose points */
     m->bytes = room;
+    /* not posted yet: nobody's buffer (sim_msg_free charges a buffer it
+     * gives back to another vCPU's allocator by these) */
+    m->next = NULL;
+    m->from = -1;
+    m->home = -1;
+    m->va = 0;
     return m;
 }
 
@@ -422,7 +428,31 @@ sim_msg *sim_take_all(sim_mailbox *mb)
     return first;
 }
 
-void sim_msg_free(sim_msg *msg) { free(msg); }
+/* A buffer that another vCPU allocated goes back to that vCPU's
+ * allocator, whose state (its free list, the first line of its arena)
+ * the sender's own allocations keep dirty in its cache: the line is taken
+ * from there, three legs, under the allocator's lock. The next free
+ * takes it again (the sender has allocated since, as a rule). */
+static void free_elsewhere(vcpu *v, const sim_msg *m)
+{
+    const sim_memory_model *mm = v->m->cfg.memory;
+    uint64_t line = memmap_arena_state(m->from);
+    if (mm->written_by)
+        mm->written_by(mm->state, v->id, line, 1, m->from, m->home);
+    sim_mem_op op = {.vaddr = line, .bytes = 1, .write = 1, .owner = m->from, .home = m->home,
+                     .writer = -1, .locked = 0, .reader = -1, .now = atomic_load(&v->clock)};
+    charge_memory(v, mm->access(mm->state, v->id, &op));
+    charge(v, v->m->cfg.lock_cycles);
+}
+
+void sim_msg_free(sim_msg *msg)
+{
+    vcpu *v = msg ? sim_self() : NULL;
+    if (v && v->m->simulated && v->m->cfg.memory && msg->home >= 0 && msg->from >= 0 &&
+        msg->from != v->id)
+        free_elsewhere(v, msg);
+    free(msg);
+}
 
 size_t sim_mailbox_pending_bytes(sim_mailbox *mb)
 {

@@ -208,11 +208,17 @@ int memmap_lookup(memmap_recent *r, const void *p, uint64_t *va, int *owner, int
  * buffers): vCPU v's addresses start at SIM_ARENA_BASE(v) (sim.h) and
  * follow only its own allocations, so they do not depend on how the host
  * interleaved the vCPUs. Line-aligned; never reused within a run. */
+/* An arena's first line stands for its allocator's state (the free list
+ * and lock a buffer's malloc and free touch); buffers follow it. */
+#define ARENA_STATE_BYTES 128
+
 uint64_t memmap_arena(int id, uint64_t bytes)
 {
-    uint64_t va = SIM_ARENA_BASE(id) + arena_next[id];
+    uint64_t va = SIM_ARENA_BASE(id) + ARENA_STATE_BYTES + arena_next[id];
     arena_next[id] += (bytes + 127) / 128 * 128;
     /* below the next vCPU's arena, SIM_ARENA_BASE(id + 1) */
-    assert(arena_next[id] <= SIM_ARENA_BYTES);
+    assert(ARENA_STATE_BYTES + arena_next[id] <= SIM_ARENA_BYTES);
     return va;
 }
+
+uint64_t memmap_arena_state(int id) { return SIM_ARENA_BASE(id); }

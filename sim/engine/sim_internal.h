@@ -275,6 +275,8 @@ void sim_set_self(vcpu *v);
 int memmap_lookup(memmap_recent *r, const void *p, uint64_t *va, int *owner, int *reader);
 /* The next address in vCPU vcpu's own arena (only that vCPU calls it). */
 uint64_t memmap_arena(int id, uint64_t bytes);
+/* The line of vCPU id's arena that stands for its allocator's state. */
+uint64_t memmap_arena_state(int id);
 
 /* The flat cost of bytes the memory model cannot place: line_cycles per
  * line, by size alone (host addresses vary between runs). */

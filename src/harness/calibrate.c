@@ -147,13 +147,15 @@ static double message_ns(void)
 }
 
 /* Two threads on CPUs 0 and 1 take turns on one line: each waits for the
- * other's number and answers with the next. The reader also times reading
- * a 256-byte buffer the other has just written, every round. */
+ * other's number and answers with the next. The answering thread writes
+ * bytes of msg each turn, and the other times reading them: 256 bytes (a
+ * message), or 64 KB (a tile's arrays that the other core worked on). */
+enum { BULK_BYTES = 64 << 10 };
 typedef struct {
     _Alignas(64) _Atomic long turn;
-    _Alignas(64) unsigned char msg[256];
+    _Alignas(64) unsigned char msg[BULK_BYTES];
+    size_t bytes;
     long rounds;
-    double msg_ns;
 } pingpong;
 
 static int pin_to(int cpu)
@@ -172,39 +174,36 @@ static void *pingpong_answer(void *arg)
     for (long i = 0; i < pp->rounds; i++) {
         while (atomic_load_explicit(&pp->turn, memory_order_acquire) != 2 * i + 1)
             ;
-        memset(pp->msg, (int)(i & 0xff), sizeof pp->msg);
+        memset(pp->msg, (int)(i & 0xff), pp->bytes);
         atomic_store_explicit(&pp->turn, 2 * i + 2, memory_order_release);
     }
     return NULL;
 }
 
-/* Half the round trip of one line between two cores, in ns; *msg_ns: the
- * read of the other core's fresh 256 bytes (the round trip's own line
- * aside). -1 with one core, or where threads cannot be pinned. */
-static double handoff_ns(double *msg_ns)
+/* Turns of pp between this thread (on CPU 0) and another (on CPU 1);
+ * every time_every-th turn the read of the other's fresh bytes is timed.
+ * Returns the seconds of all turns, *reading those of the timed reads;
+ * -1 where threads cannot be pinned. */
+static double take_turns(pingpong *pp, long time_every, double *reading)
 {
-    *msg_ns = -1;
-    if (sysconf(_SC_NPROCESSORS_ONLN) < 2)
-        return -1;
-    static pingpong pp;
-    atomic_store(&pp.turn, 0);
-    pp.rounds = 200000;
+    atomic_store(&pp->turn, 0);
     pthread_t t;
     cpu_set_t old;
     pthread_getaffinity_np(pthread_self(), sizeof old, &old);
-    if (pin_to(0) != 0 || pthread_create(&t, NULL, pingpong_answer, &pp) != 0)
+    if (pin_to(0) != 0 || pthread_create(&t, NULL, pingpong_answer, pp) != 0)
         return -1;
-    double t0 = now_s(), reading = 0;
+    double t0 = now_s();
     unsigned sum = 0;
-    for (long i = 0; i < pp.rounds; i++) {
-        atomic_store_explicit(&pp.turn, 2 * i + 1, memory_order_release);
-        while (atomic_load_explicit(&pp.turn, memory_order_acquire) != 2 * i + 2)
+    *reading = 0;
+    for (long i = 0; i < pp->rounds; i++) {
+        atomic_store_explicit(&pp->turn, 2 * i + 1, memory_order_release);
+        while (atomic_load_explicit(&pp->turn, memory_order_acquire) != 2 * i + 2)
             ;
-        if (i % 16 == 0) { /* timing every round would time the clock */
+        if (i % time_every == 0) { /* timing every round would time the clock */
             double r0 = now_s();
-            for (size_t b = 0; b < sizeof pp.msg; b += 8)
-                sum += pp.msg[b];
-            reading += now_s() - r0;
+            for (size_t b = 0; b < pp->bytes; b += 8)
+                sum += pp->msg[b];
+            *reading += now_s() - r0;
         }
     }
     double total = now_s() - t0;
@@ -212,8 +211,31 @@ static double handoff_ns(double *msg_ns)
     pthread_setaffinity_np(pthread_self(), sizeof old, &old);
     volatile unsigned sink = sum;
     (void)sink;
+    return total;
+}
+
+/* Half the round trip of one line between two cores, in ns; *msg_ns: the
+ * read of the other core's fresh 256 bytes (the round trip's own line
+ * aside); *bulk_line_ns: a line of 64 KB the other core has just written,
+ * read in one pass. -1 with one core, or where threads cannot be pinned. */
+static double handoff_ns(double *msg_ns, double *bulk_line_ns)
+{
+    *msg_ns = *bulk_line_ns = -1;
+    if (sysconf(_SC_NPROCESSORS_ONLN) < 2)
+        return -1;
+    static pingpong pp;
+    double reading;
+    pp.bytes = 256, pp.rounds = 200000;
+    double total = take_turns(&pp, 16, &reading);
+    if (total < 0)
+        return -1;
     *msg_ns = reading * 1e9 / (double)(pp.rounds / 16);
-    return (total - reading) * 1e9 / (double)pp.rounds / 2;
+    double one = (total - reading) * 1e9 / (double)pp.rounds / 2;
+    pp.bytes = BULK_BYTES, pp.rounds = 2000;
+    if (take_turns(&pp, 1, &reading) < 0)
+        return -1;
+    *bulk_line_ns = reading * 1e9 / (double)pp.rounds / (double)(BULK_BYTES / 64);
+    return one;
 }
 
 static long pow2_below(long v)
@@ -267,7 +289,7 @@ int calibrate_memory(host_memory *hm)
     hm->bandwidth_gbs = read_gbs((size_t)256 << 20);
     hm->lock_ns = lock_ns();
     hm->message_ns = message_ns();
-    hm->handoff_ns = handoff_ns(&hm->cross_message_ns);
+    hm->handoff_ns = handoff_ns(&hm->cross_message_ns, &hm->cross_bulk_line_ns);
     return hm->local_ns > 0 && hm->dram_ns > 0 && hm->l1_hit_ns > 0 && hm->l2_hit_ns > 0 && hm->bandwidth_gbs > 0 && hm->message_ns > 0
                ? 0
                : -1;
@@ -334,10 +356,17 @@ int calibrate_write(const char *path, const host_memory *hm, const calib_costs *
             clamped("message_cycles", fmax(1, cycles_of(hm->message_ns))));
     fprintf(f, "lock_cycles = %.0f           ; an uncontended mutex lock and unlock\n",
             clamped("lock_cycles", fmax(1, cycles_of(hm->lock_ns))));
-    if (hm->handoff_ns > 0)
-        fprintf(f, "intervention_ns = %.1f      ; a line between two cores: half a ping-pong "
-                   "round trip (a 256-byte message the other core wrote: %.1f ns to read)\n\n",
-                clamped("intervention_ns", hm->handoff_ns), hm->cross_message_ns);
+    /* The model overlaps a contiguous access's lines, outstanding_misses
+     * at a time; the host's cores move a buffer one has written to the
+     * other at bulk_line_ns a line, far faster than one line's round trip
+     * (its prefetchers), which is how the render cache's data moves
+     * between them (a tile's arrays, the display's array, a message) */
+    double outstanding = clamped("outstanding_misses", round(hm->local_ns / per_line_ns));
+    if (hm->handoff_ns > 0 && hm->cross_bulk_line_ns > 0)
+        fprintf(f, "intervention_ns = %.1f ; in one read, %.2f ns a line of 64 KB the other "
+                   "core wrote x outstanding_misses (one line: %.1f ns; 256 bytes: %.1f ns)\n\n",
+                clamped("intervention_ns", hm->cross_bulk_line_ns * outstanding),
+                hm->cross_bulk_line_ns, hm->handoff_ns, hm->cross_message_ns);
     else
         fprintf(f, "; one core: no line passes between cores (intervention_ns left out)\n\n");
     fprintf(f, "[costs]\n; Fitted to a native run of the calibration case (see rcsim "

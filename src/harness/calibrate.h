@@ -17,6 +17,7 @@ typedef struct {
      * to the other (half a ping-pong round trip), and a 256-byte message
      * the other core has just written, read */
     double handoff_ns, cross_message_ns;
+    double cross_bulk_line_ns; /* a line of 64 KB the other core wrote, read in one pass */
 } host_memory;
 
 typedef struct {

@@ -363,6 +363,5 @@ void scene_free(scene *s)
     bezier_free(&s->bezier);
     mesh_free(&s->tris);
     free(s->lights);
-    free(s->light_prim);
     memset(s, 0, sizeof *s);
 }

@@ -67,9 +67,6 @@ typedef struct {
     int proxy_levels; /* inner levels above the leaf nodes, at most the maximum */
     /* first node of each level, root first; then the leaves */
     uint64_t proxy_level_start[SCENE_PROXY_MAX_LEVELS + 2];
-    /* per light, the proxy's primitive nearest it, where its shadow rays'
-     * paths end (found at the first attach; NULL before) */
-    uint64_t *light_prim;
 } scene;
 
 int scene_load(const char *path, scene *s, rc_err *err);
@@ -88,8 +85,5 @@ void scene_proxy_detach(scene *s);
 /* The accesses of one ray that hit primitive prim of geometry geom (or
  * missed: prim < 0): the BVH nodes on the way down and the primitive. */
 void scene_proxy_touch(const scene *s, unsigned geom, long prim);
-/* The accesses of the shadow rays of one shaded point toward lights
- * light[0..n): each walks down to the primitive nearest its light. */
-void scene_proxy_shadows(const scene *s, const int *light, int n);
 
 #endif

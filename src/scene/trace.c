@@ -146,7 +146,6 @@ static vec3 shade(const scene *s, const material *m, vec3 p, vec3 n, vec3 d, lon
             b.tfar[b.n++] = dist * (1.0 - 1e-7);
         }
         shadow_test(s, start, leaf, &b, c);
-        scene_proxy_shadows(s, b.light, b.n);
         /* in the lights' order, as one light at a time summed them */
         for (int k = 0; k < b.n; k++) {
             if (b.blocked[k])
