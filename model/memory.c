@@ -54,6 +54,7 @@ struct mem_model {
     bw_params bwp;
     uint64_t outstanding; /* misses one contiguous access keeps in flight at once */
     directory dir;  /* lines accessed under locks */
+    uint64_t *stream_end; /* per vCPU: the clock its last access ended at */
     /* nodes x nodes, from topology.c once: the hops and the clean miss
      * cycles from a node (row) to a home (column), looked up per miss */
     uint8_t *hops;
@@ -74,12 +75,13 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
     m->st = calloc((size_t)vcpus, sizeof *m->st);
     m->stale = calloc((size_t)vcpus, sizeof *m->stale);
     m->bw = calloc((size_t)vcpus, sizeof *m->bw);
+    m->stream_end = malloc((size_t)vcpus * sizeof *m->stream_end);
     directory_init(&m->dir);
     int nodes = p->topo.nodes;
     m->hops = calloc((size_t)nodes * (size_t)nodes, sizeof *m->hops);
     m->miss_cycles = calloc((size_t)nodes * (size_t)nodes, sizeof *m->miss_cycles);
     if (!m->l1 || !m->l2 || !m->cpu || !m->mig || !m->st || !m->stale || !m->bw || !m->hops ||
-        !m->miss_cycles) {
+        !m->miss_cycles || !m->stream_end) {
         mem_model_free(m);
         return NULL;
     }
@@ -91,6 +93,7 @@ mem_model *mem_model_new(const mem_params *p, int vcpus)
     }
     m->sub_shift = m->l2[0].line_shift - m->l1[0].line_shift;
     for (int v = 0; v < vcpus; v++) {
+        m->stream_end[v] = UINT64_MAX; /* no access yet */
         linemap_init(&m->stale[v]);
         if (bw_init(&m->bw[v], p->topo.nodes)) {
             mem_model_free(m);
@@ -133,6 +136,7 @@ void mem_model_free(mem_model *m)
     free(m->miss_cycles);
     free(m->stale);
     free(m->bw);
+    free(m->stream_end);
     free(m->l1);
     free(m->l2);
     free(m->cpu);
@@ -257,7 +261,11 @@ static uint64_t one_line(mem_model *m, int vcpu, int here, uint64_t line, const 
 /* What one contiguous access costs, line by line: the first line's
  * latency in full; every later line's, hit or miss, overlapped with the
  * lines before it (the CPU keeps outstanding_misses lines in flight, see
- * the machine config), summed and divided once; queueing is not hidden. */
+ * the machine config), summed and divided once; queueing is not hidden.
+ * An access that starts the moment the vCPU's last one ended, with no
+ * work charged between (a tile's arrays cleared one after another),
+ * continues its stream: its first line overlaps too, as an out-of-order
+ * CPU issues the misses of independent accesses together. */
 typedef struct {
     uint64_t first, rest, wait;
     int lines;
@@ -307,7 +315,12 @@ static uint64_t access(void *state, int vcpu, const sim_mem_op *op)
         for (uint64_t line = first; line <= last; line++)
             add_line(&c, one_line(m, vcpu, here, line, op, &c.wait));
     }
-    return c.first + (c.rest + m->outstanding - 1) / m->outstanding + c.wait;
+    int continues = op->now == m->stream_end[vcpu];
+    uint64_t overlapped = continues ? c.first + c.rest : c.rest;
+    uint64_t cost = (continues ? 0 : c.first) + (overlapped + m->outstanding - 1) / m->outstanding +
+                    c.wait;
+    m->stream_end[vcpu] = op->now + cost;
+    return cost;
 }
 
 static void written_by(void *state, int vcpu, uint64_t vaddr, uint64_t bytes, int writer,

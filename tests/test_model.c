@@ -587,6 +587,19 @@ static void contiguous_lines_overlap(void **state)
                       .writer = -1, .locked = 0, .reader = -1, .now = 0};
     assert_int_equal(h.access(h.state, 1, &two), 240 + (240 + 6 * 11 + 3) / 4);
     assert_int_equal(mem_model_stats(m, 1)->interventions, 2);
+    /* an access issued the moment the last one ended continues its
+     * stream: its first line overlaps too. vCPU 2 at clock 1000 reads 3
+     * new lines (12 L1 lines): 120 + (2 x 120 + 9 x 11 + 3) / 4 = 205,
+     * ending at 1205; at 1205 three more: (3 x 120 + 9 x 11 + 3) / 4 =
+     * 115; with work between (clock 5000), three more pay the first in
+     * full again: 205 */
+    sim_mem_op s1 = {.vaddr = 9 << 20, .bytes = 3 * 128, .write = 0, .owner = -1, .home = -1,
+                     .writer = -1, .locked = 0, .reader = -1, .now = 1000};
+    assert_int_equal(h.access(h.state, 2, &s1), 120 + (2 * 120 + 9 * 11 + 3) / 4);
+    s1.vaddr += 3 * 128, s1.now = 1205;
+    assert_int_equal(h.access(h.state, 2, &s1), (3 * 120 + 9 * 11 + 3) / 4);
+    s1.vaddr += 3 * 128, s1.now = 5000;
+    assert_int_equal(h.access(h.state, 2, &s1), 120 + (2 * 120 + 9 * 11 + 3) / 4);
     mem_model_free(m);
 }
 

@@ -401,14 +401,17 @@ static void longest_tile_wait_by_hand(void **state)
     printf("  1 renderer, 4 tiles: %llu visits of %.5f s, longest wait %.5f s\n",
            (unsigned long long)visits, visit, r.longest_tile_wait);
     assert_true(r.longest_tile_wait >= 3 * visit && r.longest_tile_wait <= r.elapsed);
+    double wait1 = r.longest_tile_wait;
     run_result_free(&r);
-    /* four renderers, one tile each: a tile waits one visit, about a
-     * quarter of one renderer's four */
+    /* four renderers, one tile each: a tile waits one visit of its own
+     * renderer, well under one renderer's wait over all four (a visit
+     * with neighbours costs about twice a lone renderer's: their points
+     * arrive, and their buffers go back to their allocators) */
     char *four[] = {"vcpus=4", "scheduling=static", "tile_size=32", "duration=0.1"};
     run(&r, four, 4);
     double wait4 = r.longest_tile_wait;
     printf("  4 renderers, 4 tiles: longest wait %.5f s\n", wait4);
-    assert_true(wait4 > 0 && wait4 < 0.5 * visit * 4);
+    assert_true(wait4 > 0 && wait4 < 0.6 * wait1);
     run_result_free(&r);
     char *serial[] = {"method=serial_rc", "vcpus=2", "duration=0.1"};
     run(&r, serial, 3);
