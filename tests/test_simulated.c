@@ -443,6 +443,19 @@ static int node_zero(void *state, int vcpu)
     return 0;
 }
 
+/* One vCPU, 1 GHz, its accesses told to the logging model. */
+static sim_config one_vcpu_logged(const sim_memory_model *logger)
+{
+    sim_config c;
+    memset(&c, 0, sizeof c);
+    static const char *const regions[] = {"work", NULL}, *const ops[] = {"unit", NULL};
+    c.vcpus = 1, c.host_threads = 1, c.duration = 1.0;
+    c.region_names = regions, c.op_names = ops;
+    c.clock_hz = 1e9, c.line_bytes = 128, c.sync = SIM_EXACT;
+    c.memory = logger;
+    return c;
+}
+
 static long touched_prim;
 
 /* The proxy's first byte (where its addresses start), then one ray's path. */
@@ -479,14 +492,8 @@ static void proxy_lines_by_hand(void **state)
     assert_true(nodes >= 2 * leaves - 1 && nodes <= 2 * leaves - 1 + (uint64_t)levels);
     const long prims[] = {0, (long)leaves / 3, (long)leaves - 1, -1};
     for (int i = 0; i < 4; i++) {
-        sim_config c;
-        memset(&c, 0, sizeof c);
-        static const char *const regions[] = {"work", NULL}, *const ops[] = {"unit", NULL};
-        c.vcpus = 1, c.host_threads = 1, c.duration = 1.0;
-        c.region_names = regions, c.op_names = ops;
-        c.clock_hz = 1e9, c.line_bytes = 128, c.sync = SIM_EXACT;
         sim_memory_model logger = {NULL, log_access, NULL, NULL, node_zero, NULL};
-        c.memory = &logger;
+        sim_config c = one_vcpu_logged(&logger);
         nlogged = 0;
         touched_prim = prims[i];
         sim_machine *m = sim_simulated_new(&c);
@@ -550,14 +557,8 @@ static void visit_in_turn(int vcpu, void *arg)
 static void tile_changing_hands_by_hand(void **state)
 {
     (void)state;
-    sim_config c;
-    memset(&c, 0, sizeof c);
-    static const char *const regions[] = {"work", NULL}, *const ops[] = {"unit", NULL};
-    c.vcpus = 1, c.host_threads = 1, c.duration = 1.0;
-    c.region_names = regions, c.op_names = ops;
-    c.clock_hz = 1e9, c.line_bytes = 128, c.sync = SIM_EXACT;
     sim_memory_model logger = {NULL, log_access, log_written_by, NULL, node_zero, NULL};
-    c.memory = &logger;
+    sim_config c = one_vcpu_logged(&logger);
     sim_memory_reset();
     rc_tile t;
     assert_int_equal(rc_tile_init(&t, 0, 0, 0, 12, 12, 1.1), 0);

@@ -193,6 +193,21 @@ static void fit_separates_calls_from_events(void **state)
     assert_true(cc.cycles[OP_CALL + C_CLEAR_TILE] >= 196 && cc.cycles[OP_CALL + C_CLEAR_TILE] <= 200);
     assert_int_equal(cc.cycles[OP_POINT_COPY], 10);
     assert_int_equal(cc.cycles[OP_CALL + C_DISPLAY_TILE], 10);
+    /* a third case whose modelled memory alone takes twice what the host
+     * took (a case the model gets wrong) asks for less than no time from
+     * the ops that dominate it (its 256 pixels a call): the pixel cost
+     * goes to its floor, but the case weighs as any other, so the call
+     * cost the other two cases fix stays (a fit relative to what the ops
+     * must take gave that case a weight of 10^9, and both went to the
+     * floor) */
+    static fit_case wrong;
+    fit_case_make(&wrong, 1000, 256, 100);
+    wrong.sim.seconds[C_CLEAR_TILE] += 2 * wrong.native.seconds[C_CLEAR_TILE];
+    calib_case three[3] = {cases[0], cases[1], {&wrong.native, &wrong.sim}};
+    for (int op = 0; op < OP_COUNT; op++)
+        cc.cycles[op] = 10;
+    calibrate_fit(three, 3, 1e9, OP_COUNT, &start, &cc);
+    assert_true(cc.cycles[OP_CALL + C_CLEAR_TILE] >= 120);
     /* one tile size alone cannot tell them apart: the fit then keeps
      * their ratio near what it was and still meets that case's time */
     for (int op = 0; op < OP_COUNT; op++)

@@ -589,10 +589,12 @@ static int solve_spd(double *a, double *b, int n)
 
 /* Component c's ops (those whose home it is) fitted to every calibration
  * case at once: with s[j] the scale of op j, each case asks that
- * sum_j a[k][j] s[j] = 1, where a[k][j] is op j's share of the time the
- * ops must take in case k (the measured time per event less what the
- * model holds: memory, waiting, other components' ops). Least squares in
- * those relative terms, held lightly (FIT_PRIOR) to the table the
+ * sum_j a[k][j] s[j] = b[k], where a[k][j] is op j's time over the
+ * measured time of case k, and b[k] what the ops must take of it (the
+ * measured time less what the model holds: memory, waiting, other
+ * components' ops). Least squares in
+ * those relative terms (each case's error over its measured time), held
+ * lightly (FIT_PRIOR) to the table the
  * passes started from, so that passes do not wander where the cases say
  * nothing; a scale that would
  * fall below the floor is held there and the rest fitted again (an
@@ -605,7 +607,7 @@ static void fit_component(const calib_case *cases, int ncases, int c, const int 
     for (int op = 0; op < nops; op++)
         if (home[op] == c)
             ops[n++] = op;
-    double a[CALIB_MAX_CASES][SIM_MAX_OPS];
+    double a[CALIB_MAX_CASES][SIM_MAX_OPS], b[CALIB_MAX_CASES];
     int rows = 0;
     for (int k = 0; k < ncases; k++) {
         const run_result *native = cases[k].native, *sim = cases[k].sim;
@@ -616,13 +618,16 @@ static void fit_component(const calib_case *cases, int ncases, int c, const int 
             mine += a[rows][j] = op_count(sim, c, ops[j]) * (double)cc->cycles[ops[j]] / ev;
         if (!(mine > 0))
             continue;
+        /* relative to the measured time: a case whose memory alone takes
+         * longer than the host did asks the ops for less than nothing, and
+         * weighs no more than any other case for it */
         double want = native->seconds[c] / (double)native->events[c] * clock_hz;
         double held = sim->seconds[c] / ev * clock_hz - mine;
-        /* where memory and the rest alone take longer than the host did,
-         * the ops go as low as they may (a tiny target) */
-        double target = fmax(want - held, 1e-9 * mine);
+        if (!(want > 0))
+            continue;
         for (int j = 0; j < n; j++)
-            a[rows][j] /= target;
+            a[rows][j] /= want;
+        b[rows] = (want - held) / want;
         rows++;
     }
     if (!rows)
@@ -643,7 +648,7 @@ static void fit_component(const calib_case *cases, int ncases, int c, const int 
                                 : prior[i] * (double)start->cycles[ops[i]] / (double)cc->cycles[ops[i]];
             m[i * n + i] = floored[i] ? 1 : prior[i];
             for (int k = 0; k < rows && !floored[i]; k++) {
-                double left = 1; /* what the free ops must make up */
+                double left = b[k]; /* what the free ops must make up */
                 for (int j = 0; j < n; j++)
                     if (floored[j])
                         left -= a[k][j] * 0.01;
