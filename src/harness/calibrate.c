@@ -347,9 +347,10 @@ int calibrate_write(const char *path, const host_memory *hm, const calib_costs *
      * within what a machine file may say (a loaded host measures a long
      * latency: 66 was seen, over the range) */
     double per_line_ns = (double)hm->line_bytes / hm->bandwidth_gbs;
+    double outstanding = clamped("outstanding_misses", round(hm->local_ns / per_line_ns));
     fprintf(f, "outstanding_misses = %.0f      ; latency / line time at the streaming rate "
                "(%.2f ns a line), within the key's range\n",
-            clamped("outstanding_misses", round(hm->local_ns / per_line_ns)), per_line_ns);
+            outstanding, per_line_ns);
     fprintf(f, "line_cycles = %.0f           ; memory not placed by the model: a local miss\n",
             clamped("line_cycles", cycles_of(hm->local_ns)));
     fprintf(f, "message_cycles = %.0f        ; malloc + copy + free of a 256-byte buffer\n",
@@ -361,7 +362,6 @@ int calibrate_write(const char *path, const host_memory *hm, const calib_costs *
      * other at bulk_line_ns a line, far faster than one line's round trip
      * (its prefetchers), which is how the render cache's data moves
      * between them (a tile's arrays, the display's array, a message) */
-    double outstanding = clamped("outstanding_misses", round(hm->local_ns / per_line_ns));
     if (hm->handoff_ns > 0 && hm->cross_bulk_line_ns > 0)
         fprintf(f, "intervention_ns = %.1f ; in one read, %.2f ns a line of 64 KB the other "
                    "core wrote x outstanding_misses (one line: %.1f ns; 256 bytes: %.1f ns)\n\n",
