@@ -10,6 +10,7 @@
 #   make findings the seed's findings checked from the database (SCALE=, JOBS=)
 #   make sweep    one experiment as jobs through GNU parallel (CONFIG=, JOBS=)
 #   make validate this host calibrated, simulated and measured
+#   make validate-counts  the model's cache misses against Valgrind's (callgrind)
 #   make sensitivity  the Origin's estimates at both ends (SCALE=, JOBS=, PARAMS=)
 #   make findings-ranges  the findings at both ends of every estimate (same)
 #   make fuzz     libFuzzer on the input parsers (FUZZ_SECONDS=)
@@ -73,7 +74,8 @@ LTO := $(if $(SAN),,-flto=auto -ffat-lto-objects)
 LTO_LINK := $(if $(LTO),-flto=auto $(CFLAGS))
 
 PACKAGES := gcc make libembree-dev libsqlite3-dev sqlite3 gnuplot-nox libpng-dev \
-            libinih-dev libcmocka-dev libboost-context-dev povray-examples parallel man-db
+            libinih-dev libcmocka-dev libboost-context-dev povray-examples parallel man-db \
+            valgrind
 
 LAYERS   := sim/base sim/engine model src/config src/scene src/rcache src/harness src/cli
 SRC      := $(foreach d,$(LAYERS),$(wildcard $(d)/*.c))
@@ -82,7 +84,7 @@ LIB_OBJ  := $(filter-out $(BUILD)/obj/src/cli/main.o,$(APP_OBJ))
 TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
 BENCHES  := $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(wildcard tests/bench/*.c))
 
-.PHONY: all deps run plots paper scale512 findings findings-ranges experiments sweep validate sensitivity mutants images fuzz fuzz-build test test-plain test-asan test-tsan bench clean
+.PHONY: all deps run plots paper scale512 findings findings-ranges experiments sweep validate validate-counts sensitivity mutants images fuzz fuzz-build test test-plain test-asan test-tsan bench clean
 all: $(BUILD)/rcsim $(BUILD)/rcsim.1
 
 deps:
@@ -279,6 +281,14 @@ validate: $(BUILD)/rcsim
 	$(BUILD)/rcsim calibrate
 	$(BUILD)/rcsim validate --db $(DB)
 	@$(MAKE) --no-print-directory plots DB=$(DB)
+
+# The model's cache misses against Valgrind's cache simulation of the same
+# native code: validate-counts.ini's 16 cases (both scenes, still and
+# turning, small and large tiles, host.ini's geometry and the Origin's),
+# the table validation_counts in DB with its summary. About 5 minutes;
+# counts, unlike times, do not need a quiet machine.
+validate-counts: $(BUILD)/rcsim
+	$(BUILD)/rcsim validate --counts --db $(DB)
 
 # The sensitivity of the Origin's predictions: the runs of sensitivity.ini
 # (31 and 63 renderers, for the tornado plots) and of scale64.ini (1 to 63,

@@ -279,6 +279,24 @@ static void add_line(access_cost *c, uint64_t latency)
         c->rest += latency;
 }
 
+/* one_line, counted for the access's region: an L2 miss is a line the
+ * L2 did not serve itself */
+static uint64_t l2_line(mem_model *m, int vcpu, int here, uint64_t line, const sim_mem_op *op,
+                        uint64_t *wait)
+{
+    uint64_t hits = m->st[vcpu].l2_hits;
+    uint64_t cycles = one_line(m, vcpu, here, line, op, wait);
+    if (m->st[vcpu].l2_hits == hits && op->region >= 0 && op->region < SIM_MAX_REGIONS)
+        m->st[vcpu].region_l2_misses[op->region]++;
+    return cycles;
+}
+
+static void count_l1_misses(mem_model *m, int vcpu, const sim_mem_op *op, uint64_t n)
+{
+    if (op->region >= 0 && op->region < SIM_MAX_REGIONS)
+        m->st[vcpu].region_l1_misses[op->region] += n;
+}
+
 /* Private memory goes through the L1 first. An L1 miss asks the L2 for
  * its line once an access: the L1 lines after it in the same L2 line
  * find it there (the L2 has just served or filled it). */
@@ -293,8 +311,9 @@ static void through_l1(mem_model *m, int vcpu, int here, const sim_mem_op *op, a
             add_line(c, m->p.l1_hit_cycles);
             continue;
         }
+        count_l1_misses(m, vcpu, op, 1);
         uint64_t line = sub >> m->sub_shift;
-        add_line(c, line == asked ? l2_hit(m, vcpu) : one_line(m, vcpu, here, line, op, &c->wait));
+        add_line(c, line == asked ? l2_hit(m, vcpu) : l2_line(m, vcpu, here, line, op, &c->wait));
         asked = line;
     }
 }
@@ -310,10 +329,12 @@ static uint64_t access(void *state, int vcpu, const sim_mem_op *op)
     if (!op->locked && op->reader < 0 && (op->writer < 0 || op->writer == vcpu)) {
         through_l1(m, vcpu, here, op, &c);
     } else {
-        uint64_t shift = m->l2[vcpu].line_shift;
-        uint64_t first = op->vaddr >> shift, last = (op->vaddr + op->bytes - 1) >> shift;
+        uint64_t shift = m->l2[vcpu].line_shift, end = op->vaddr + op->bytes - 1;
+        uint64_t first = op->vaddr >> shift, last = end >> shift;
         for (uint64_t line = first; line <= last; line++)
-            add_line(&c, one_line(m, vcpu, here, line, op, &c.wait));
+            add_line(&c, l2_line(m, vcpu, here, line, op, &c.wait));
+        uint64_t l1_shift = m->l1[vcpu].line_shift;
+        count_l1_misses(m, vcpu, op, (end >> l1_shift) - (op->vaddr >> l1_shift) + 1);
     }
     int continues = op->now == m->stream_end[vcpu];
     uint64_t overlapped = continues ? c.first + c.rest : c.rest;

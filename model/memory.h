@@ -43,6 +43,12 @@ typedef struct {
 typedef struct {
     uint64_t l1_hits, l2_hits, local_misses, remote_misses[4], migrations;
     uint64_t invalidations, interventions, bandwidth_stall_cycles;
+    /* per region (sim_mem_op.region), in the units a cache simulator
+     * counts (`rcsim validate --counts` sets them beside Valgrind's): the
+     * L1's line-sized misses (private data's L1 misses, and every L1-sized
+     * line of an access that goes past the L1) and the lines the L2 did
+     * not serve (from memory or another cache) */
+    uint64_t region_l1_misses[SIM_MAX_REGIONS], region_l2_misses[SIM_MAX_REGIONS];
 } mem_stats;
 
 /* The same counters as a table: their names (the database's columns) in

@@ -43,6 +43,8 @@ typedef struct {
     int reader;      /* shared memory: the vCPU that reads it while others write
                       * it (see sim_share), or -1 */
     uint64_t now;    /* the vCPU's clock, cycles */
+    int region;      /* the region the vCPU is in (-1: none): for a model's own
+                      * counts per region, never for a cost */
 } sim_mem_op;
 
 /* A memory model (model/ provides one): the cycles of an access, given

@@ -603,6 +603,42 @@ static void contiguous_lines_overlap(void **state)
     mem_model_free(m);
 }
 
+/* Each region's misses, in a cache simulator's units (what `rcsim
+ * validate --counts` sets beside Valgrind's): L1-line misses, and lines
+ * the L2 did not serve. 384 bytes from a cold cache in region 2: 12 L1
+ * misses, 3 L2 misses; again: none. A shared array (reader set) goes
+ * past the L1: every one of its 8 L1 lines counts as an L1 miss, its 2
+ * L2 lines miss once and then hit. Outside a region nothing is counted. */
+static void misses_counted_by_region(void **state)
+{
+    (void)state;
+    mem_params p = origin16(PLACE_FIRST_TOUCH, 0);
+    mem_model *m = mem_model_new(&p, 2);
+    sim_memory_model h = mem_model_hooks(m);
+    sim_mem_op op = {.vaddr = 1 << 20, .bytes = 3 * 128, .write = 0, .owner = -1, .home = -1,
+                     .writer = -1, .locked = 0, .reader = -1, .now = 0, .region = 2};
+    h.access(h.state, 0, &op);
+    assert_int_equal(mem_model_stats(m, 0)->region_l1_misses[2], 12);
+    assert_int_equal(mem_model_stats(m, 0)->region_l2_misses[2], 3);
+    h.access(h.state, 0, &op);
+    assert_int_equal(mem_model_stats(m, 0)->region_l1_misses[2], 12);
+    assert_int_equal(mem_model_stats(m, 0)->region_l2_misses[2], 3);
+    sim_mem_op shared = {.vaddr = 2 << 20, .bytes = 256, .write = 0, .owner = -1, .home = -1,
+                         .writer = -1, .locked = 0, .reader = 1, .now = 0, .region = 4};
+    h.access(h.state, 0, &shared);
+    h.access(h.state, 0, &shared);
+    assert_int_equal(mem_model_stats(m, 0)->region_l1_misses[4], 16);
+    assert_int_equal(mem_model_stats(m, 0)->region_l2_misses[4], 2);
+    sim_mem_op outside = op;
+    outside.vaddr = 3 << 20, outside.region = -1;
+    h.access(h.state, 0, &outside);
+    for (int r = 0; r < SIM_MAX_REGIONS; r++)
+        if (r != 2 && r != 4)
+            assert_int_equal(mem_model_stats(m, 0)->region_l1_misses[r], 0);
+    assert_int_equal(mem_model_stats(m, 1)->region_l1_misses[2], 0);
+    mem_model_free(m);
+}
+
 /* The L2 holds whatever the L1 does (the R10000's inclusion). A line the
  * L1 keeps hitting is not touched in the L2, so the L2 can make it its
  * least recently used and evict it: the L1's copy must go with it. Lines
@@ -692,6 +728,7 @@ int main(void)
         cmocka_unit_test(bandwidth_waits_by_node),
         cmocka_unit_test(contiguous_lines_overlap),
         cmocka_unit_test(l2_eviction_empties_the_l1),
+        cmocka_unit_test(misses_counted_by_region),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -15,11 +15,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "camera.h"
 #include <sys/stat.h>
 
 #include "calibrate.h"
+#include "counts.h"
 #include "dbq.h"
 #include "helpers.h"
 #include "rcache.h"
@@ -218,6 +220,130 @@ static void fit_separates_calls_from_events(void **state)
     assert_true(cc.cycles[OP_PIXEL_CLEAR] > 3);
 }
 
+/* Valgrind's callgrind output, as `rcsim validate --counts` reads it: a
+ * component's misses are the inclusive costs of the calls to its function
+ * (a clone's ".constprop.0" too; its callees are inside those costs, so a
+ * call it makes adds nothing; a function that only shares a prefix, or a
+ * component's self-recursion, adds nothing either), with the events in the
+ * file's order and its position columns skipped. By hand: clear_tile's D1
+ * 10+20 + 1+2 = 33, its LL 3+4 + 0+1 = 8; add_points (the clone, two
+ * calls, the second with the trailing events left out) D1 5+6 + 7 = 18, LL
+ * 1+2 = 3; depth_test none. */
+static void callgrind_misses_by_component(void **state)
+{
+    (void)state;
+    static const char text[] =
+        "# callgrind format\n"
+        "version: 1\n"
+        "positions: instr line\n"
+        "events: Ir D1mr DLmr D1mw DLmw\n"
+        "fl=(1) rc_tile.c\n"
+        "fn=(1) rc_visit_tile\n"
+        "0x10 5 100 1 0 0 0\n"
+        "cfn=(2) rc_clear_tile\n"
+        "calls=4 0x20 10\n"
+        "0x11 6 999 10 3 20 4\n"
+        "cfn=(3) rc_add_points.constprop.0\n"
+        "calls=2 0x30 20\n"
+        "+1 +1 50 5 1 6 2\n"
+        "cfn=(2)\n"
+        "calls=1 0x20 10\n"
+        "+1 +1 7 1 0 2 1\n"
+        "cfn=(3)\n"
+        "calls=1 0x30 20\n"
+        "* * 8 7\n"
+        "cfn=(4) rc_depth_tests_helper\n"
+        "calls=1 0x40 30\n"
+        "* * 9 100 100 100 100\n"
+        "fn=(2)\n"
+        "0x20 10 4 1 1 1 1\n"
+        "cfn=(5) memset\n"
+        "calls=1 0x50 40\n"
+        "* * 4 2 2 2 2\n"
+        "cfn=(2)\n"
+        "calls=1 0x20 10\n"
+        "* * 4 50 50 50 50\n";
+    FILE *f = fmemopen((void *)text, sizeof text - 1, "r");
+    assert_non_null(f);
+    counts_misses m;
+    rc_err err = {""};
+    assert_int_equal(counts_read_callgrind(f, "mem", &m, &err), 0);
+    fclose(f);
+    assert_int_equal(m.l1[C_CLEAR_TILE], 33);
+    assert_int_equal(m.l2[C_CLEAR_TILE], 8);
+    assert_int_equal(m.l1[C_ADD_POINTS], 18);
+    assert_int_equal(m.l2[C_ADD_POINTS], 3);
+    assert_int_equal(m.l1[C_DEPTH_TEST], 0);
+    assert_int_equal(m.l2[C_DEPTH_TEST], 0);
+    /* without the cache simulation's events: refused, saying so */
+    static const char plain[] = "# callgrind format\nevents: Ir\nfn=(1) rc_clear_tile\n";
+    f = fmemopen((void *)plain, sizeof plain - 1, "r");
+    assert_int_equal(counts_read_callgrind(f, "plain.out", &m, &err), -1);
+    fclose(f);
+    assert_non_null(strstr(err.msg, "plain.out:2: no D1mr events"));
+    static const char other[] = "events: Ir D1mr\n";
+    f = fmemopen((void *)other, sizeof other - 1, "r");
+    assert_int_equal(counts_read_callgrind(f, "other.out", &m, &err), -1);
+    fclose(f);
+    assert_non_null(strstr(err.msg, "not a callgrind output file"));
+}
+
+/* `rcsim validate --counts` end to end on one small case: its native run
+ * under callgrind and its slowed simulation, both sides' misses a event in
+ * validation_counts, a row a component and level. Clearing a tile is one
+ * stream of stores the model sees whole, and a 64x64 tile's arrays (36
+ * KB) do not fit the host's L1: its L1 misses a pixel agree within a
+ * factor of 2 (a miscount by lines of the other level, or of the wrong
+ * function, would not). A component that never ran natively has no rate
+ * (NULL). Bad input writes nothing. Not under ASan: Valgrind cannot run a
+ * sanitized binary. */
+static void counts_end_to_end(void **state)
+{
+    (void)state;
+#ifdef __SANITIZE_ADDRESS__
+    print_message("skipped: Valgrind cannot run an ASan binary\n");
+    skip();
+#endif
+    if (system("command -v valgrind > /dev/null 2>&1") != 0) {
+        print_message("skipped: no valgrind (Debian's valgrind)\n");
+        skip();
+    }
+    char text[3 * PATH_MAX];
+    snprintf(text, sizeof text,
+             "[run]\nscene = %s\nmachine = %s\nmethod = parallel_rc\nwidth = 128\nheight = 128\n"
+             "tile_size = 64\nvcpus = 1\nduration = 0.5\n[display]\nframe_interval = 1000\n",
+             teapot, machine);
+    char cfgpath[PATH_MAX], db[PATH_MAX];
+    snprintf(cfgpath, sizeof cfgpath, "%s", write_text("counts.ini", text));
+    snprintf(db, sizeof db, "%s/counts.db", test_dir());
+    rcsim_outcome o;
+    const char *args[] = {"validate", "--counts", cfgpath, "--db", db, NULL};
+    rcsim_exec(&o, NULL, 300, args);
+    if (o.code != 0)
+        fail_msg("exit %d: %s%s", o.code, o.out, o.err);
+    assert_non_null(strstr(o.out, "counts: model against valgrind"));
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open_v2(db, &h, SQLITE_OPEN_READONLY, NULL), SQLITE_OK);
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM validation_counts"), 2 * C_COUNT);
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM runs"), 0); /* none recorded */
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM validation_counts WHERE slowdown < 1"), 0);
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM validation_counts WHERE native_events = 0 "
+                                 "AND (valgrind_per_event IS NOT NULL OR rel_error IS NOT NULL)"),
+                     0);
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM validation_counts WHERE component = "
+                                 "'clear_tile' AND level = 'l1' AND native_events > 0 AND "
+                                 "model_events > 0 AND valgrind_misses > 0 AND model_per_event > "
+                                 "valgrind_per_event / 2 AND model_per_event < valgrind_per_event * 2"),
+                     1);
+    sqlite3_close(h);
+    char gone[PATH_MAX + 8];
+    snprintf(gone, sizeof gone, "%s/none.db", test_dir());
+    const char *bad[] = {"validate", "--counts", "/nonexistent/counts.ini", "--db", gone, NULL};
+    rcsim_exec(&o, NULL, 60, bad);
+    assert_int_equal(o.code, 2);
+    assert_int_equal(access(gone, F_OK), -1);
+}
+
 static void validate_end_to_end(void **state)
 {
     (void)state;
@@ -413,6 +539,8 @@ int main(void)
         cmocka_unit_test(path_start_shifts_the_path),
         cmocka_unit_test(new_keys_keep_old_identities),
         cmocka_unit_test(fit_separates_calls_from_events),
+        cmocka_unit_test(callgrind_misses_by_component),
+        cmocka_unit_test(counts_end_to_end),
         cmocka_unit_test(validate_end_to_end),
         cmocka_unit_test(validate_fits_its_own_rounds),
     };

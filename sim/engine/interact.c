@@ -196,7 +196,7 @@ static void post(vcpu *v, sim_mailbox *mb, sim_msg *m, size_t bytes)
         m->home = mm->node_of(mm->state, v->id);
         sim_mem_op op = {.vaddr = m->va, .bytes = bytes, .write = 1, .owner = v->id,
                          .home = m->home, .writer = -1, .locked = 0, .reader = -1,
-                         .now = atomic_load(&v->clock)};
+                         .now = atomic_load(&v->clock), .region = v->region};
         copy_cycles = mm->access(mm->state, v->id, &op);
     }
     pthread_mutex_lock(&mb->mu);
@@ -243,7 +243,7 @@ void sim_access_msg(const sim_msg *m)
     if (mm && m->home >= 0) {
         sim_mem_op op = {.vaddr = m->va, .bytes = m->bytes, .write = 0, .owner = m->from,
                          .home = m->home, .writer = m->from, .locked = 0, .reader = -1,
-                         .now = atomic_load(&v->clock)};
+                         .now = atomic_load(&v->clock), .region = v->region};
         cycles = mm->access(mm->state, v->id, &op);
     } else {
         cycles = flat_cycles(v->m, m->bytes);
@@ -440,7 +440,8 @@ static void free_elsewhere(vcpu *v, const sim_msg *m)
     if (mm->written_by)
         mm->written_by(mm->state, v->id, line, 1, m->from, m->home);
     sim_mem_op op = {.vaddr = line, .bytes = 1, .write = 1, .owner = m->from, .home = m->home,
-                     .writer = -1, .locked = 0, .reader = -1, .now = atomic_load(&v->clock)};
+                     .writer = -1, .locked = 0, .reader = -1, .now = atomic_load(&v->clock),
+                     .region = v->region};
     charge_memory(v, mm->access(mm->state, v->id, &op));
     charge(v, v->m->cfg.lock_cycles);
 }

@@ -327,7 +327,8 @@ void sim_access(const void *addr, size_t bytes, int write)
         return;
     const sim_memory_model *mm = v->m->cfg.memory;
     sim_mem_op op = {.vaddr = 0, .bytes = bytes, .write = write, .owner = -1, .home = -1,
-                     .writer = -1, .locked = v->locks_held > 0, .reader = -1, .now = 0};
+                     .writer = -1, .locked = v->locks_held > 0, .reader = -1, .now = 0,
+                     .region = v->region};
     uint64_t cycles;
     if (mm && memmap_lookup(&v->recent, addr, &op.vaddr, &op.owner, &op.reader)) {
         op.now = atomic_load(&v->clock);
@@ -360,7 +361,8 @@ void sim_access_dirty(const void *addr, size_t bytes, int owner)
         return;
     const sim_memory_model *mm = v->m->cfg.memory;
     sim_mem_op op = {.vaddr = 0, .bytes = bytes, .write = 1, .owner = -1, .home = -1,
-                     .writer = owner, .locked = v->locks_held > 0, .reader = -1, .now = 0};
+                     .writer = owner, .locked = v->locks_held > 0, .reader = -1, .now = 0,
+                     .region = v->region};
     uint64_t cycles;
     if (mm && memmap_lookup(&v->recent, addr, &op.vaddr, &op.owner, &op.reader)) {
         op.now = atomic_load(&v->clock);

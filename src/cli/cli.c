@@ -132,25 +132,28 @@ int cli_output_path(const char *flag, const char *path, rc_err *err)
     return 0;
 }
 
-/* The default experiment: configs/experiments/validate.ini from where
- * rcsim runs, or, outside the repository, beside the binary
- * (build/rcsim, so two folders up). */
-const char *cli_validate_config(char *buf, size_t n)
+/* A default experiment: configs/experiments/FILE from where rcsim runs,
+ * or, outside the repository, beside the binary (build/rcsim, so two
+ * folders up). */
+const char *cli_experiment_config(const char *file, char *buf, size_t n)
 {
-    const char *rel = "configs/experiments/validate.ini";
-    if (access(rel, R_OK) == 0)
-        return rel;
+    char rel[256];
+    snprintf(rel, sizeof rel, "configs/experiments/%s", file);
+    if (access(rel, R_OK) == 0) {
+        snprintf(buf, n, "%s", rel);
+        return buf;
+    }
     char exe[PATH_MAX];
     ssize_t len = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    if (len <= 0)
-        return rel;
-    exe[len] = '\0';
+    exe[len > 0 ? len : 0] = '\0';
     for (int up = 0; up < 2; up++) {
         char *slash = strrchr(exe, '/');
-        if (!slash)
-            return rel;
-        *slash = '\0';
+        if (slash)
+            *slash = '\0';
     }
-    snprintf(buf, n, "%s/%s", exe, rel);
+    if (exe[0])
+        snprintf(buf, n, "%s/%s", exe, rel);
+    else
+        snprintf(buf, n, "%s", rel);
     return buf;
 }

@@ -65,10 +65,10 @@ int cli_double(const char *flag, const char *value, double lo, double hi, double
 int cli_output_path(const char *flag, const char *path, rc_err *err);
 
 /* Commands; each returns the process exit code (0, 1 or 2). */
-/* The validate experiment, configs/experiments/validate.ini, from where
- * rcsim runs or, outside the repository, beside the binary (buf holds
- * the path then). */
-const char *cli_validate_config(char *buf, size_t n);
+/* The experiment configs/experiments/FILE (validate.ini, validate-counts.ini)
+ * from where rcsim runs or, outside the repository, beside the binary;
+ * the path is in buf. */
+const char *cli_experiment_config(const char *file, char *buf, size_t n);
 
 int cmd_render(int argc, char **argv);
 int cmd_run(int argc, char **argv);

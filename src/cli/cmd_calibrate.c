@@ -12,6 +12,7 @@
 
 #include "calibrate.h"
 #include "cli.h"
+#include "readfile.h"
 #include "config.h"
 #include "machine.h"
 #include "rcache.h"
@@ -127,7 +128,7 @@ static int fit_cases(run_config *cases, int n, scene *s, const char *prov, calib
 int cmd_calibrate(int argc, char **argv)
 {
     char found[PATH_MAX + 64];
-    const char *out = NULL, *config = cli_validate_config(found, sizeof found);
+    const char *out = NULL, *config = cli_experiment_config("validate.ini", found, sizeof found);
     const cli_opt opts[] = {{"--out", CLI_VALUE, &out}, {"--config", CLI_VALUE, &config},
                             {NULL, 0, NULL}};
     int parsed = cli_parse("calibrate", argc, argv, opts, NULL, 0);
@@ -154,11 +155,7 @@ int cmd_calibrate(int argc, char **argv)
     for (; loaded < n; loaded++)
         if (scene_load(cases[loaded].scene_path, &s[loaded], &err))
             goto fail;
-    const char *tmpdir = getenv("TMPDIR");
-    snprintf(dir, sizeof dir, "%s/rcsim-calibrate-XXXXXX", tmpdir && *tmpdir ? tmpdir : "/tmp");
-    if (!mkdtemp(dir)) {
-        rc_fail(&err, "%s: cannot make a scratch folder: %s", dir, strerror(errno));
-        dir[0] = '\0';
+    if (scratch_dir(dir, sizeof dir, "calibrate", &err)) {
         status = 1;
         goto fail;
     }

@@ -2,7 +2,9 @@
  * the validate experiment (configs/experiments/validate.ini by default)
  * natively, each case repeated, and simulated on the machine it names,
  * then the validation table (validation.h) and its summary. Run after
- * `rcsim calibrate`, which fits that machine to the first case. */
+ * `rcsim calibrate`, which fits that machine to the first case.
+ * `rcsim validate --counts [CONFIG] [--db FILE]`: the model's cache misses
+ * against Valgrind's (counts.h), validate-counts.ini by default. */
 #include <errno.h>
 #include <limits.h>
 #include <stdio.h>
@@ -12,6 +14,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "counts.h"
 #include "results_db.h"
 #include "sweep.h"
 #include "validation.h"
@@ -85,14 +88,24 @@ int cmd_validate(int argc, char **argv)
 {
     char found[PATH_MAX + 64];
     const char *config = NULL, *db_path = DB_DEFAULT_PATH, *repeats_text = "3";
-    const cli_opt opts[] = {{"--db", CLI_VALUE, &db_path}, {"--repeats", CLI_VALUE, &repeats_text},
+    int counts = 0;
+    const cli_opt opts[] = {{"--db", CLI_VALUE, &db_path},
+                            {"--repeats", CLI_VALUE, &repeats_text},
+                            {"--counts", CLI_SWITCH, &counts},
                             {NULL, 0, NULL}};
     int parsed = cli_parse("validate", argc, argv, opts, &config, 1);
     if (parsed)
         return cli_exit(parsed);
     if (!config)
-        config = cli_validate_config(found, sizeof found);
+        config = cli_experiment_config(counts ? "validate-counts.ini" : "validate.ini", found,
+                                       sizeof found);
     rc_err err = {""};
+    if (counts) {
+        int st = counts_validate(config, db_path, stdout, &err);
+        if (st)
+            fprintf(stderr, "rcsim validate: %s\n", err.msg);
+        return st;
+    }
     long repeats;
     run_config *cases = NULL, *fitted_cases = NULL;
     scene *scenes = NULL;

@@ -66,6 +66,9 @@ static const cli_option sensitivity_opts[] = {
 static const cli_option validate_opts[] = {
     {"--db", "FILE", "the results database (default results/results.db)"},
     {"--repeats", "N", "native rounds, every case once a round (1 to 100, default 3)"},
+    {"--counts", NULL, "instead: the model's cache misses against Valgrind's cache simulation of "
+                       "the same native runs, per component (validate-counts.ini by default), "
+                       "into the table validation_counts"},
     {NULL, NULL, NULL}};
 
 static const cli_option no_opts[] = {{NULL, NULL, NULL}};
@@ -105,7 +108,7 @@ const cli_command cli_commands[] = {
      sensitivity_opts,
      "rcsim sensitivity configs/experiments/sensitivity.ini --params local_ns,hop_ns --jobs 2",
      cmd_sensitivity},
-    {"validate", "[CONFIG] [--db FILE] [--repeats N]",
+    {"validate", "[CONFIG] [--db FILE] [--repeats N]\n[CONFIG] --counts [--db FILE]",
      "the validate experiment natively in rounds, the costs fitted to them, every case simulated, "
      "and the table of errors",
      validate_opts, "rcsim validate --db results/results.db", cmd_validate},

@@ -3,6 +3,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -61,5 +62,19 @@ int read_file(const char *path, size_t max_bytes, const char *what, char **out, 
     buf[n] = '\0';
     *out = buf;
     *len = n;
+    return 0;
+}
+
+int scratch_dir(char *dir, size_t n, const char *stem, rc_err *err)
+{
+    const char *tmpdir = getenv("TMPDIR");
+    if (snprintf(dir, n, "%s/rcsim-%s-XXXXXX", tmpdir && *tmpdir ? tmpdir : "/tmp", stem) >=
+            (int)n ||
+        !mkdtemp(dir)) {
+        int e = errno;
+        rc_fail(err, "%s: cannot make a scratch folder: %s", dir, strerror(e));
+        dir[0] = '\0';
+        return -1;
+    }
     return 0;
 }

@@ -1,5 +1,6 @@
 /* readfile.h - one whole-file reader for every input rcsim reads (config
- * files, patch files, the files a run's identity includes). */
+ * files, patch files, the files a run's identity includes), and the one
+ * maker of scratch folders. */
 #ifndef RC_READFILE_H
 #define RC_READFILE_H
 
@@ -14,5 +15,10 @@
  * the messages ("config file", "patch file"). */
 int read_file(const char *path, size_t max_bytes, const char *what, char **out, size_t *len,
               rc_err *err);
+
+/* Makes a private folder under TMPDIR (or /tmp) for a command's scratch
+ * files, named rcsim-STEM-XXXXXX; its path in dir. 0, or -1 with err
+ * (dir then empty). */
+int scratch_dir(char *dir, size_t n, const char *stem, rc_err *err);
 
 #endif

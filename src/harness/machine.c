@@ -335,6 +335,24 @@ void machine_stats(const machine_run *r, int v, uint64_t *out)
     mem_model_stat_values(r->model, v, out);
 }
 
+void machine_region_misses(const machine_run *r, int v, int region, uint64_t *l1, uint64_t *l2)
+{
+    assert(region >= 0 && region < SIM_MAX_REGIONS);
+    const mem_stats *st = mem_model_stats(r->model, v);
+    *l1 = st->region_l1_misses[region];
+    *l2 = st->region_l2_misses[region];
+}
+
+void machine_cache_geometry(const run_machine *m, int level, uint64_t *bytes, uint32_t *ways,
+                            uint32_t *line_bytes)
+{
+    assert(level == 1 || level == 2);
+    const mem_params *p = &m->memory;
+    *bytes = level == 1 ? p->l1_bytes : p->l2_bytes;
+    *ways = level == 1 ? p->l1_ways : p->l2_ways;
+    *line_bytes = level == 1 ? p->l1_line_bytes : p->line_bytes;
+}
+
 void machine_detach(machine_run *r)
 {
     if (!r)

@@ -59,6 +59,12 @@ machine_run *machine_attach(const run_machine *m, int placement, int migration, 
                             sim_config *sc);
 /* vCPU v's statistics after the run, machine_stat_count() of them. */
 void machine_stats(const machine_run *r, int v, uint64_t *out);
+/* vCPU v's L1 and L2 misses in region (sim_mem_op.region), as a cache
+ * simulator counts them (memory.h's mem_stats). */
+void machine_region_misses(const machine_run *r, int v, int region, uint64_t *l1, uint64_t *l2);
+/* The geometry of cache level 1 or 2 (bytes, ways, line bytes). */
+void machine_cache_geometry(const run_machine *m, int level, uint64_t *bytes, uint32_t *ways,
+                            uint32_t *line_bytes);
 void machine_detach(machine_run *r);
 
 #endif

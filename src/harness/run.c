@@ -269,8 +269,15 @@ int run_execute(const run_config *rc, scene *s, int native, const char *frames_d
         out->nmachine_stats = machine_stat_count();
         out->machine_stats = calloc((size_t)sr->vcpus * (size_t)out->nmachine_stats,
                                     sizeof *out->machine_stats);
-        for (int v = 0; mem && out->machine_stats && v < sr->vcpus; v++)
+        for (int v = 0; mem && out->machine_stats && v < sr->vcpus; v++) {
             machine_stats(mem, v, out->machine_stats + (size_t)v * (size_t)out->nmachine_stats);
+            for (int c = 0; c < C_COUNT; c++) {
+                uint64_t l1, l2;
+                machine_region_misses(mem, v, c, &l1, &l2);
+                out->l1_misses[c] += l1;
+                out->l2_misses[c] += l2;
+            }
+        }
         if (!out->vcpu || !out->machine_stats)
             bad = rc_fail(err, "out of memory");
         size_t n = (size_t)rc->width * rc->height * 3;

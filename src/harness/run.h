@@ -88,6 +88,9 @@ typedef struct {
      * zero for native runs */
     uint64_t *machine_stats;
     int nmachine_stats;
+    /* per component, summed over vCPUs: the model's L1 and L2 misses
+     * (machine_region_misses), zero for native runs */
+    uint64_t l1_misses[C_COUNT], l2_misses[C_COUNT];
 } run_result;
 
 /* The run's full effective configuration as text: every key with the value

@@ -198,12 +198,9 @@ static void replace_all(char *msg, size_t n, const char *from, const char *to)
 int sens_check_variants(const char *config, char *const *sets, int nsets, const char *machine,
                         const sens_machine *m, const sens_param *const *ps, int np, rc_err *err)
 {
-    const char *tmpdir = getenv("TMPDIR");
     char dir[4096], file[4200], mset[4300];
-    snprintf(dir, sizeof dir, "%s/rcsim-variant-XXXXXX", tmpdir && *tmpdir ? tmpdir : "/tmp");
-    if (!mkdtemp(dir))
-        return rc_fail(err, "%s: cannot make a scratch folder to check the variants in: %s", dir,
-                       strerror(errno));
+    if (scratch_dir(dir, sizeof dir, "variant", err))
+        return -1;
     snprintf(file, sizeof file, "%s/variant.ini", dir);
     snprintf(mset, sizeof mset, "machine=%s", file);
     char **s = rc_or_abort(calloc((size_t)nsets + 2, sizeof *s));

@@ -201,13 +201,18 @@ static inline int rc_tile_of(const rc_shared *sh, int x, int y)
     return (y / sh->tile_size) * sh->ntx + x / sh->tile_size;
 }
 
-/* ---- the six components on one tile (rc_tile.c) ---- */
-void rc_clear_tile(rc_tile *t);
-void rc_add_points(rc_shared *sh, rc_tile *t);
-void rc_project_points(rc_shared *sh, rc_tile *t, const camera *c);
-void rc_depth_test(rc_shared *sh, rc_tile *t);
-void rc_trace_rays(rc_shared *sh, rc_tile *t, const camera *c);
-void rc_display_tile(rc_shared *sh, rc_tile *t, display_buffer *db);
+/* ---- the six components on one tile (rc_tile.c) ----
+ * Each is a function of its own, never inlined, named "rc_" and its
+ * component's name: a profiler then charges a component what its calls
+ * cost, callees included (`rcsim validate --counts` reads Valgrind's
+ * cache simulation so, see src/harness/counts.h). */
+#define RC_COMPONENT __attribute__((noinline))
+RC_COMPONENT void rc_clear_tile(rc_tile *t);
+RC_COMPONENT void rc_add_points(rc_shared *sh, rc_tile *t);
+RC_COMPONENT void rc_project_points(rc_shared *sh, rc_tile *t, const camera *c);
+RC_COMPONENT void rc_depth_test(rc_shared *sh, rc_tile *t);
+RC_COMPONENT void rc_trace_rays(rc_shared *sh, rc_tile *t, const camera *c);
+RC_COMPONENT void rc_display_tile(rc_shared *sh, rc_tile *t, display_buffer *db);
 
 /* One visit: the components the camera's motion allows. */
 void rc_visit_tile(rc_shared *sh, rc_tile *t, display_buffer *db);
