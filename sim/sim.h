@@ -168,6 +168,8 @@ void sim_region_end(int region, uint64_t events);
 /* The node the calling vCPU runs on now (it may have migrated), as the
  * memory model says; 0 natively, without a model or outside a vCPU. */
 int sim_node(void);
+/* The calling vCPU's number (0 to vcpus - 1), or -1 outside a run. */
+int sim_vcpu_id(void);
 
 /* Memory the machine may place: zeroed, and given a virtual address that
  * depends only on the order of allocations since the last

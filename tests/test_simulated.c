@@ -425,6 +425,7 @@ static void longest_tile_wait_by_hand(void **state)
 enum { LOGGED = 80 };
 static uint64_t logged_va[LOGGED];
 static uint64_t logged_bytes[LOGGED];
+static int logged_owner[LOGGED], logged_write[LOGGED];
 static int nlogged;
 
 static uint64_t log_access(void *state, int vcpu, const sim_mem_op *op)
@@ -432,6 +433,8 @@ static uint64_t log_access(void *state, int vcpu, const sim_mem_op *op)
     (void)state, (void)vcpu;
     if (nlogged < LOGGED) {
         logged_va[nlogged] = op->vaddr;
+        logged_owner[nlogged] = op->owner;
+        logged_write[nlogged] = op->write;
         logged_bytes[nlogged++] = op->bytes;
     }
     return 1;
@@ -518,6 +521,62 @@ static void proxy_lines_by_hand(void **state)
     scene_proxy_detach(s);
 }
 
+/* ---- a vCPU's work space ---- */
+
+typedef struct {
+    rc_shared *sh;
+    rc_tile *t;
+} tile_job;
+
+static void depth_test_in_run(int vcpu, void *arg)
+{
+    (void)vcpu;
+    tile_job *j = arg;
+    rc_depth_test(j->sh, j->t);
+}
+
+/* The depth test of a 12x12 tile of holes, in a run. Without a reserved
+ * work space its 3x3 minima stay in uncharged host memory: the model is
+ * asked for the depths (144 x 4 bytes, read), the pixel map (144 x 4,
+ * read) and the priorities (144, written). With one (rc_scratch_reserve,
+ * vCPU 0) the minima (144 x 4) and a row of them (12 x 4) are written
+ * there too, as vCPU 0's own memory (owner 0, where the tile's arrays
+ * have none), between the depths and the pixel map. */
+static void scratch_is_the_vcpus_own(void **state)
+{
+    (void)state;
+    sim_memory_model logger = {NULL, log_access, NULL, NULL, node_zero, NULL};
+    sim_config c = one_vcpu_logged(&logger);
+    sim_memory_reset();
+    rc_tile t;
+    assert_int_equal(rc_tile_init(&t, 0, 0, 0, 12, 12, 1.1), 0);
+    rc_shared sh;
+    memset(&sh, 0, sizeof sh);
+    sh.p.depth_threshold = 0.1;
+    tile_job job = {&sh, &t};
+    for (int reserved = 0; reserved < 2; reserved++) {
+        if (reserved)
+            assert_int_equal(rc_scratch_reserve(&sh, 1, 0, &t), 0);
+        nlogged = 0;
+        sim_machine *m = sim_simulated_new(&c);
+        assert_non_null(m);
+        assert_int_equal(sim_run(m, depth_test_in_run, &job), 0);
+        sim_free(m);
+        const uint64_t plain[] = {144 * 4, 144 * 4, 144}, reserving[] = {144 * 4, 144 * 4,
+                                                                         12 * 4, 144 * 4, 144};
+        const uint64_t *want = reserved ? reserving : plain;
+        assert_int_equal(nlogged, reserved ? 5 : 3);
+        for (int i = 0; i < nlogged; i++) {
+            assert_int_equal(logged_bytes[i], want[i]);
+            int scratch = reserved && (i == 1 || i == 2);
+            assert_int_equal(logged_owner[i], scratch ? 0 : -1);
+            assert_int_equal(logged_write[i], scratch || i == nlogged - 1);
+        }
+    }
+    rc_shared_free(&sh);
+    rc_tile_free(&t);
+}
+
 /* ---- a tile that changes hands ---- */
 
 typedef struct {
@@ -588,6 +647,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(proxy_lines_by_hand),
         cmocka_unit_test(tile_changing_hands_by_hand),
+        cmocka_unit_test(scratch_is_the_vcpus_own),
         cmocka_unit_test(deterministic_for_any_host_threads),
         cmocka_unit_test(idle_components_have_rate_zero),
         cmocka_unit_test(longest_tile_wait_by_hand),

@@ -245,6 +245,8 @@ int sim_node(void)
     return mm && mm->node_of ? mm->node_of(mm->state, self->id) : 0;
 }
 
+int sim_vcpu_id(void) { return self ? self->id : -1; }
+
 double sim_now(void)
 {
     if (!self)

@@ -498,9 +498,14 @@ double method_host_bytes(const method_run *mr, const char **key, double *most_po
     /* the points grow with capacity_factor, but with the image first */
     static const char *const keys[5] = {"tile_size", "width", "display_batch", "batch", "width"};
     *most_points = ceil(sh->p.capacity_factor * tile_px) + 1;
+    if (mr->method == M_PARALLEL_RC) /* each renderer's work space */
+        terms[0] += mr->renderers * rc_scratch_bytes((int)fmin(ts, sh->width),
+                                                     (int)fmin(ts, sh->height),
+                                                     (int)*most_points);
     if (mr->method == M_SERIAL_RC) {
         terms[1] += npix * per_pixel; /* the front end: one tile the size of the image */
         *most_points = ceil(sh->p.capacity_factor * npix) + 1;
+        terms[1] += rc_scratch_bytes(sh->width, sh->height, (int)*most_points);
         /* serial_max_request's largest, for every tracer and the front end */
         double request = fmax(npix / 4, mr->serial_batch);
         terms[3] = (double)mr->renderers * request * (sizeof(rc_point) + 3 * sizeof(float));
@@ -542,6 +547,12 @@ int method_init(method_run *mr)
         for (int r = 0; r < mr->renderers; r++)
             for (int k = 0; k < tsched_static_count(&mr->sched, r); k++)
                 rc_tile_place(&mr->sh.tiles[tsched_static_tile(&mr->sched, r, (uint64_t)k)], r);
+    /* Each renderer's work space (rc_scratch_reserve), its own memory:
+     * parallel_rc's on tiles up to the first's size (the largest). */
+    const int vcpus = mr->renderers + 1;
+    for (int r = 0; mr->method == M_PARALLEL_RC && r < mr->renderers; r++)
+        if (rc_scratch_reserve(&mr->sh, vcpus, r, &mr->sh.tiles[0]))
+            return -1;
     if (mr->method == M_FRAMELESS) {
         mr->pixel_order = malloc(npix * sizeof *mr->pixel_order);
         if (!mr->pixel_order)
@@ -560,6 +571,8 @@ int method_init(method_run *mr)
                                        mr->sh.p.capacity_factor))
             return -1;
         rc_tile_place(mr->front, 0);
+        if (rc_scratch_reserve(&mr->sh, vcpus, 0, mr->front))
+            return -1;
         mr->requests = calloc((size_t)mr->renderers, sizeof *mr->requests);
         mr->serial_traced = calloc((size_t)mr->renderers + 1, sizeof *mr->serial_traced);
         if (!mr->requests || !mr->serial_traced)

@@ -84,18 +84,31 @@ int rc_current_camera(rc_shared *sh, camera *c)
 /* ---- a host thread's work space ---- */
 
 /* One entry a point of the cloud being worked on: what a loop over the
- * cloud keeps beside it (host memory, never charged to the model). One a
- * host thread, not one a tile, so that it stays in the thread's cache;
- * it grows to the largest cloud the thread met and is freed with it. */
-typedef struct {
+ * cloud keeps beside it. One a vCPU, not one a tile, so that it stays in
+ * the vCPU's cache: reserved for it in set-up through sim_alloc (the
+ * model charges its lines as the vCPU's own memory), or else, for calls
+ * outside a run and for vCPUs without one, one a host thread in host
+ * memory that grows to the largest cloud met and is never charged. */
+struct rc_scratch {
     int cap;
+    int charged;       /* 1: sim_alloc'd, the model sees its accesses */
     int32_t *code;     /* projection: pixel in the tile, or a PJ_ outcome;
                         * compaction: a point's new index; display: the
                         * whole block, as rc_padded's cells and counts
                         * (no two of these nest) */
     float *depth;      /* projection: the depth the z-buffer would store */
     int32_t *x, *y;    /* projection: the image pixel of a leaving point */
-} rc_scratch;
+};
+
+/* one block: code, depth, x, y, each cap entries of 4 bytes */
+static void scratch_lay_out(rc_scratch *s, int32_t *block, int cap)
+{
+    s->cap = cap;
+    s->code = block;
+    s->depth = (float *)(block + cap);
+    s->x = block + 2 * (size_t)cap;
+    s->y = block + 3 * (size_t)cap;
+}
 
 static pthread_key_t scratch_key;
 static pthread_once_t scratch_once = PTHREAD_ONCE_INIT;
@@ -113,8 +126,8 @@ static void scratch_key_make(void)
         abort();
 }
 
-/* This thread's work space, with room for n points. */
-static rc_scratch *scratch_for(int n)
+/* This host thread's uncharged work space, with room for n points. */
+static rc_scratch *thread_scratch(int n)
 {
     pthread_once(&scratch_once, scratch_key_make);
     rc_scratch *s = pthread_getspecific(scratch_key);
@@ -125,23 +138,72 @@ static rc_scratch *scratch_for(int n)
     }
     if (n > s->cap) {
         int cap = n > 2 * s->cap ? n : 2 * s->cap;
-        /* one block: code, depth, x, y, each cap entries of 4 bytes */
         int32_t *block = realloc(s->code, (size_t)cap * 16);
         if (!block)
             abort();
-        s->code = block;
-        s->depth = (float *)(block + cap);
-        s->x = block + 2 * (size_t)cap;
-        s->y = block + 3 * (size_t)cap;
-        s->cap = cap;
+        scratch_lay_out(s, block, cap);
     }
     return s;
+}
+
+/* The calling vCPU's work space, with room for n points. */
+static rc_scratch *scratch_for(const rc_shared *sh, int n)
+{
+    int v = sim_vcpu_id();
+    if (v >= 0 && v < sh->nscratch && sh->scratch[v].cap >= n)
+        return &sh->scratch[v];
+    return thread_scratch(n);
+}
+
+/* An access to the work space, charged when the model sees it. */
+static void scratch_access(const rc_scratch *s, const void *p, size_t bytes, int write)
+{
+    assert(!s->charged || ((const char *)p >= (const char *)s->code &&
+                           (const char *)p + bytes <= (const char *)s->code + (size_t)s->cap * 16));
+    if (s->charged)
+        sim_access(p, bytes, write);
+}
+
+/* The entries of 16 bytes pad_tile lays out for a w x h tile: a cell a
+ * padded pixel, four counts or holes, half a hole's colour. */
+static int pad_entries(int w, int h)
+{
+    const int W = w + 2, ncell = W * (h + 2);
+    const int ncount = (W + 1) * (h + 2), nmixed = w * h + 4;
+    return ncell + (ncount + 3) / 4 + (nmixed + 3) / 4 + 2 * nmixed;
+}
+
+static int scratch_entries(int w, int h, int cap)
+{
+    int pad = pad_entries(w, h);
+    return cap > pad ? cap : pad;
+}
+
+double rc_scratch_bytes(int w, int h, int cap) { return 16.0 * scratch_entries(w, h, cap); }
+
+int rc_scratch_reserve(rc_shared *sh, int vcpus, int v, const rc_tile *t)
+{
+    assert(v >= 0 && v < vcpus && (!sh->scratch || sh->nscratch == vcpus));
+    if (!sh->scratch) {
+        sh->scratch = calloc((size_t)vcpus, sizeof *sh->scratch);
+        if (!sh->scratch)
+            return -1;
+        sh->nscratch = vcpus;
+    }
+    int cap = scratch_entries(t->w, t->h, t->cap);
+    int32_t *block = sim_alloc((size_t)cap * 16, v);
+    if (!block)
+        return -1;
+    assert(!sh->scratch[v].code);
+    scratch_lay_out(&sh->scratch[v], block, cap);
+    sh->scratch[v].charged = 1;
+    return 0;
 }
 
 /* ---- cloud maintenance ---- */
 
 /* Drops dead points and keeps the pixel -> point map pointing right. */
-static void compact(rc_tile *t)
+static void compact(const rc_shared *sh, rc_tile *t)
 {
     /* Locals: a store of a point (it has byte fields) may alias the tile
      * itself, and would make the compiler reload t's fields. */
@@ -152,7 +214,8 @@ static void compact(rc_tile *t)
     while (first < npoints && !pts[first].dead)
         first++;
     if (first < npoints) {
-        int32_t *restrict map = scratch_for(npoints)->code; /* a point's index after, or -1 */
+        rc_scratch *sc = scratch_for(sh, npoints);
+        int32_t *restrict map = sc->code; /* a point's index after, or -1 */
         for (int i = 0; i < first; i++)
             map[i] = i;
         int n = first;
@@ -171,6 +234,8 @@ static void compact(rc_tile *t)
                 pix[p] = map[pix[p]];
             }
         t->npoints = n;
+        scratch_access(sc, map, (size_t)npoints * sizeof *map, 1);
+        sim_access(pix, (size_t)npix * sizeof *pix, 1);
     }
     sim_access(pts, (size_t)npoints * sizeof *pts, 1);
 }
@@ -184,7 +249,7 @@ static void evict(rc_tile *t, int i, int why)
 }
 
 /* Makes room for n more points by evicting the oldest live ones. */
-static void make_room(rc_tile *t, int n)
+static void make_room(const rc_shared *sh, rc_tile *t, int n)
 {
     int need = t->npoints + n - t->cap;
     if (need <= 0)
@@ -204,7 +269,7 @@ static void make_room(rc_tile *t, int n)
         if (pt->age > a || (pt->age == a && at_a-- > 0))
             evict(t, i, EV_CAPACITY);
     }
-    compact(t);
+    compact(sh, t);
 }
 
 /* ---- the components ---- */
@@ -229,14 +294,13 @@ void rc_clear_tile(rc_tile *t)
 
 void rc_add_points(rc_shared *sh, rc_tile *t)
 {
-    (void)sh;
     rc_region_begin(C_ADD_POINTS);
     uint64_t added = 0, messages = 0;
     sim_msg *m = sim_take_all(t->inbox);
     for (; m; messages++) {
         sim_msg *next = m->next;
         int n = (int)(m->bytes / sizeof(rc_point));
-        make_room(t, n);
+        make_room(sh, t, n);
         int fit = n <= t->cap - t->npoints ? n : t->cap - t->npoints;
         memcpy(&t->points[t->npoints], m->data, (size_t)fit * sizeof(rc_point));
         /* A message bigger than the whole cloud: the surplus is the
@@ -567,7 +631,7 @@ void rc_project_points(rc_shared *sh, rc_tile *t, const camera *c)
     const int tx = t->x0 / sh->tile_size, ty = t->y0 / sh->tile_size;
     t->proj_cam = *c;
     t->projected = 1;
-    rc_scratch *sc = scratch_for(n);
+    rc_scratch *sc = scratch_for(sh, n);
     project_outcomes(t, &pj, &ag, n, sc);
     /* Locals, not t->...: the byte stores below may alias anything. */
     rc_point *pts = t->points;
@@ -599,7 +663,13 @@ void rc_project_points(rc_shared *sh, rc_tile *t, const camera *c)
     sim_compute(OP_POINT_TRANSFORM, (uint64_t)processed);
     sim_compute(OP_ZTEST, (uint64_t)n); /* every point kept was z-tested, and only those */
     sim_access(t->points, (size_t)processed * sizeof(rc_point), 1);
+    /* each point's outcome, depth and image pixel, written, then read */
+    scratch_access(sc, sc->code, (size_t)processed * sizeof *sc->code, 1);
+    scratch_access(sc, sc->depth, (size_t)processed * sizeof *sc->depth, 1);
+    scratch_access(sc, sc->x, (size_t)processed * sizeof *sc->x, 1);
+    scratch_access(sc, sc->y, (size_t)processed * sizeof *sc->y, 1);
     sim_access(t->depth, (size_t)t->w * t->h * sizeof(float), 1);
+    sim_access(t->pix_point, (size_t)t->w * t->h * sizeof *t->pix_point, 1);
     sim_region_end(C_PROJECT_POINTS, (uint64_t)processed);
 }
 
@@ -643,8 +713,9 @@ void rc_depth_test(rc_shared *sh, rc_tile *t)
     int w = t->w, h = t->h;
     float thr = (float)(1.0 + sh->p.depth_threshold);
     /* depths do not change below: evicting a point leaves its pixel's depth */
-    rc_scratch *sc = scratch_for(w * h);
+    rc_scratch *sc = scratch_for(sh, w * h);
     float *near = sc->depth;
+    const int npoints = t->npoints;
     nearest_depths(t, (float *)(void *)sc->x, near);
     uint64_t holes = 0;
     for (int p = 0; p < w * h; p++) {
@@ -667,12 +738,19 @@ void rc_depth_test(rc_shared *sh, rc_tile *t)
             t->priority[p] = t->points[idx].age;
         }
     }
-    compact(t); /* occluded points go now, whatever runs next */
+    compact(sh, t); /* occluded points go now, whatever runs next */
     /* a hole stores its priority and goes on; a covered pixel compares its
      * depth with its neighbourhood's and reads its point's state */
     sim_compute(OP_DEPTH_TEST_PIXEL, (uint64_t)w * h - holes);
     sim_compute(OP_DEPTH_TEST_HOLE, holes);
     sim_access(t->depth, (size_t)w * h * sizeof(float), 0);
+    /* the 3x3 minima and a row of them, written, then read */
+    scratch_access(sc, near, (size_t)w * h * sizeof *near, 1);
+    scratch_access(sc, sc->x, (size_t)w * sizeof *sc->x, 1);
+    sim_access(t->pix_point, (size_t)w * h * sizeof *t->pix_point, 0);
+    /* a covered pixel reads its point's age and freshness: the cloud,
+     * read once (each point has at most one pixel) */
+    sim_access(t->points, (size_t)npoints * sizeof *t->points, 0);
     sim_access(t->priority, (size_t)w * h, 1);
     sim_region_end(C_DEPTH_TEST, (uint64_t)w * h);
 }
@@ -745,7 +823,7 @@ void rc_trace_rays(rc_shared *sh, rc_tile *t, const camera *c)
         abort();
     int k = rc_choose_pixels(t, budget, chosen);
     t->new_points = k;
-    make_room(t, k);
+    make_room(sh, t, k);
     const rc_projector pj = rc_projector_of(c); /* once, not once a sample */
     trace_counts tc = {0};
     for (int i = 0; i < k; i++) {
@@ -765,7 +843,7 @@ void rc_trace_rays(rc_shared *sh, rc_tile *t, const camera *c)
         t->pix_point[p] = t->npoints++;
         t->traced++;
     }
-    compact(t);
+    compact(sh, t);
     free(chosen);
     rc_charge_trace(&tc);
     sim_access(t->points, (size_t)k * sizeof(rc_point), 1);
@@ -786,12 +864,12 @@ typedef struct {
     double (*mix)[4]; /* their colours (not v4d: the scratch is 16-byte aligned) */
 } rc_padded;
 
-static rc_padded pad_tile(const rc_tile *t)
+static rc_padded pad_tile(const rc_shared *sh, const rc_tile *t, rc_scratch **sp)
 {
     const int w = t->w, h = t->h, W = w + 2, ncell = W * (h + 2);
     const int ncount = (W + 1) * (h + 2), nmixed = w * h + 4;
     /* 16 bytes a scratch entry: a cell, four counts or holes, half a colour */
-    rc_scratch *s = scratch_for(ncell + (ncount + 3) / 4 + (nmixed + 3) / 4 + 2 * nmixed);
+    rc_scratch *s = *sp = scratch_for(sh, pad_entries(w, h));
     int32_t *block = s->code;
     rc_padded pd;
     pd.cell = (v4f *)(void *)block;
@@ -936,7 +1014,8 @@ void rc_display_tile(rc_shared *sh, rc_tile *t, display_buffer *db)
 {
     rc_region_begin(C_DISPLAY_TILE);
     const int w = t->w, h = t->h, W = w + 2;
-    rc_padded pd = pad_tile(t);
+    rc_scratch *sc;
+    rc_padded pd = pad_tile(sh, t, &sc);
     const int nmixed = find_mixed(t, &pd);
     mix_holes(&pd, nmixed, W);
     place_mixes(&pd, nmixed);
@@ -953,6 +1032,17 @@ void rc_display_tile(rc_shared *sh, rc_tile *t, display_buffer *db)
     const uint64_t filtered = (uint64_t)((int64_t)w * h - points_shown(&pd, W, h));
     sim_compute(OP_PIXEL_FILTER, filtered);
     sim_compute(OP_PIXEL_SEND, (uint64_t)w * h);
+    /* the padded cells and row counts built from the pixel map and the
+     * shown points' colours (the cloud, read once), then the holes that
+     * have a neighbour and their mixes */
+    sim_access(t->pix_point, (size_t)w * h * sizeof *t->pix_point, 0);
+    sim_access(t->points, (size_t)t->npoints * sizeof *t->points, 0);
+    scratch_access(sc, pd.cell, (size_t)W * (h + 2) * sizeof *pd.cell, 1);
+    scratch_access(sc, pd.left, (size_t)(W + 1) * (h + 2) * sizeof *pd.left, 1);
+    if (nmixed) {
+        scratch_access(sc, pd.mixed, (size_t)(nmixed + 3) * sizeof *pd.mixed, 1);
+        scratch_access(sc, pd.mix, (size_t)nmixed * sizeof *pd.mix, 1);
+    }
     sim_region_end(C_DISPLAY_TILE, (uint64_t)w * h);
 }
 
@@ -1094,6 +1184,10 @@ int rc_shared_init(rc_shared *sh, const scene *s, int width, int height, int til
 
 void rc_shared_free(rc_shared *sh)
 {
+    for (int v = 0; sh->scratch && v < sh->nscratch; v++)
+        if (sh->scratch[v].code)
+            sim_release(sh->scratch[v].code);
+    free(sh->scratch);
     for (int i = 0; sh->tiles && i < sh->ntiles; i++)
         rc_tile_free(&sh->tiles[i]);
     free(sh->tiles);

@@ -151,11 +151,16 @@ typedef struct {
     uint64_t added, sent;
 } rc_tile;
 
+/* A vCPU's work space beside the cloud it works on (rc_tile.c). */
+typedef struct rc_scratch rc_scratch;
+
 typedef struct {
     const scene *s;
     int width, height, tile_size;
     int ntx, nty, ntiles;
     rc_tile *tiles;
+    rc_scratch *scratch; /* per vCPU (rc_scratch_reserve), nscratch of them */
+    int nscratch;
     rc_params p;
     sim_board *camera_board;
     sim_mailbox *display_inbox;
@@ -200,6 +205,15 @@ static inline int rc_tile_of(const rc_shared *sh, int x, int y)
 {
     return (y / sh->tile_size) * sh->ntx + x / sh->tile_size;
 }
+
+/* Work space for vCPU v (of vcpus) on tiles up to t's size and cloud,
+ * through sim_alloc with v as its owner, so that the model sees it as the
+ * vCPU's own memory. Call in set-up, in a fixed order (the addresses
+ * follow it). A vCPU without one, or a call outside a run, works in
+ * host memory the model does not see. 0, or -1 when out of memory. */
+int rc_scratch_reserve(rc_shared *sh, int vcpus, int v, const rc_tile *t);
+/* Host bytes rc_scratch_reserve takes for a tile w x h holding cap points. */
+double rc_scratch_bytes(int w, int h, int cap);
 
 /* ---- the six components on one tile (rc_tile.c) ----
  * Each is a function of its own, never inlined, named "rc_" and its
