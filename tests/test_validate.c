@@ -295,7 +295,8 @@ static void callgrind_misses_by_component(void **state)
  * KB) do not fit the host's L1: its L1 misses a pixel agree within a
  * factor of 2 (a miscount by lines of the other level, or of the wrong
  * function, would not). A component that never ran natively has no rate
- * (NULL). Bad input writes nothing. Not under ASan: Valgrind cannot run a
+ * (NULL), and no error is drawn from too few misses or from runs that
+ * made events over 4x apart. Bad input writes nothing. Not under ASan: Valgrind cannot run a
  * sanitized binary. */
 static void counts_end_to_end(void **state)
 {
@@ -329,6 +330,12 @@ static void counts_end_to_end(void **state)
     assert_int_equal(dbq_long(h, "SELECT count(*) FROM validation_counts WHERE slowdown < 1"), 0);
     assert_int_equal(dbq_long(h, "SELECT count(*) FROM validation_counts WHERE native_events = 0 "
                                  "AND (valgrind_per_event IS NOT NULL OR rel_error IS NOT NULL)"),
+                     0);
+    /* no error from runs whose events lie more than 4x apart, or from
+     * fewer than 1,000 of Valgrind's misses */
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM validation_counts WHERE rel_error IS NOT "
+                                 "NULL AND (native_events > 4 * model_events OR model_events > 4 * "
+                                 "native_events OR valgrind_misses < 1000)"),
                      0);
     assert_int_equal(dbq_long(h, "SELECT count(*) FROM validation_counts WHERE component = "
                                  "'clear_tile' AND level = 'l1' AND native_events > 0 AND "

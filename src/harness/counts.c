@@ -334,13 +334,16 @@ static double per_event(uint64_t misses, uint64_t events)
 }
 
 /* The model's misses per event against Valgrind's, or NaN when Valgrind
- * counted too few to tell a rate (or the component never ran). */
+ * counted too few to tell a rate, the component never ran, or the two
+ * runs made events too far apart (counts.h). */
 static double counts_error(const counts_case *cc, int c, int level)
 {
     uint64_t vg = level == 1 ? cc->valgrind.l1[c] : cc->valgrind.l2[c];
     uint64_t mo = level == 1 ? cc->model.l1[c] : cc->model.l2[c];
+    double native = (double)cc->native_events[c], model = (double)cc->model_events[c];
     double want = per_event(vg, cc->native_events[c]), got = per_event(mo, cc->model_events[c]);
-    if (vg < COUNTS_MIN_MISSES || !isfinite(want) || !isfinite(got) || want <= 0)
+    if (vg < COUNTS_MIN_MISSES || !isfinite(want) || !isfinite(got) || want <= 0 ||
+        native > COUNTS_MAX_EVENT_RATIO * model || model > COUNTS_MAX_EVENT_RATIO * native)
         return NAN;
     return got / want - 1;
 }
@@ -444,8 +447,9 @@ static void print_case(FILE *out, const counts_case *cc)
 static void print_summary(FILE *out, const counts_case *cases, int n)
 {
     fprintf(out, "counts: model against valgrind, misses per event, mean / worst |error| over "
-                 "the cases with at least %d valgrind misses (target: 10%% on every case)\n",
-            COUNTS_MIN_MISSES);
+                 "the cases with at least %d valgrind misses and events within %dx (target: "
+                 "10%% on every case)\n",
+            COUNTS_MIN_MISSES, COUNTS_MAX_EVENT_RATIO);
     for (int i = 0; i < n; i++) {
         int first = 1;
         for (int j = 0; j < i; j++)

@@ -22,6 +22,10 @@
 /* Fewer misses than this in a component's native run say nothing about a
  * rate: its error is left empty (NULL) and out of the summary. */
 #define COUNTS_MIN_MISSES 1000
+/* Nor does a component whose native and simulated runs made events more
+ * than this many times apart (a turn's still visits fall at other
+ * moments): they did not do comparable work. */
+#define COUNTS_MAX_EVENT_RATIO 4
 
 typedef struct {
     uint64_t l1[C_COUNT], l2[C_COUNT]; /* data misses, reads and writes */
