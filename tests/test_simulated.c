@@ -459,6 +459,16 @@ static sim_config one_vcpu_logged(const sim_memory_model *logger)
     return c;
 }
 
+/* A 12x12 tile (room for 1.1 points a pixel) at fresh addresses, and
+ * one vCPU whose accesses go to logger. */
+static sim_config logged_12x12(const sim_memory_model *logger, rc_tile *t)
+{
+    sim_config c = one_vcpu_logged(logger);
+    sim_memory_reset();
+    assert_int_equal(rc_tile_init(t, 0, 0, 0, 12, 12, 1.1), 0);
+    return c;
+}
+
 static long touched_prim;
 
 /* The proxy's first byte (where its addresses start), then one ray's path. */
@@ -546,10 +556,8 @@ static void scratch_is_the_vcpus_own(void **state)
 {
     (void)state;
     sim_memory_model logger = {NULL, log_access, NULL, NULL, node_zero, NULL};
-    sim_config c = one_vcpu_logged(&logger);
-    sim_memory_reset();
     rc_tile t;
-    assert_int_equal(rc_tile_init(&t, 0, 0, 0, 12, 12, 1.1), 0);
+    sim_config c = logged_12x12(&logger, &t);
     rc_shared sh;
     memset(&sh, 0, sizeof sh);
     sh.p.depth_threshold = 0.1;
@@ -617,10 +625,8 @@ static void tile_changing_hands_by_hand(void **state)
 {
     (void)state;
     sim_memory_model logger = {NULL, log_access, log_written_by, NULL, node_zero, NULL};
-    sim_config c = one_vcpu_logged(&logger);
-    sim_memory_reset();
     rc_tile t;
-    assert_int_equal(rc_tile_init(&t, 0, 0, 0, 12, 12, 1.1), 0);
+    sim_config c = logged_12x12(&logger, &t);
     nhanded = 0;
     sim_machine *m = sim_simulated_new(&c);
     assert_non_null(m);
