@@ -499,13 +499,12 @@ double method_host_bytes(const method_run *mr, const char **key, double *most_po
     static const char *const keys[5] = {"tile_size", "width", "display_batch", "batch", "width"};
     *most_points = ceil(sh->p.capacity_factor * tile_px) + 1;
     if (mr->method == M_PARALLEL_RC) /* each renderer's work space */
-        terms[0] += mr->renderers * rc_scratch_bytes((int)fmin(ts, sh->width),
-                                                     (int)fmin(ts, sh->height),
-                                                     (int)*most_points);
+        terms[0] += mr->renderers *
+                    rc_scratch_bytes(fmin(ts, sh->width), fmin(ts, sh->height), *most_points);
     if (mr->method == M_SERIAL_RC) {
         terms[1] += npix * per_pixel; /* the front end: one tile the size of the image */
         *most_points = ceil(sh->p.capacity_factor * npix) + 1;
-        terms[1] += rc_scratch_bytes(sh->width, sh->height, (int)*most_points);
+        terms[1] += rc_scratch_bytes(sh->width, sh->height, *most_points);
         /* serial_max_request's largest, for every tracer and the front end */
         double request = fmax(npix / 4, mr->serial_batch);
         terms[3] = (double)mr->renderers * request * (sizeof(rc_point) + 3 * sizeof(float));

@@ -166,20 +166,17 @@ static void scratch_access(const rc_scratch *s, const void *p, size_t bytes, int
 
 /* The entries of 16 bytes pad_tile lays out for a w x h tile: a cell a
  * padded pixel, four counts or holes, half a hole's colour. */
-static int pad_entries(int w, int h)
+static double pad_entries(double w, double h)
 {
-    const int W = w + 2, ncell = W * (h + 2);
-    const int ncount = (W + 1) * (h + 2), nmixed = w * h + 4;
-    return ncell + (ncount + 3) / 4 + (nmixed + 3) / 4 + 2 * nmixed;
+    const double W = w + 2, ncell = W * (h + 2);
+    const double ncount = (W + 1) * (h + 2), nmixed = w * h + 4;
+    return ncell + ceil(ncount / 4) + ceil(nmixed / 4) + 2 * nmixed;
 }
 
-static int scratch_entries(int w, int h, int cap)
-{
-    int pad = pad_entries(w, h);
-    return cap > pad ? cap : pad;
-}
+/* in double: the host-memory check asks before any size is known to fit */
+static double scratch_entries(double w, double h, double cap) { return fmax(cap, pad_entries(w, h)); }
 
-double rc_scratch_bytes(int w, int h, int cap) { return 16.0 * scratch_entries(w, h, cap); }
+double rc_scratch_bytes(double w, double h, double cap) { return 16 * scratch_entries(w, h, cap); }
 
 int rc_scratch_reserve(rc_shared *sh, int vcpus, int v, const rc_tile *t)
 {
@@ -190,7 +187,7 @@ int rc_scratch_reserve(rc_shared *sh, int vcpus, int v, const rc_tile *t)
             return -1;
         sh->nscratch = vcpus;
     }
-    int cap = scratch_entries(t->w, t->h, t->cap);
+    int cap = (int)scratch_entries(t->w, t->h, t->cap); /* the run's check kept it small */
     int32_t *block = sim_alloc((size_t)cap * 16, v);
     if (!block)
         return -1;
@@ -869,7 +866,7 @@ static rc_padded pad_tile(const rc_shared *sh, const rc_tile *t, rc_scratch **sp
     const int w = t->w, h = t->h, W = w + 2, ncell = W * (h + 2);
     const int ncount = (W + 1) * (h + 2), nmixed = w * h + 4;
     /* 16 bytes a scratch entry: a cell, four counts or holes, half a colour */
-    rc_scratch *s = *sp = scratch_for(sh, pad_entries(w, h));
+    rc_scratch *s = *sp = scratch_for(sh, (int)pad_entries(w, h));
     int32_t *block = s->code;
     rc_padded pd;
     pd.cell = (v4f *)(void *)block;

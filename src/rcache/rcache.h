@@ -213,7 +213,7 @@ static inline int rc_tile_of(const rc_shared *sh, int x, int y)
  * host memory the model does not see. 0, or -1 when out of memory. */
 int rc_scratch_reserve(rc_shared *sh, int vcpus, int v, const rc_tile *t);
 /* Host bytes rc_scratch_reserve takes for a tile w x h holding cap points. */
-double rc_scratch_bytes(int w, int h, int cap);
+double rc_scratch_bytes(double w, double h, double cap);
 
 /* ---- the six components on one tile (rc_tile.c) ----
  * Each is a function of its own, never inlined, named "rc_" and its
