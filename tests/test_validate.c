@@ -349,6 +349,12 @@ static void counts_end_to_end(void **state)
     rcsim_exec(&o, NULL, 60, bad);
     assert_int_equal(o.code, 2);
     assert_int_equal(access(gone, F_OK), -1);
+    /* --repeats means nothing to counts: refused, not ignored */
+    const char *rep[] = {"validate", "--counts", cfgpath, "--repeats", "3", "--db", gone, NULL};
+    rcsim_exec(&o, NULL, 60, rep);
+    assert_int_equal(o.code, 2);
+    assert_non_null(strstr(o.err, "--repeats: not with --counts"));
+    assert_int_equal(access(gone, F_OK), -1);
 }
 
 static void validate_end_to_end(void **state)

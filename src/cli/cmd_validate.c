@@ -101,6 +101,15 @@ int cmd_validate(int argc, char **argv)
                                        sizeof found);
     rc_err err = {""};
     if (counts) {
+        /* counts are not timed: a native run under Valgrind is one run */
+        int given = 0;
+        for (int i = 1; i < argc; i++)
+            given |= strcmp(argv[i], "--repeats") == 0;
+        if (given) {
+            fprintf(stderr, "rcsim validate: --repeats: not with --counts (each case runs once "
+                            "under Valgrind)\n");
+            return 2;
+        }
         int st = counts_validate(config, db_path, stdout, &err);
         if (st)
             fprintf(stderr, "rcsim validate: %s\n", err.msg);
