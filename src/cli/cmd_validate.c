@@ -87,7 +87,7 @@ static int fitted_path(const char *db_path, const char *machine, char *out, size
 int cmd_validate(int argc, char **argv)
 {
     char found[PATH_MAX + 64];
-    const char *config = NULL, *db_path = DB_DEFAULT_PATH, *repeats_text = "3";
+    const char *config = NULL, *db_path = DB_DEFAULT_PATH, *repeats_text = NULL;
     int counts = 0;
     const cli_opt opts[] = {{"--db", CLI_VALUE, &db_path},
                             {"--repeats", CLI_VALUE, &repeats_text},
@@ -102,10 +102,7 @@ int cmd_validate(int argc, char **argv)
     rc_err err = {""};
     if (counts) {
         /* counts are not timed: a native run under Valgrind is one run */
-        int given = 0;
-        for (int i = 1; i < argc; i++)
-            given |= strcmp(argv[i], "--repeats") == 0;
-        if (given) {
+        if (repeats_text) {
             fprintf(stderr, "rcsim validate: --repeats: not with --counts (each case runs once "
                             "under Valgrind)\n");
             return 2;
@@ -121,7 +118,7 @@ int cmd_validate(int argc, char **argv)
     char *loaded = NULL;
     sqlite3 *db = NULL;
     int n = 0, status = 2;
-    if (cli_long("--repeats", repeats_text, 1, 100, &repeats, &err) ||
+    if (cli_long("--repeats", repeats_text ? repeats_text : "3", 1, 100, &repeats, &err) ||
         db_check_target(db_path, &err) || sweep_load_runs(config, NULL, 0, &cases, &n, &err))
         goto out;
     scenes = calloc((size_t)n, sizeof *scenes);

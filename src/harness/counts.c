@@ -199,7 +199,8 @@ static int native_events(const char *path, uint64_t events[C_COUNT], rc_err *err
 static int run_under_callgrind(const char *config, const sweep_point *pt, const run_machine *m,
                                const char *dir, counts_case *cc, rc_err *err)
 {
-    char exe[PATH_MAX], d1[96], ll[96], out[PATH_MAX + 64], db[PATH_MAX + 64], log[PATH_MAX + 64];
+    char exe[PATH_MAX], d1[96], ll[96], cg[PATH_MAX + 64], out[PATH_MAX + 96], db[PATH_MAX + 64],
+        log[PATH_MAX + 64];
     ssize_t len = readlink("/proc/self/exe", exe, sizeof exe - 1);
     if (len <= 0)
         return rc_fail(err, "cannot find rcsim's own binary: %s", strerror(errno));
@@ -210,7 +211,8 @@ static int run_under_callgrind(const char *config, const sweep_point *pt, const 
     snprintf(d1, sizeof d1, "--D1=%llu,%u,%u", (unsigned long long)bytes, ways, line);
     machine_cache_geometry(m, 2, &bytes, &ways, &line);
     snprintf(ll, sizeof ll, "--LL=%llu,%u,%u", (unsigned long long)bytes, ways, line);
-    snprintf(out, sizeof out, "--callgrind-out-file=%s/callgrind.out", dir);
+    snprintf(cg, sizeof cg, "%s/callgrind.out", dir);
+    snprintf(out, sizeof out, "--callgrind-out-file=%s", cg);
     snprintf(db, sizeof db, "%s/native.db", dir);
     snprintf(log, sizeof log, "%s/run.log", dir);
     /* the file's paths are relative to it, a --set's to where rcsim runs */
@@ -252,10 +254,10 @@ static int run_under_callgrind(const char *config, const sweep_point *pt, const 
                        cc->case_id, rc, log);
     if (native_events(db, cc->native_events, err))
         return -1;
-    FILE *f = fopen(out + strlen("--callgrind-out-file="), "r");
+    FILE *f = fopen(cg, "r");
     if (!f)
-        return rc_fail(err, "%s: %s", out + strlen("--callgrind-out-file="), strerror(errno));
-    int st = counts_read_callgrind(f, out + strlen("--callgrind-out-file="), &cc->valgrind, err);
+        return rc_fail(err, "%s: %s", cg, strerror(errno));
+    int st = counts_read_callgrind(f, cg, &cc->valgrind, err);
     fclose(f);
     return st;
 }
@@ -328,6 +330,11 @@ static const char *counts_schema =
     " valgrind_per_event REAL, model_per_event REAL, rel_error REAL, rcsim_version TEXT,"
     " host TEXT, PRIMARY KEY (case_id, component, level));";
 
+static uint64_t level_misses(const counts_misses *m, int c, int level)
+{
+    return level == 1 ? m->l1[c] : m->l2[c];
+}
+
 static double per_event(uint64_t misses, uint64_t events)
 {
     return events ? (double)misses / (double)events : NAN;
@@ -338,8 +345,7 @@ static double per_event(uint64_t misses, uint64_t events)
  * runs made events too far apart (counts.h). */
 static double counts_error(const counts_case *cc, int c, int level)
 {
-    uint64_t vg = level == 1 ? cc->valgrind.l1[c] : cc->valgrind.l2[c];
-    uint64_t mo = level == 1 ? cc->model.l1[c] : cc->model.l2[c];
+    uint64_t vg = level_misses(&cc->valgrind, c, level), mo = level_misses(&cc->model, c, level);
     double native = (double)cc->native_events[c], model = (double)cc->model_events[c];
     double want = per_event(vg, cc->native_events[c]), got = per_event(mo, cc->model_events[c]);
     if (vg < COUNTS_MIN_MISSES || !isfinite(want) || !isfinite(got) || want <= 0 ||
@@ -352,8 +358,8 @@ static int insert_case(sqlite3_stmt *st, const counts_case *cc, const char *host
 {
     for (int c = 0; c < C_COUNT; c++)
         for (int level = 1; level <= 2; level++) {
-            uint64_t vg = level == 1 ? cc->valgrind.l1[c] : cc->valgrind.l2[c];
-            uint64_t mo = level == 1 ? cc->model.l1[c] : cc->model.l2[c];
+            uint64_t vg = level_misses(&cc->valgrind, c, level);
+            uint64_t mo = level_misses(&cc->model, c, level);
             double e = counts_error(cc, c, level);
             double vpe = per_event(vg, cc->native_events[c]);
             double mpe = per_event(mo, cc->model_events[c]);
@@ -429,8 +435,8 @@ static void print_case(FILE *out, const counts_case *cc)
     for (int c = 0; c < C_COUNT; c++) {
         fprintf(out, "  %-15s", component_names[c]);
         for (int level = 1; level <= 2; level++) {
-            uint64_t vg = level == 1 ? cc->valgrind.l1[c] : cc->valgrind.l2[c];
-            uint64_t mo = level == 1 ? cc->model.l1[c] : cc->model.l2[c];
+            uint64_t vg = level_misses(&cc->valgrind, c, level);
+            uint64_t mo = level_misses(&cc->model, c, level);
             double e = counts_error(cc, c, level);
             fprintf(out, "  L%d %8.4f valgrind %8.4f model a event", level,
                     per_event(vg, cc->native_events[c]), per_event(mo, cc->model_events[c]));
