@@ -117,10 +117,35 @@ static void all_lights_reachable(void **state)
     scene_free(&s);
 }
 
+/* Whether triangle t of s crosses the segment o + u d, 0 < u < len
+ * (Moller and Trumbore's test, in double, with a little slack at the
+ * edges for Embree's float arithmetic). */
+static int triangle_crosses(const scene *s, long t, vec3 o, vec3 d, double len)
+{
+    const unsigned *ix = s->tris.tris + 3 * (size_t)t;
+    vec3 v[3];
+    for (int k = 0; k < 3; k++) {
+        const float *f = s->tris.verts + 3 * (size_t)ix[k];
+        v[k] = v3(f[0], f[1], f[2]);
+    }
+    vec3 e1 = v_sub(v[1], v[0]), e2 = v_sub(v[2], v[0]);
+    vec3 p = v_cross(d, e2);
+    double det = v_dot(e1, p);
+    if (fabs(det) < 1e-18)
+        return 0;
+    vec3 q = v_sub(o, v[0]);
+    double a = v_dot(q, p) / det, b = v_dot(d, v_cross(q, e1)) / det;
+    double u = v_dot(e2, v_cross(q, e1)) / det, slack = 1e-4;
+    return a > -slack && b > -slack && a + b < 1 + slack && u > -slack * len && u < len * (1 + slack);
+}
+
 /* The room's shadow rays go as packets of 8 (trace.c). For every pixel of
  * a small image, the lights that light its point (the counts trace_pixel
  * keeps) are those that one ray at a time, rtcOccluded1, finds
- * unblocked, from the same start point and in the same float ray. */
+ * unblocked, from the same start point and in the same float ray. A
+ * packet of the same rays (trace_occlusion) names, for each blocked ray,
+ * a triangle that crosses it, and none for the others (the scene proxy
+ * walks to it). */
 static void shadow_packets_match_single_rays(void **state)
 {
     (void)state;
@@ -131,7 +156,7 @@ static void shadow_packets_match_single_rays(void **state)
     s.max_depth = 1; /* no mirror bounce: a pixel's counts are its own point's */
     const int w = 24, h = 18;
     camera c = camera_at(&s.path, 0, w, h);
-    uint64_t lit_total = 0, blocked_total = 0;
+    uint64_t lit_total = 0, blocked_total = 0, blockers_checked = 0;
     for (int y = 0; y < h; y++)
         for (int x = 0; x < w; x++) {
             trace_counts tc = {0};
@@ -157,14 +182,36 @@ static void shadow_packets_match_single_rays(void **state)
                 n = v_mul(n, -1.0);
             vec3 start = v_add(p, v_mul(n, s.eps));
             uint64_t rays = 0, lit = 0;
-            for (int i = 0; i < s.nlights; i++) {
+            vec3 dir[TRACE_PACKET];
+            double far[TRACE_PACKET];
+            int alone[TRACE_PACKET], np = 0;
+            for (int i = 0; i <= s.nlights; i++) {
+                if (np == TRACE_PACKET || (i == s.nlights && np)) {
+                    trace_occlusion_result got;
+                    trace_counts unused = {0};
+                    trace_occlusion(&s, start, -1, np, dir, far, &got, &unused);
+                    for (int k = 0; k < np; k++) {
+                        assert_int_equal(got.blocked[k], alone[k]);
+                        assert_int_equal(got.blocker[k] >= 0, alone[k]);
+                        if (alone[k]) {
+                            assert_int_equal(got.blocker_geom[k], s.tri_geom);
+                            assert_true(triangle_crosses(&s, got.blocker[k], start, dir[k], far[k]));
+                            blockers_checked++;
+                        }
+                    }
+                    np = 0;
+                }
+                if (i == s.nlights)
+                    break;
                 vec3 tl = v_sub(s.lights[i].pos, start);
                 double dist = v_len(tl);
                 vec3 l = v_norm(tl);
                 if (!(v_dot(n, l) > 0) || !(dist > 0))
                     continue;
                 rays++;
-                lit += !blocked_alone(&s, start, l, 0.0f, (float)(dist * (1.0 - 1e-7)));
+                dir[np] = l, far[np] = dist * (1.0 - 1e-7);
+                alone[np] = blocked_alone(&s, start, l, 0.0f, (float)far[np]);
+                lit += !alone[np++];
             }
             assert_int_equal(tc.shadow, rays);
             assert_int_equal(tc.shaded, lit);
@@ -175,6 +222,7 @@ static void shadow_packets_match_single_rays(void **state)
     printf("  %llu shadow rays lit, %llu blocked\n", (unsigned long long)lit_total,
            (unsigned long long)blocked_total);
     assert_true(lit_total > 1000 && blocked_total > 1000);
+    assert_true(blockers_checked == blocked_total);
     scene_free(&s);
 }
 

@@ -531,6 +531,89 @@ static void proxy_lines_by_hand(void **state)
     scene_proxy_detach(s);
 }
 
+/* Three shadow rays traversed together: two stopped by leaves 5 and 4,
+ * one that reached light 0. */
+static const long shadow_prims[3] = {5, 4, -1};
+
+static void touch_shadows(int vcpu, void *arg)
+{
+    (void)vcpu;
+    const scene *s = arg;
+    static const int light[3] = {0, 0, 0};
+    const unsigned geom[3] = {s->bezier_geom, s->bezier_geom, s->bezier_geom};
+    sim_access(s->proxy, 1, 0);
+    scene_proxy_touch_shadows(s, light, geom, shadow_prims, 3);
+}
+
+/* The primitive nearest light 0 at p, as scene_proxy_attach finds it. */
+static long light_target_at(scene *s, vec3 p)
+{
+    vec3 kept = s->lights[0].pos;
+    s->lights[0].pos = p;
+    sim_memory_reset();
+    assert_int_equal(scene_proxy_attach(s), 0);
+    long t = s->proxy_light_target[0];
+    scene_proxy_detach(s);
+    s->lights[0].pos = kept;
+    return t;
+}
+
+/* A packet of shadow rays reads each node on the union of its rays'
+ * paths once, level by level from the root, then each record; a ray that
+ * reached its light walks to the leaf nearest the light: for a light
+ * above the lid, a leaf over the teapot's axis; for one far off to the
+ * side, none (the two levels of a miss). */
+static void shadow_walks_by_hand(void **state)
+{
+    (void)state;
+    scene *s = &teapot;
+    long above = light_target_at(s, v3(0, 0, 10));
+    assert_true(above >= 0 && above < s->bezier.nleaves);
+    const bezier_leaf *lf = &s->bezier.leaves[above];
+    assert_true(lf->lo.x <= 0 && lf->hi.x >= 0 && lf->lo.y <= 0 && lf->hi.y >= 0);
+    assert_int_equal(light_target_at(s, v3(100, 100, 100)), -1);
+
+    sim_memory_reset();
+    assert_int_equal(scene_proxy_attach(s), 0);
+    const long target = s->proxy_light_target[0];
+    const long p[3] = {shadow_prims[0], shadow_prims[1], target};
+    const int L = s->proxy_levels;
+    sim_memory_model logger = {NULL, log_access, NULL, NULL, node_zero, NULL};
+    sim_config c = one_vcpu_logged(&logger);
+    nlogged = 0;
+    sim_machine *m = sim_simulated_new(&c);
+    assert_non_null(m);
+    assert_int_equal(sim_run(m, touch_shadows, s), 0);
+    sim_free(m);
+    const uint64_t base = logged_va[0], tree = base + s->proxy_record_bytes;
+    int at = 1;
+    for (int k = 0; k <= L; k++) {
+        uint64_t seen[3];
+        int ns = 0;
+        for (int i = 0; i < 3; i++) {
+            if (p[i] < 0 && k >= 2)
+                continue;
+            uint64_t node = p[i] < 0 ? 0 : (uint64_t)p[i] >> (L - k);
+            int dup = 0;
+            for (int j = 0; j < ns; j++)
+                dup |= seen[j] == node;
+            if (dup)
+                continue;
+            seen[ns++] = node;
+            assert_true(at < nlogged);
+            assert_true(logged_va[at] == tree + (s->proxy_level_start[k] + node) * 64);
+            assert_true(logged_bytes[at++] == 64);
+        }
+    }
+    for (int i = 0; i < 3; i++)
+        if (p[i] >= 0 && !(i == 2 && (p[2] == p[0] || p[2] == p[1]))) {
+            assert_true(logged_va[at] == base + (uint64_t)p[i] * 6 * 64);
+            assert_true(logged_bytes[at++] == 6 * 64);
+        }
+    assert_int_equal(nlogged, at);
+    scene_proxy_detach(s);
+}
+
 /* ---- a vCPU's work space ---- */
 
 typedef struct {
@@ -652,6 +735,7 @@ int main(void)
      * same code in the other cases (every method, placement, migration). */
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(proxy_lines_by_hand),
+        cmocka_unit_test(shadow_walks_by_hand),
         cmocka_unit_test(tile_changing_hands_by_hand),
         cmocka_unit_test(scratch_is_the_vcpus_own),
         cmocka_unit_test(deterministic_for_any_host_threads),

@@ -14,6 +14,8 @@ void trace_context_init(trace_context *tc)
     tc->leaf_tests = 0;
     tc->leaf_hits = 0;
     tc->skip_leaf = -1;
+    for (int k = 0; k < TRACE_PACKET; k++)
+        tc->blocker[k] = -1, tc->blocker_geom[k] = 0;
 }
 
 static void leaf_bounds(const struct RTCBoundsFunctionArguments *args)
@@ -70,8 +72,12 @@ static void leaf_occluded(const struct RTCOccludedFunctionNArguments *args)
         return;
     struct RTCRay *r = (struct RTCRay *)args->ray;
     bezier_hit hit;
-    if (test_leaf(args->geometryUserPtr, args->primID, r, (trace_context *)args->context, &hit))
-        r->tfar = -INFINITY;
+    trace_context *tc = (trace_context *)args->context;
+    if (!test_leaf(args->geometryUserPtr, args->primID, r, tc, &hit))
+        return;
+    r->tfar = -INFINITY;
+    if (r->id < TRACE_PACKET)
+        tc->blocker[r->id] = (long)args->primID, tc->blocker_geom[r->id] = args->geomID;
 }
 
 RTCGeometry bezier_geom_new(RTCDevice dev, const bezier_set *set)

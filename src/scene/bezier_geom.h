@@ -10,6 +10,9 @@
 /* What a trace passes to Embree: the standard context first, so Embree's
  * callbacks can cast back to it and count the work that the cost model
  * will charge (Newton iterations are a cost-table entry). */
+/* The widest ray packet traced (rtcOccluded8). */
+#define TRACE_PACKET 8
+
 typedef struct {
     struct RTCIntersectContext rtc;
     uint64_t newton_iterations;
@@ -21,6 +24,10 @@ typedef struct {
      * there the shading term n.l is already nearly zero; testing it costs
      * a Newton solve per ray that only finds the start point again. */
     long skip_leaf;
+    /* Per ray id (a packet's lane): the primitive that stopped a shadow
+     * ray and its geometry, for the scene proxy; -1 while nothing has. */
+    long blocker[TRACE_PACKET];
+    unsigned blocker_geom[TRACE_PACKET];
 } trace_context;
 
 void trace_context_init(trace_context *tc);

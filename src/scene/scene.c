@@ -248,7 +248,8 @@ static int build_bvh(scene *s, rc_err *err)
         return rc_fail(err, "cannot create an Embree device");
     rtcSetDeviceErrorFunction(s->dev, device_error, NULL);
     s->rtc = rtcNewScene(s->dev);
-    rtcSetSceneFlags(s->rtc, RTC_SCENE_FLAG_ROBUST);
+    /* the context filter: trace.c learns a shadow ray's occluder from it */
+    rtcSetSceneFlags(s->rtc, RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION);
     int first = 1;
     if (s->bezier.nleaves) {
         RTCGeometry g = bezier_geom_new(s->dev, &s->bezier);

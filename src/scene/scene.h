@@ -67,6 +67,8 @@ typedef struct {
     int proxy_levels; /* inner levels above the leaf nodes, at most the maximum */
     /* first node of each level, root first; then the leaves */
     uint64_t proxy_level_start[SCENE_PROXY_MAX_LEVELS + 2];
+    /* per light: the proxy index of the primitive nearest it, -1 none */
+    long *proxy_light_target;
 } scene;
 
 int scene_load(const char *path, scene *s, rc_err *err);
@@ -85,5 +87,10 @@ void scene_proxy_detach(scene *s);
 /* The accesses of one ray that hit primitive prim of geometry geom (or
  * missed: prim < 0): the BVH nodes on the way down and the primitive. */
 void scene_proxy_touch(const scene *s, unsigned geom, long prim);
+/* The accesses of n shadow rays traversed together (one ray, or a
+ * packet): ray k toward light[k] was stopped by primitive prim[k] of
+ * geom[k], or reached its light (prim[k] < 0). */
+void scene_proxy_touch_shadows(const scene *s, const int *light, const unsigned *geom,
+                               const long *prim, int n);
 
 #endif

@@ -1,6 +1,7 @@
 /* trace.c - Whitted shading over Embree. */
 #include "trace.h"
 
+#include <assert.h>
 #include <float.h>
 
 #include "bezier_geom.h"
@@ -44,18 +45,88 @@ static void count_leaves(trace_counts *c, const trace_context *tc, int patch_hit
         c->newton_max = tc->newton_iterations;
 }
 
-static int occluded(const scene *s, vec3 o, vec3 d, double tfar, long from_leaf,
-                    trace_counts *c)
+/* Lane i of an N-wide ray or hit: rtcore_ray.h's accessors are C++
+ * only; these read the same structure-of-arrays words (the ray's id is
+ * word 10, the hit's primID 5 and geomID 6). */
+static unsigned ray_id(const struct RTCRayN *r, unsigned N, unsigned i)
 {
+    return ((const unsigned *)r)[10 * N + i];
+}
+static unsigned hit_word(const struct RTCHitN *h, unsigned N, unsigned i, unsigned word)
+{
+    return ((const unsigned *)h)[word * N + i];
+}
+
+/* Which triangle stopped each lane of a shadow packet, for the scene
+ * proxy: Embree calls a context's filter with every hit it would accept,
+ * and an occlusion ray stops at its first. (The Bezier callback notes its
+ * own leaf: a user geometry's hits do not pass the filter.) */
+static void note_blocker(const struct RTCFilterFunctionNArguments *a)
+{
+    trace_context *tc = (trace_context *)a->context;
+    for (unsigned i = 0; i < a->N; i++) {
+        unsigned id = ray_id(a->ray, a->N, i);
+        if (a->valid[i] == -1 && id < TRACE_PACKET && tc->blocker[id] < 0) {
+            tc->blocker[id] = (long)hit_word(a->hit, a->N, i, 5);
+            tc->blocker_geom[id] = hit_word(a->hit, a->N, i, 6);
+        }
+    }
+}
+
+static void occlusion_context(trace_context *tc, long from_leaf)
+{
+    trace_context_init(tc);
+    tc->rtc.filter = note_blocker;
+    tc->skip_leaf = from_leaf;
+}
+
+/* A scene of triangles alone sends its shadow rays as one packet of 8
+ * (rtcOccluded8): the room's point lights come 16 to a fixture, so a
+ * point's rays to them are nearly parallel, and a packet took about a
+ * fifth less host time for a room image than one ray at a time, with the
+ * same image and counts. With Bezier patches each ray goes alone: a
+ * packet would test leaves in another order, and a ray's Newton
+ * iterations and leaf tests (charged as work) would change. */
+void trace_occlusion(const scene *s, vec3 o, long from_leaf, int n, const vec3 *dir,
+                     const double *tfar, trace_occlusion_result *out, trace_counts *c)
+{
+    assert(n >= 0 && n <= TRACE_PACKET);
     trace_context tc;
-    trace_context_init(&tc);
-    tc.skip_leaf = from_leaf;
-    struct RTCRay r;
-    make_ray(&r, o, d, 0.0, tfar);
-    rtcOccluded1(s->rtc, &tc.rtc, &r);
-    c->shadow++;
-    count_leaves(c, &tc, tc.leaf_hits > 0);
-    return r.tfar < 0.0f;
+    if (s->bezier.nleaves) {
+        for (int k = 0; k < n; k++) {
+            occlusion_context(&tc, from_leaf);
+            struct RTCRay r;
+            make_ray(&r, o, dir[k], 0.0, tfar[k]);
+            rtcOccluded1(s->rtc, &tc.rtc, &r);
+            c->shadow++;
+            count_leaves(c, &tc, tc.leaf_hits > 0);
+            out->blocked[k] = r.tfar < 0.0f;
+            out->blocker[k] = tc.blocker[0], out->blocker_geom[k] = tc.blocker_geom[0];
+        }
+        return;
+    }
+    occlusion_context(&tc, from_leaf);
+    struct RTCRay8 r __attribute__((aligned(32)));
+    int valid[TRACE_PACKET] __attribute__((aligned(32)));
+    for (int k = 0; k < TRACE_PACKET; k++) {
+        const int on = k < n;
+        const vec3 d = on ? dir[k] : v3(0, 0, 1);
+        valid[k] = on ? -1 : 0;
+        r.org_x[k] = (float)o.x, r.org_y[k] = (float)o.y, r.org_z[k] = (float)o.z;
+        r.dir_x[k] = (float)d.x, r.dir_y[k] = (float)d.y, r.dir_z[k] = (float)d.z;
+        r.tnear[k] = 0.0f;
+        r.tfar[k] = on ? to_tfar(tfar[k]) : 0.0f;
+        r.time[k] = 0;
+        r.mask[k] = 0xFFFFFFFFu;
+        r.id[k] = (unsigned)k;
+        r.flags[k] = 0;
+    }
+    rtcOccluded8(valid, s->rtc, &tc.rtc, &r);
+    for (int k = 0; k < n; k++) {
+        out->blocked[k] = r.tfar[k] < 0.0f;
+        out->blocker[k] = tc.blocker[k], out->blocker_geom[k] = tc.blocker_geom[k];
+    }
+    c->shadow += (uint64_t)n;
 }
 
 static const material *material_of(const scene *s, const struct RTCHit *h)
@@ -75,54 +146,28 @@ static vec3 trace_from(const scene *s, vec3 o, vec3 d, double tnear, long from_l
                        trace_counts *c, int *hit, double *t_hit);
 
 /* The shadow rays of one shaded point toward up to SHADOW_BATCH lights. */
-enum { SHADOW_BATCH = 8 };
+enum { SHADOW_BATCH = TRACE_PACKET };
 typedef struct {
     int n;
     int light[SHADOW_BATCH];  /* which light */
     vec3 dir[SHADOW_BATCH];   /* unit vector toward it */
     double ndl[SHADOW_BATCH]; /* n . dir, > 0 */
     double tfar[SHADOW_BATCH];
-    int blocked[SHADOW_BATCH];
+    trace_occlusion_result got;
 } shadow_batch;
 
-/* Which of the batch's rays something blocks. A scene of triangles alone
- * sends them as one packet of 8 (rtcOccluded8): the room's point lights
- * come 16 to a fixture, so a point's rays to them are nearly parallel,
- * and a packet took about a fifth less host time for a room image than
- * one ray at a time, with the same image and counts. With Bezier patches
- * each ray goes alone: a packet would test leaves in another order, and a
- * ray's Newton iterations and leaf tests (charged as work) would change. */
+/* Which of the batch's rays something blocks, and their accesses: a
+ * packet's rays traversed together, single rays one by one. */
 static void shadow_test(const scene *s, vec3 o, long from_leaf, shadow_batch *b,
                         trace_counts *c)
 {
     if (b->n == 0)
         return;
-    if (s->bezier.nleaves) {
-        for (int k = 0; k < b->n; k++)
-            b->blocked[k] = occluded(s, o, b->dir[k], b->tfar[k], from_leaf, c);
-        return;
-    }
-    trace_context tc;
-    trace_context_init(&tc);
-    struct RTCRay8 r __attribute__((aligned(32)));
-    int valid[SHADOW_BATCH] __attribute__((aligned(32)));
-    for (int k = 0; k < SHADOW_BATCH; k++) {
-        const int on = k < b->n;
-        const vec3 d = on ? b->dir[k] : v3(0, 0, 1);
-        valid[k] = on ? -1 : 0;
-        r.org_x[k] = (float)o.x, r.org_y[k] = (float)o.y, r.org_z[k] = (float)o.z;
-        r.dir_x[k] = (float)d.x, r.dir_y[k] = (float)d.y, r.dir_z[k] = (float)d.z;
-        r.tnear[k] = 0.0f;
-        r.tfar[k] = on ? to_tfar(b->tfar[k]) : 0.0f;
-        r.time[k] = 0;
-        r.mask[k] = 0xFFFFFFFFu;
-        r.id[k] = 0;
-        r.flags[k] = 0;
-    }
-    rtcOccluded8(valid, s->rtc, &tc.rtc, &r);
-    for (int k = 0; k < b->n; k++)
-        b->blocked[k] = r.tfar[k] < 0.0f;
-    c->shadow += (uint64_t)b->n;
+    trace_occlusion(s, o, from_leaf, b->n, b->dir, b->tfar, &b->got, c);
+    const int together = s->bezier.nleaves ? 1 : b->n;
+    for (int k = 0; k < b->n; k += together)
+        scene_proxy_touch_shadows(s, &b->light[k], &b->got.blocker_geom[k], &b->got.blocker[k],
+                                  together);
 }
 
 static vec3 shade(const scene *s, const material *m, vec3 p, vec3 n, vec3 d, long leaf,
@@ -148,7 +193,7 @@ static vec3 shade(const scene *s, const material *m, vec3 p, vec3 n, vec3 d, lon
         shadow_test(s, start, leaf, &b, c);
         /* in the lights' order, as one light at a time summed them */
         for (int k = 0; k < b.n; k++) {
-            if (b.blocked[k])
+            if (b.got.blocked[k])
                 continue;
             c->shaded++;
             vec3 r = v_sub(v_mul(n, 2.0 * b.ndl[k]), b.dir[k]);

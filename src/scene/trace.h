@@ -8,6 +8,7 @@
 
 #include <stdint.h>
 
+#include "bezier_geom.h"
 #include "camera.h"
 #include "scene.h"
 
@@ -37,6 +38,20 @@ typedef struct {
 
 void trace_pixel(const scene *s, const camera *c, double px, double py, trace_sample *out,
                  trace_counts *counts);
+
+/* What shadow rays found: ray k was blocked, by primitive blocker[k] of
+ * geometry blocker_geom[k] (-1: it reached its end). */
+typedef struct {
+    int blocked[TRACE_PACKET];
+    long blocker[TRACE_PACKET];
+    unsigned blocker_geom[TRACE_PACKET];
+} trace_occlusion_result;
+
+/* Shadow rays from o along unit dir[k] to distance tfar[k], k < n <=
+ * TRACE_PACKET, starting on Bezier leaf from_leaf (-1: none), which they
+ * do not test; counted into counts. */
+void trace_occlusion(const scene *s, vec3 o, long from_leaf, int n, const vec3 *dir,
+                     const double *tfar, trace_occlusion_result *out, trace_counts *counts);
 
 /* Radiance along o + t d, t > tnear; d need not be unit. */
 vec3 trace_ray(const scene *s, vec3 o, vec3 d, double tnear, int depth, trace_counts *counts,
