@@ -232,9 +232,13 @@ static void killed_runs_leave_no_rows(void **state)
             continue;
         assert_int_equal(sqlite3_open(sp, &db), SQLITE_OK);
         long tables = dbq_long(db, "SELECT count(*) FROM sqlite_master WHERE type = 'table'");
-        assert_true(tables == 0 || tables == 4);
-        if (tables == 4)
+        assert_true(tables == 0 || tables == 5);
+        if (tables == 5) {
             assert_int_equal(orphans(db), 0);
+            /* the plan is whole or absent */
+            long planned = dbq_long(db, "SELECT count(*) FROM plans");
+            assert_true(planned == 0 || planned == 3);
+        }
         sqlite3_close(db);
     }
     const char *sa[] = {"sweep", sweep_cfg, "--db", sp, NULL};
@@ -283,6 +287,22 @@ static void sweep_resumes(void **state)
     assert_int_equal(sqlite3_open(dbp, &db), SQLITE_OK);
     assert_int_equal(dbq_long(db, "SELECT count(*) FROM runs"), 3);
     assert_true(dbq_long(db, "SELECT id FROM runs WHERE vcpus = 2") > before);
+    /* the sweep is the experiment's plan: its 3 points, in order, each
+     * the hash of its run; sweeping again replaced it, not added to it */
+    assert_int_equal(dbq_long(db, "SELECT count(*) FROM plans WHERE experiment = 'resume'"), 3);
+    assert_int_equal(dbq_long(db, "SELECT count(*) FROM plans p JOIN runs r ON r.config_hash = "
+                                  "p.config_hash AND r.experiment = p.experiment AND r.vcpus = "
+                                  "p.point + 1 AND p.run LIKE '% vcpus=' || r.vcpus || ' %'"),
+                     3);
+    sqlite3_close(db);
+    /* the same experiment swept with another value: that is its plan now */
+    const char *vary[] = {"sweep", cfg, "--db", dbp, "--set", "vcpus=4", NULL};
+    assert_int_equal(run_rcsim(vary, -1), 0);
+    assert_int_equal(sqlite3_open(dbp, &db), SQLITE_OK);
+    assert_int_equal(dbq_long(db, "SELECT count(*) FROM plans WHERE experiment = 'resume'"), 1);
+    assert_int_equal(dbq_long(db, "SELECT count(*) FROM plans p JOIN runs r ON r.config_hash = "
+                                  "p.config_hash WHERE r.vcpus = 4"),
+                     1);
     sqlite3_close(db);
 }
 

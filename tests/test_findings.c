@@ -24,11 +24,21 @@ static sqlite3 *fresh_db(const char *name, char *path, size_t n)
     return db;
 }
 
-static long add_run(sqlite3 *db, const char *exp, const char *scene_name, const char *method,
-                    int vcpus, int width, double duration, const char *extra_cols,
-                    const char *extra_vals)
+/* A finished run; planned: one of its experiment's sweep points (the
+ * plans table), the only runs a finding reads. */
+static long add_any_run(sqlite3 *db, int planned, const char *exp, const char *scene_name,
+                        const char *method, int vcpus, int width, double duration,
+                        const char *extra_cols, const char *extra_vals)
 {
     static int serial;
+    if (planned) {
+        char *plan = sqlite3_mprintf("INSERT INTO plans VALUES (%Q, %d, 'h%d', '%q %q %d')", exp,
+                                     serial, serial, scene_name, method, vcpus);
+        char *msg = NULL;
+        if (sqlite3_exec(db, plan, NULL, NULL, &msg) != SQLITE_OK)
+            fail_msg("%s: %s", plan, msg);
+        sqlite3_free(plan);
+    }
     char *sql = sqlite3_mprintf(
         "INSERT INTO runs (experiment, scene, method, vcpus, width, height, duration, "
         "config_hash, status, scheduling, placement, migration%s%s) VALUES (%Q, %Q, %Q, %d, %d, "
@@ -40,6 +50,14 @@ static long add_run(sqlite3 *db, const char *exp, const char *scene_name, const 
         fail_msg("%s: %s", sql, msg);
     sqlite3_free(sql);
     return (long)sqlite3_last_insert_rowid(db);
+}
+
+static long add_run(sqlite3 *db, const char *exp, const char *scene_name, const char *method,
+                    int vcpus, int width, double duration, const char *extra_cols,
+                    const char *extra_vals)
+{
+    return add_any_run(db, 1, exp, scene_name, method, vcpus, width, duration, extra_cols,
+                       extra_vals);
 }
 
 static void add_component(sqlite3 *db, long id, const char *comp, double events,
@@ -339,6 +357,81 @@ static void method_order_rules(void **state)
     assert_string_equal(verdict_of(path, "parallel_rc_beats_frameless"), "fails");
 }
 
+/* The whole output of `rcsim findings` on db (malloc'ed). */
+static char *findings_text(const char *db)
+{
+    const char *args[] = {"findings", "--db", db, NULL};
+    rcsim_outcome o;
+    rcsim_exec(&o, NULL, 60, args);
+    assert_int_equal(o.code, 0);
+    return strdup(o.out);
+}
+
+static void exec_sql(sqlite3 *db, const char *sql)
+{
+    char *msg = NULL;
+    if (sqlite3_exec(db, sql, NULL, NULL, &msg) != SQLITE_OK)
+        fail_msg("%s: %s", sql, msg);
+}
+
+/* A finding reads exactly its experiments' planned runs. Every run of
+ * the databases above gets a newer variant (same experiment, another
+ * config hash, as another machine file or a --set would give) whose
+ * numbers would turn the verdicts: trace_rays 50 times slower, every
+ * rate a hundredth, remote misses and tile waits up 100 times. Not one
+ * line of the output changes. Then a planned run deleted makes its
+ * finding no-data, naming it. */
+static void variant_runs_change_nothing(void **state)
+{
+    (void)state;
+    static const char *const files[] = {"bottleneck.db", "bottleneck2.db", "sched-even.db",
+                                        "scaling.db", "scaling2.db", "order.db"};
+    for (size_t f = 0; f < sizeof files / sizeof files[0]; f++) {
+        char path[512];
+        snprintf(path, sizeof path, "%s/%s", test_dir(), files[f]);
+        char *before = findings_text(path);
+        sqlite3 *db;
+        assert_int_equal(sqlite3_open(path, &db), SQLITE_OK);
+        exec_sql(db,
+                 "CREATE TEMP TABLE v AS SELECT * FROM runs;"
+                 "UPDATE v SET id = id + 100000, config_hash = config_hash || 'v',"
+                 " samples_per_s = samples_per_s * 0.01, points_per_s = points_per_s * 0.01,"
+                 " display_fps = display_fps * 0.5, longest_tile_wait = longest_tile_wait * 100;"
+                 "INSERT INTO runs SELECT * FROM v;"
+                 "CREATE TEMP TABLE c AS SELECT * FROM components;"
+                 "UPDATE c SET run_id = run_id + 100000, events_per_s_per_proc ="
+                 " events_per_s_per_proc * 0.01, virtual_seconds = virtual_seconds *"
+                 " CASE component WHEN 'trace_rays' THEN 50 ELSE 1 END;"
+                 "INSERT INTO components SELECT * FROM c;"
+                 "CREATE TEMP TABLE p AS SELECT * FROM vcpus;"
+                 "UPDATE p SET run_id = run_id + 100000, remote_misses_1hop ="
+                 " 100 * (remote_misses_1hop + 1);"
+                 "INSERT INTO vcpus SELECT * FROM p;");
+        sqlite3_close(db);
+        char *after = findings_text(path);
+        assert_string_equal(after, before);
+        free(before);
+        free(after);
+    }
+    char path[512];
+    snprintf(path, sizeof path, "%s/bottleneck.db", test_dir());
+    sqlite3 *db;
+    assert_int_equal(sqlite3_open(path, &db), SQLITE_OK);
+    exec_sql(db, "DELETE FROM components WHERE run_id IN (SELECT id FROM runs WHERE scene = "
+                 "'teapot' AND duration = 1.0 AND id < 100000);"
+                 "DELETE FROM runs WHERE scene = 'teapot' AND duration = 1.0 AND id < 100000;");
+    sqlite3_close(db);
+    assert_string_equal(verdict_of(path, "teapot_reprojection_bound"), "no-data");
+    assert_string_equal(verdict_of(path, "room_trace_bound"), "holds");
+    char *text = findings_text(path);
+    const char *line = strstr(text, "finding: teapot_reprojection_bound ");
+    assert_non_null(line);
+    const char *end = strchr(line, '\n');
+    char *missing = strstr(line, "findings: 1 of 4 planned runs missing: teapot parallel_rc 31");
+    assert_true(missing && missing < end);
+    free(text);
+}
+
 /* The command itself: an empty results database gives every finding
  * no-data with exit 0; bad arguments and foreign files exit 2; the file
  * is never written. */
@@ -384,6 +477,7 @@ int main(void)
         cmocka_unit_test(scheduling_rules),
         cmocka_unit_test(method_order_rules),
         cmocka_unit_test(command_reads_only),
+        cmocka_unit_test(variant_runs_change_nothing),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

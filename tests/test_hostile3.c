@@ -50,9 +50,10 @@ static char *fresh_dir(const char *name)
 }
 
 /* rcsim run CONFIG --db DB [--set A] [--set B]: exits 0 and the run is in DB. */
-static void run_ok(const char *config, const char *db, const char *set1, const char *set2)
+static void command_ok(const char *command, const char *config, const char *db,
+                       const char *set1, const char *set2)
 {
-    const char *args[] = {"run", config, "--db", db, set1 ? "--set" : NULL, set1,
+    const char *args[] = {command, config, "--db", db, set1 ? "--set" : NULL, set1,
                           set2 ? "--set" : NULL, set2, NULL};
     if (!set1)
         args[4] = NULL;
@@ -61,6 +62,17 @@ static void run_ok(const char *config, const char *db, const char *set1, const c
     rcsim_outcome o;
     rcsim_exec(&o, NULL, 60, args);
     expect(&o, 0, NULL, NULL);
+}
+
+static void run_ok(const char *config, const char *db, const char *set1, const char *set2)
+{
+    command_ok("run", config, db, set1, set2);
+}
+
+/* A sweep: the experiment's plan, which the findings read. */
+static void sweep_ok(const char *config, const char *db, const char *set1, const char *set2)
+{
+    command_ok("sweep", config, db, set1, set2);
 }
 
 static double db_value(const char *db, const char *query)
@@ -160,10 +172,9 @@ static void findings_without_their_runs_say_no_data(void **state)
     char *db = strdup(tmp_path("nodata.db"));
     unlink(db);
     char *fig4 = named_config("fig4", "[display]\nframe_interval = 10\n");
-    run_ok(fig4, db, "vcpus=1", NULL);
+    sweep_ok(fig4, db, "vcpus=1", NULL);
     char *fig7 = named_config("fig7", "[display]\nframe_interval = 10\n");
-    run_ok(fig7, db, "vcpus=4", "method=serial_rc");
-    run_ok(fig7, db, "vcpus=4", NULL);
+    sweep_ok(fig7, db, "vcpus=4", "method=serial_rc, parallel_rc");
     const char *args[] = {"findings", "--db", db, NULL};
     rcsim_outcome o;
     rcsim_exec(&o, NULL, 60, args);
@@ -178,7 +189,7 @@ static void findings_without_their_runs_say_no_data(void **state)
     }
     assert_null(strstr(o.out, "nan"));
     /* a run at 2 renderers too, with every rate 0: no ratio, no verdict */
-    run_ok(fig4, db, "vcpus=2", NULL);
+    sweep_ok(fig4, db, "vcpus=1, 2", NULL);
     sql(db, "UPDATE components SET events_per_s_per_proc = 0");
     rcsim_exec(&o, NULL, 60, args);
     expect(&o, 0, NULL, NULL);

@@ -205,6 +205,24 @@ static void parallel_equals_sequential(void **state)
     assert_int_equal(parallel_sweep(par, tmp_path("shards")), 0);
     assert_int_equal(count_runs(par), 6);
     assert_same_results(seq_db, par);
+    /* the jobs recorded the experiment's plan in their shards, and merge
+     * carried it over: the sequential sweep's, point for point */
+    sqlite3 *db;
+    assert_int_equal(sqlite3_open_v2(par, &db, SQLITE_OPEN_READONLY, NULL), SQLITE_OK);
+    char *sql = sqlite3_mprintf("ATTACH %Q AS seq", seq_db);
+    assert_int_equal(sqlite3_exec(db, sql, NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_free(sql);
+    sqlite3_stmt *st;
+    assert_int_equal(sqlite3_prepare_v2(db, "SELECT (SELECT count(*) FROM main.plans), (SELECT "
+                                            "count(*) FROM main.plans JOIN seq.plans USING "
+                                            "(experiment, point, config_hash, run))",
+                                        -1, &st, NULL),
+                     SQLITE_OK);
+    assert_int_equal(sqlite3_step(st), SQLITE_ROW);
+    assert_int_equal(sqlite3_column_int(st, 0), 6);
+    assert_int_equal(sqlite3_column_int(st, 1), 6);
+    sqlite3_finalize(st);
+    sqlite3_close(db);
     /* everything is in: nothing left to emit */
     assert_int_equal(sh("%s sweep %s --db %s --emit-jobs > %s 2>/dev/null", rcsim(), config,
                         par, jobs), 0);

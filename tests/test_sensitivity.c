@@ -172,6 +172,9 @@ static void end_to_end(void **state)
     assert_int_equal(dbq_long(h, "SELECT count(*) FROM runs"), 10);
     assert_int_equal(dbq_long(h, "SELECT count(*) FROM sensitivity"), 12);
     assert_int_equal(dbq_long(h, "SELECT count(DISTINCT run_id) FROM sensitivity"), 10);
+    /* a variant is not the experiment's sweep: no plan, so the findings
+     * never judge one as the experiment's run */
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM plans"), 0);
     assert_true(dbq_double(h, "SELECT value FROM sensitivity WHERE parameter = 'local_ns' AND "
                                 "level = 'low' LIMIT 1") == 250);
     assert_true(dbq_double(h, "SELECT value FROM sensitivity WHERE parameter = 'newton_iter' "

@@ -73,6 +73,10 @@ const char *cli_experiment_config(const char *file, char *buf, size_t n);
 int cmd_render(int argc, char **argv);
 int cmd_run(int argc, char **argv);
 int cmd_sweep(int argc, char **argv);
+/* cmd_sweep's work, recording the experiment's plan (db_set_plan) only
+ * if plan: the runs of sensitivity's variants and of validate are not
+ * the experiment's sweep, and the findings must not read them. */
+int sweep_command(int argc, char **argv, int plan);
 int cmd_report(int argc, char **argv);
 int cmd_merge(int argc, char **argv);
 int cmd_calibrate(int argc, char **argv);

@@ -27,9 +27,12 @@ int cmd_findings(int argc, char **argv)
         return 2;
     }
     int status = 0;
-    if (!ranges)
-        findings_print(db, stdout);
-    else if (findings_over_ranges(db, stdout, &err) < 0) {
+    if (!ranges) {
+        if (findings_print(db, stdout) < 0) {
+            fprintf(stderr, "rcsim findings: %s: %s\n", db_path, sqlite3_errmsg(db));
+            status = 1;
+        }
+    } else if (findings_over_ranges(db, stdout, &err) < 0) {
         fprintf(stderr, "rcsim findings: %s: %s\n", db_path, err.msg);
         status = 1;
     }

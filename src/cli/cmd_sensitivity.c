@@ -122,7 +122,7 @@ static int sweep_variant(const char *config, char *const *sets, int nsets, const
         argv[argc++] = (char *)jobs;
     }
     argv[argc] = NULL;
-    int rc = cmd_sweep(argc, argv);
+    int rc = sweep_command(argc, argv, 0);
     free(s);
     return rc;
 }

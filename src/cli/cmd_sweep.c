@@ -317,7 +317,9 @@ out:
     return status;
 }
 
-int cmd_sweep(int argc, char **argv)
+int cmd_sweep(int argc, char **argv) { return sweep_command(argc, argv, 1); }
+
+int sweep_command(int argc, char **argv, int plan)
 {
     const char *config = NULL, *db_path = DB_DEFAULT_PATH;
     const char *shard_dir = "results/shards", *only = NULL;
@@ -410,6 +412,12 @@ int cmd_sweep(int argc, char **argv)
     if (bad_db) {
         fprintf(stderr, "rcsim sweep: %s\n", err.msg);
         status = 2;
+        goto out;
+    }
+    /* the experiment's plan: the whole sweep's, also in an emitted job's
+     * shard (--only), which merge carries over (emitting writes nothing) */
+    if (plan && record_plan(db_path, rcs, npoints, native, &err)) {
+        fprintf(stderr, "rcsim sweep: %s\n", err.msg);
         goto out;
     }
     tally t = {end - first, 0, 0, 0, 0, now()};

@@ -36,7 +36,7 @@ static int sweep_mode(const char *config, const char *db, int native, const char
         argv[argc++] = (char *)set;
     }
     argv[argc] = NULL;
-    return cmd_sweep(argc, argv);
+    return sweep_command(argc, argv, 0);
 }
 
 /* A sweep of the validation; 1 when it was interrupted or refused (its

@@ -88,7 +88,8 @@ const cli_command cli_commands[] = {
     {"sweep",
      "CONFIG [--set KEY=VALUE]... [--db FILE] [--jobs N] [--native]\n"
      "CONFIG... [--set KEY=VALUE]... [--db FILE] --emit-jobs [--shard-dir DIR]",
-     "every run an experiment config lists (its cross product); runs already done are skipped",
+     "every run an experiment config lists (its cross product), recorded as the experiment's "
+     "plan; runs already done are skipped",
      sweep_opts, "rcsim sweep configs/experiments/fig4.ini --jobs 2", cmd_sweep},
     {"merge", "OUT.db SHARD.db...", "shard databases merged into OUT, runs deduplicated by config "
                                     "hash",
@@ -99,7 +100,8 @@ const cli_command cli_commands[] = {
     {"report", "[--db FILE] [--where SQL]", "the runs of a results database as a table",
      report_opts, "rcsim report --where \"experiment = 'quickstart'\"", cmd_report},
     {"findings", "[--db FILE] [--ranges]",
-     "each of the seed's findings checked from the database's runs, one line each",
+     "each of the seed's findings checked from the runs of its experiments' latest sweeps "
+     "(matched by config hash), one line each",
      findings_opts, "rcsim findings --db results/results.db", cmd_findings},
     {"sensitivity",
      "CONFIG [--params KEY,KEY,...] [--set KEY=VALUE]... [--db FILE] [--jobs N]\n"

@@ -207,6 +207,25 @@ int db_check_shard(sqlite3 *db, const char *shard_path, rc_err *err)
     return 0;
 }
 
+/* The shard's sweep plans (an emitted job records its experiment's),
+ * each replacing the experiment's plan in db. */
+static int copy_plans(sqlite3 *db, rc_err *err)
+{
+    sqlite3_stmt *st = NULL;
+    int has = sqlite3_prepare_v2(db, "SELECT count(*) FROM shard.sqlite_master WHERE type = "
+                                     "'table' AND name = 'plans'", -1, &st, NULL) == SQLITE_OK &&
+              sqlite3_step(st) == SQLITE_ROW && sqlite3_column_int(st, 0) > 0;
+    sqlite3_finalize(st);
+    if (!has) /* a shard an older rcsim made records none */
+        return 0;
+    if (sqlite3_exec(db,
+                     "DELETE FROM main.plans WHERE experiment IN (SELECT experiment FROM "
+                     "shard.plans); INSERT INTO main.plans SELECT * FROM shard.plans;",
+                     NULL, NULL, NULL) != SQLITE_OK)
+        return rc_fail(err, "copying the sweep plans: %s", sqlite3_errmsg(db));
+    return 0;
+}
+
 int db_merge_shard(sqlite3 *db, const char *shard_path, int *added, int *present, rc_err *err)
 {
     if (attach(db, shard_path, err))
@@ -214,7 +233,7 @@ int db_merge_shard(sqlite3 *db, const char *shard_path, int *added, int *present
     int status = 0, a = 0, p = 0;
     if (sqlite3_exec(db, "BEGIN IMMEDIATE", NULL, NULL, NULL) != SQLITE_OK)
         status = rc_fail(err, "%s: begin: %s", shard_path, sqlite3_errmsg(db));
-    else if (copy_missing(db, &a, &p, err) ||
+    else if (copy_missing(db, &a, &p, err) || copy_plans(db, err) ||
              sqlite3_exec(db, "COMMIT", NULL, NULL, NULL) != SQLITE_OK) {
         char why[sizeof err->msg];
         snprintf(why, sizeof why, "%s", err->msg[0] ? err->msg : sqlite3_errmsg(db));

@@ -620,117 +620,97 @@ static int scaling_to_511(sqlite3 *db, numbers *n)
 typedef struct {
     const char *id, *rule;
     int (*eval)(sqlite3 *db, numbers *n);
+    const char *exps; /* the experiments whose runs it reads */
 } finding;
 
 static const finding all[] = {
     {"components_scale", "fig4 teapot: project_points, depth_test and trace_rays events/s/proc "
                          "at the most renderers within 0.8x to 1.25x of 1 renderer's",
-     components_scale},
+     components_scale, "fig4"},
     {"clear_tile_superlinear", "fig4 teapot: clear_tile rate at the most renderers over 1.05x "
                                "1 renderer's",
-     clear_tile_superlinear},
+     clear_tile_superlinear, "fig4"},
     {"add_points_sublinear", "fig4 teapot: add_points rate at the most renderers under 0.95x "
                              "1 renderer's",
-     add_points_sublinear},
+     add_points_sublinear, "fig4"},
     {"larger_tiles_cheaper", "fig6: add_points and clear_tile rates higher at 32x32 tiles than "
                              "at 8x8",
-     larger_tiles_cheaper},
+     larger_tiles_cheaper, "fig6"},
     {"teapot_reprojection_bound", "findings, teapot, 31 renderers: trace_rays under 50% of "
                                   "component time, over the still first second and the 3 s path",
-     teapot_reprojection_bound},
+     teapot_reprojection_bound, "findings"},
     {"room_trace_bound", "findings, room, 31 renderers: trace_rays over 50% of component time "
                          "over the still first second",
-     room_trace_bound},
+     room_trace_bound, "findings"},
     {"no_rays_while_moving", "findings, 31 renderers: points traced by 3.0 s (the next still "
                              "span) within 1% of those by 1.1 s (the display sees the camera "
                              "move from its first frame after 1.0 s)",
-     no_rays_while_moving},
+     no_rays_while_moving, "findings"},
     {"ray_budget", "findings, 31 renderers, still span: rays traced per depth-tested pixel "
                    "between 1% and 10% (Walter et al. 2002)",
-     ray_budget},
+     ray_budget, "findings"},
     {"rtrt_most_samples", "fig7 and fig8 at 8, 16 and 31 renderers: rtrt's samples/s above "
                           "parallel_rc's and frameless's",
-     rtrt_most_samples},
+     rtrt_most_samples, "fig7 fig8"},
     {"parallel_rc_beats_frameless", "fig7 and fig8 at 8, 16 and 31 renderers: parallel_rc's "
                                     "samples/s above frameless's",
-     parallel_rc_beats_frameless},
+     parallel_rc_beats_frameless, "fig7 fig8"},
     {"serial_rc_reprojection_flat", "fig7 teapot: serial_rc's points reprojected/s at the most "
                                     "renderers under 1.3x its rate at 4, parallel_rc's over 3x",
-     serial_rc_reprojection_flat},
+     serial_rc_reprojection_flat, "fig7"},
     {"serial_rc_simple_scenes", "fig7 and fig8 at the most renderers: serial_rc's samples/s "
                                 "under 0.5x parallel_rc's for the teapot, at least 0.7x for the "
                                 "room",
-     serial_rc_simple_scenes},
+     serial_rc_simple_scenes, "fig7 fig8"},
     {"display_rate_constant", "fig4, fig5, fig7, fig8: parallel_rc's display frames/s within 5% "
                               "over every renderer count",
-     display_rate_constant},
+     display_rate_constant, "fig4 fig5 fig7 fig8"},
     {"smooth_motion_from_4", "findings, 4 renderers: while the camera moves (1.1 s to 3.0 s) "
                              "every tile reprojected at least once a displayed frame",
-     smooth_motion_from_4},
+     smooth_motion_from_4, "findings"},
     {"convergence_linear", "recovery: seconds after the stop at 3 s to come within 3 dB of the "
                            "most renderers' final PSNR, 4 renderers over 16 at least 2 "
                            "(linear: 4)",
-     convergence_linear},
+     convergence_linear, "recovery"},
     {"static_beats_dynamic", "sched, 31 renderers, first touch: static tiles give at least "
                              "dynamic's samples/s with a smaller remote share of misses",
-     static_beats_dynamic},
+     static_beats_dynamic, "sched"},
     {"pinned_beats_default", "sched, static tiles: pinned placement (dplace) gives a smaller "
                              "remote share of misses than first touch and round robin",
-     pinned_beats_default},
+     pinned_beats_default, "sched"},
     {"migration_hurts", "sched, static, pinned: process migration raises the remote share of "
                         "misses",
-     migration_hurts},
+     migration_hurts, "sched"},
     {"dynamic_evens_uneven_work", "imbalance, room, first touch, at 31, 63 and 255 renderers: "
                                   "the longest any tile waits between visits is shorter "
                                   "with dynamic tiles than with static",
-     dynamic_evens_uneven_work},
+     dynamic_evens_uneven_work, "imbalance"},
     {"dynamic_more_samples_uneven", "imbalance, room, first touch, at 31, 63 and 255 renderers: "
                                     "dynamic tiles give more samples/s than static",
-     dynamic_more_samples_uneven},
+     dynamic_more_samples_uneven, "imbalance"},
     {"locality_best_of_both", "sched and imbalance, first touch: locality within 5% of the "
                               "better of static and dynamic, in samples/s on even work and in "
                               "the longest tile wait on uneven work",
-     locality_best_of_both},
+     locality_best_of_both, "sched imbalance"},
     {"scaling_beyond_31", "prediction, scale64 teapot: samples/s and points/s at the most "
                           "renderers at least 0.9x linear from 31",
-     scaling_beyond_31},
+     scaling_beyond_31, "scale64"},
     {"scaling_to_511", "prediction, scale512 teapot at its largest size: samples/s and points/s "
                        "at the most renderers at least 0.9x linear from 31",
-     scaling_to_511},
+     scaling_to_511, "scale512"},
 };
-
-int findings_print(sqlite3 *db, FILE *out)
-{
-    int count = (int)(sizeof all / sizeof all[0]);
-    for (int i = 0; i < count; i++) {
-        numbers n;
-        memset(&n, 0, sizeof n);
-        int v = all[i].eval(db, &n);
-        /* without its runs a finding has no numbers to show (only NaN),
-         * so it says what it lacks instead */
-        if (v == FINDING_NO_DATA)
-            fprintf(out, "finding: %s %s  %s  (%s)\n", all[i].id, finding_verdicts[v],
-                    all[i].rule, n.why);
-        else
-            fprintf(out, "finding: %s %s  %s  %s\n", all[i].id, finding_verdicts[v], all[i].rule,
-                    n.text);
-    }
-    return count;
-}
 
 /* ---- over the ranges ---- */
 
-/* Points runs, components, vcpus and frames at the runs that sel picks
- * (which: SQL over main.sensitivity), by temporary views of the same names:
- * SQLite resolves a bare name in temp first, so every finding reads the
- * variant's runs without a change, and nothing is written to the file. */
-static int restrict_to(sqlite3 *db, const char *which)
+/* Points runs, components, vcpus and frames at the runs that runs_sql
+ * selects from main.runs, by temporary views of the same names: SQLite
+ * resolves a bare name in temp first, so every finding reads those runs
+ * without a change, and nothing is written to the file. */
+static int restrict_runs(sqlite3 *db, const char *runs_sql)
 {
     static const char *const children[] = {"components", "vcpus", "frames"};
-    char *sql = sqlite3_mprintf("DROP VIEW IF EXISTS temp.runs; CREATE TEMP VIEW runs AS SELECT * "
-                                "FROM main.runs WHERE id IN (SELECT run_id FROM main.sensitivity "
-                                "WHERE %s);",
-                                which);
+    char *sql = sqlite3_mprintf("DROP VIEW IF EXISTS temp.runs; CREATE TEMP VIEW runs AS %s;",
+                                runs_sql);
     int rc = sql ? sqlite3_exec(db, sql, NULL, NULL, NULL) : SQLITE_NOMEM;
     sqlite3_free(sql);
     for (int i = 0; i < 3 && rc == SQLITE_OK; i++) {
@@ -743,11 +723,108 @@ static int restrict_to(sqlite3 *db, const char *which)
     return rc == SQLITE_OK ? 0 : -1;
 }
 
+/* The runs of the sensitivity table that which (SQL over it) picks. */
+static int restrict_to(sqlite3 *db, const char *which)
+{
+    char *sql = sqlite3_mprintf("SELECT * FROM main.runs WHERE id IN (SELECT run_id FROM "
+                                "main.sensitivity WHERE %s)",
+                                which);
+    int rc = sql ? restrict_runs(db, sql) : -1;
+    sqlite3_free(sql);
+    return rc;
+}
+
+static int has_table(sqlite3 *db, const char *name)
+{
+    return q(db, "SELECT count(*) FROM main.sqlite_master WHERE type = 'table' AND name = %Q",
+             name) > 0;
+}
+
+/* The runs of each experiment's latest sweep (the plans table), matched
+ * by config hash: a run of the same experiment made otherwise (another
+ * machine file, a --set, a sensitivity variant) is not one of them. */
+static int restrict_to_plans(sqlite3 *db)
+{
+    return restrict_runs(db, has_table(db, "plans")
+                                 ? "SELECT * FROM main.runs r WHERE EXISTS (SELECT 1 FROM "
+                                   "main.plans p WHERE p.experiment = r.experiment AND "
+                                   "p.config_hash = r.config_hash)"
+                                 : "SELECT * FROM main.runs WHERE 0");
+}
+
+/* What a no-data finding lacks, experiment by experiment of exps: no
+ * plan, or its planned runs that are not done (the first few named). */
+static void say_missing_runs(sqlite3 *db, const char *exps, char *out, size_t n)
+{
+    size_t len = 0;
+    out[0] = '\0';
+    char list[128];
+    snprintf(list, sizeof list, "%s", exps);
+    for (char *e = strtok(list, " "); e && len < n; e = strtok(NULL, " ")) {
+        double planned = has_table(db, "plans")
+                             ? q(db, "SELECT count(*) FROM main.plans WHERE experiment = %Q", e)
+                             : 0;
+        int k;
+        if (!(planned > 0)) {
+            k = snprintf(out + len, n - len, "; %s: no sweep of it recorded (rcsim sweep "
+                                             "configs/experiments/%s.ini)", e, e);
+        } else {
+            double absent = q(db, "SELECT count(*) FROM main.plans p WHERE experiment = %Q AND "
+                                  "NOT EXISTS (SELECT 1 FROM main.runs r WHERE r.config_hash = "
+                                  "p.config_hash AND r.status = 'done')", e);
+            if (!(absent > 0))
+                continue;
+            char first[3][256] = {"", "", ""};
+            sqlite3_stmt *st = NULL;
+            char *sql = sqlite3_mprintf("SELECT run FROM main.plans p WHERE experiment = %Q AND "
+                                        "NOT EXISTS (SELECT 1 FROM main.runs r WHERE "
+                                        "r.config_hash = p.config_hash AND r.status = 'done') "
+                                        "ORDER BY point LIMIT 3", e);
+            if (sql && sqlite3_prepare_v2(db, sql, -1, &st, NULL) == SQLITE_OK)
+                for (int i = 0; i < 3 && sqlite3_step(st) == SQLITE_ROW; i++)
+                    snprintf(first[i], sizeof first[i], "%s", sqlite3_column_text(st, 0));
+            sqlite3_finalize(st);
+            sqlite3_free(sql);
+            k = snprintf(out + len, n - len, "; %s: %.0f of %.0f planned runs missing: %s%s%s%s%s%s",
+                         e, absent, planned, first[0], *first[1] ? "; " : "", first[1],
+                         *first[2] ? "; " : "", first[2], absent > 3 ? "; ..." : "");
+        }
+        len += k > 0 ? (size_t)k : 0;
+    }
+    if (len >= n)
+        out[n - 1] = '\0';
+}
+
 static void unrestrict(sqlite3 *db)
 {
     sqlite3_exec(db, "DROP VIEW IF EXISTS temp.runs; DROP VIEW IF EXISTS temp.components; "
                      "DROP VIEW IF EXISTS temp.vcpus; DROP VIEW IF EXISTS temp.frames;",
                  NULL, NULL, NULL);
+}
+
+int findings_print(sqlite3 *db, FILE *out)
+{
+    int count = (int)(sizeof all / sizeof all[0]);
+    if (restrict_to_plans(db))
+        return -1;
+    for (int i = 0; i < count; i++) {
+        numbers n;
+        memset(&n, 0, sizeof n);
+        int v = all[i].eval(db, &n);
+        /* without its runs a finding has no numbers to show (only NaN),
+         * so it says what it lacks instead */
+        char lacks[1024];
+        if (v == FINDING_NO_DATA)
+            say_missing_runs(db, all[i].exps, lacks, sizeof lacks);
+        if (v == FINDING_NO_DATA)
+            fprintf(out, "finding: %s %s  %s  (%s%s)\n", all[i].id, finding_verdicts[v],
+                    all[i].rule, n.why, lacks);
+        else
+            fprintf(out, "finding: %s %s  %s  %s\n", all[i].id, finding_verdicts[v], all[i].rule,
+                    n.text);
+    }
+    unrestrict(db);
+    return count;
 }
 
 #define N_FINDINGS (sizeof all / sizeof all[0])

@@ -12,8 +12,11 @@ enum { FINDING_HOLDS, FINDING_FAILS, FINDING_NO_DATA };
 extern const char *const finding_verdicts[4];
 
 /* Evaluates every finding on db and prints one line each:
- * "finding: ID holds|fails|no-data  RULE  NUMBERS". Returns how many
- * findings there are. */
+ * "finding: ID holds|fails|no-data  RULE  NUMBERS". A finding reads only
+ * the runs of its experiments' recorded sweeps (the plans table, matched
+ * by config hash); a no-data line names the planned runs that are
+ * missing. Returns how many findings there are, -1 if the database
+ * cannot be read. */
 int findings_print(sqlite3 *db, FILE *out);
 
 /* The findings over the ranges of the machine file's estimates: each

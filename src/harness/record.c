@@ -4,11 +4,13 @@
  * transaction (see results_db.c). */
 #include "record.h"
 
+#include <assert.h>
 #include <libgen.h>
 #include <limits.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "methods.h"
 #include "refcache.h"
 
 void record_hash_hex(const char *config_text, char hash[20])
@@ -21,6 +23,44 @@ void record_run_hash(const run_config *rc, int native, char hash[20])
     char *text = run_config_text(rc, native);
     record_hash_hex(text, hash);
     free(text);
+}
+
+/* A run as the findings name it when it is missing. */
+static char *run_words(const run_config *rc)
+{
+    const char *name = strrchr(rc->scene_path, '/');
+    name = name ? name + 1 : rc->scene_path;
+    int sl = (int)strcspn(name, ".");
+    return sqlite3_mprintf("%.*s %s vcpus=%d %dx%d tile %d %s %s migration %s, %s, %g s", sl,
+                           name, method_names[rc->method], rc->vcpus, rc->width, rc->height,
+                           rc->tile_size, scheduling_names[rc->scheduling],
+                           placement_names[rc->placement], rc->migration ? "on" : "off",
+                           rc->machine_name, rc->duration);
+}
+
+int record_plan(const char *db_path, const run_config *rcs, int n, int native, rc_err *err)
+{
+    assert(n >= 1);
+    sqlite3 *db = NULL;
+    char (*hash)[20] = calloc((size_t)n, sizeof *hash);
+    char **words = calloc((size_t)n, sizeof *words);
+    int status = !hash || !words ? rc_fail(err, "out of memory for the sweep's plan") : 0;
+    for (int i = 0; !status && i < n; i++) {
+        record_run_hash(&rcs[i], native, hash[i]);
+        words[i] = run_words(&rcs[i]);
+        if (!words[i])
+            status = rc_fail(err, "out of memory for the sweep's plan");
+    }
+    if (!status)
+        status = db_open(db_path, &db, err);
+    if (!status)
+        status = db_set_plan(db, rcs[0].experiment, n, (const char (*)[20])hash, words, err);
+    db_close(db);
+    for (int i = 0; words && i < n; i++)
+        sqlite3_free(words[i]);
+    free(words);
+    free(hash);
+    return status;
 }
 
 /* Reference images are kept in refcache/ beside a database file (not an

@@ -12,6 +12,10 @@
 void record_hash_hex(const char *config_text, char hash[20]);
 void record_run_hash(const run_config *rc, int native, char hash[20]);
 
+/* Records the n runs rcs (one experiment's sweep, in plan order) as that
+ * experiment's plan in the database at db_path (db_set_plan). */
+int record_plan(const char *db_path, const run_config *rcs, int n, int native, rc_err *err);
+
 typedef enum {
     RECORD_RAN,     /* executed and written */
     RECORD_SKIPPED, /* its config hash was done in db already */

@@ -53,6 +53,11 @@ static const char *schema =
     " remote_misses_4hops INTEGER, migrations INTEGER, memory_cycles INTEGER,"
     " invalidations INTEGER, interventions INTEGER, bandwidth_stall_cycles INTEGER,"
     " involuntary_switches INTEGER, cpu_share REAL, PRIMARY KEY (run_id, vcpu));"
+    /* what the latest sweep of each experiment ran: its points' hashes,
+     * which the findings read (and no other run of the experiment) */
+    "CREATE TABLE IF NOT EXISTS plans ("
+    " experiment TEXT NOT NULL, point INTEGER NOT NULL, config_hash TEXT NOT NULL,"
+    " run TEXT NOT NULL, PRIMARY KEY (experiment, point));"
     "CREATE VIEW IF NOT EXISTS run_memory AS SELECT run_id, sum(l2_hits) AS l2_hits,"
     " sum(local_misses) AS local_misses, sum(remote_misses_1hop + remote_misses_2hops"
     " + remote_misses_3hops + remote_misses_4hops) AS remote_misses,"
@@ -664,5 +669,37 @@ int db_report(sqlite3 *db, const char *where_sql, FILE *out, rc_err *err)
                        REPORT_MAX_HEAP >> 20);
     if (rc != SQLITE_DONE)
         return rc_fail(err, "report: %s", sqlite3_errmsg(db));
+    return 0;
+}
+
+int db_set_plan(sqlite3 *db, const char *experiment, int n, const char (*hash)[20],
+                char *const *run, rc_err *err)
+{
+    if (sqlite3_exec(db, "BEGIN IMMEDIATE", NULL, NULL, NULL) != SQLITE_OK)
+        return fail_db(db, err, "cannot start the plan's transaction");
+    sqlite3_stmt *del = NULL, *ins = NULL;
+    int rc = sqlite3_prepare_v2(db, "DELETE FROM plans WHERE experiment = ?1", -1, &del, NULL);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_prepare_v2(db, "INSERT INTO plans VALUES (?1, ?2, ?3, ?4)", -1, &ins, NULL);
+    if (rc == SQLITE_OK) {
+        sqlite3_bind_text(del, 1, experiment, -1, SQLITE_STATIC);
+        rc = sqlite3_step(del) == SQLITE_DONE ? SQLITE_OK : SQLITE_ERROR;
+    }
+    for (int i = 0; i < n && rc == SQLITE_OK; i++) {
+        sqlite3_reset(ins);
+        sqlite3_bind_text(ins, 1, experiment, -1, SQLITE_STATIC);
+        sqlite3_bind_int(ins, 2, i);
+        sqlite3_bind_text(ins, 3, hash[i], -1, SQLITE_STATIC);
+        sqlite3_bind_text(ins, 4, run[i], -1, SQLITE_STATIC);
+        int step = sqlite3_step(ins);
+        rc = step == SQLITE_DONE ? SQLITE_OK : SQLITE_ERROR;
+    }
+    sqlite3_finalize(del);
+    sqlite3_finalize(ins);
+    if (rc != SQLITE_OK || sqlite3_exec(db, "COMMIT", NULL, NULL, NULL) != SQLITE_OK) {
+        int r = fail_db(db, err, "cannot record the sweep's plan");
+        sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
+        return r;
+    }
     return 0;
 }

@@ -63,6 +63,12 @@ long db_copy_twin(sqlite3 *db, long twin, const char *experiment, const char *co
 /* 0 if shard_path is a results database with db's schema. */
 int db_check_shard(sqlite3 *db, const char *shard_path, rc_err *err);
 
+/* Records experiment's sweep plan, replacing the one before: point i is
+ * the run of config hash hash[i], described by run[i]. The findings read
+ * only the runs of their experiments' plans. One transaction. */
+int db_set_plan(sqlite3 *db, const char *experiment, int n, const char (*hash)[20],
+                char *const *run, rc_err *err);
+
 /* Prints runs as a table; where_sql (may be NULL) filters them. */
 int db_report(sqlite3 *db, const char *where_sql, FILE *out, rc_err *err);
 
