@@ -225,6 +225,67 @@ static void end_to_end(void **state)
     assert_null(strstr(o.out, " 2 run now"));
 }
 
+/* A run key with a range (the ray budget, Walter et al.'s 1% to 10%) is
+ * varied like a machine value: a --set of it at each end, no machine
+ * variant file, and the table's rows at 0.01, 0.02 (the experiment's)
+ * and 0.10; a larger budget traces more points. An experiment whose runs
+ * take two budgets cannot vary it: exit 2, nothing written. */
+static void run_key_ranges(void **state)
+{
+    (void)state;
+    char text[4 * PATH_MAX];
+    snprintf(text, sizeof text,
+             "[run]\nscene = %s\nmachine = %s\nmethod = parallel_rc\nvcpus = 2\nsize = 32\n"
+             "tile_size = 8\nduration = 0.3\n[display]\nframe_interval = 1\n",
+             teapot, machine32);
+    const char *cfg = write_text("budget.ini", text);
+    char db[PATH_MAX];
+    snprintf(db, sizeof db, "%s/budget/sens.db", test_dir());
+    rcsim_outcome o;
+    const char *args[] = {"sensitivity", cfg, "--params", "trace_fraction", "--db", db, NULL};
+    rcsim_exec(&o, NULL, 300, args);
+    if (o.code != 0)
+        fail_msg("exit %d: %s", o.code, o.err);
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open_v2(db, &h, SQLITE_OPEN_READONLY, NULL), SQLITE_OK);
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM sensitivity"), 3);
+    const char *levels[] = {"low", "base", "high"};
+    const double want[] = {0.01, 0.02, 0.10};
+    double traced[3];
+    for (int l = 0; l < 3; l++) {
+        char sql[400];
+        snprintf(sql, sizeof sql, "SELECT value FROM sensitivity WHERE parameter = "
+                                  "'trace_fraction' AND level = '%s'", levels[l]);
+        assert_true(dbq_double(h, sql) == want[l]);
+        snprintf(sql, sizeof sql, "SELECT r.points_traced FROM sensitivity s JOIN runs r ON r.id "
+                                  "= s.run_id WHERE s.level = '%s'", levels[l]);
+        traced[l] = dbq_double(h, sql);
+        snprintf(sql, sizeof sql, "SELECT count(*) FROM sensitivity s JOIN runs r ON r.id = "
+                                  "s.run_id WHERE s.level = '%s' AND r.config_text LIKE "
+                                  "'%%trace_fraction = %g%%'", levels[l], want[l]);
+        assert_int_equal(dbq_long(h, sql), 1);
+    }
+    assert_true(traced[0] < traced[1] && traced[1] < traced[2]);
+    sqlite3_close(h);
+    char vdir[PATH_MAX + 32];
+    snprintf(vdir, sizeof vdir, "%s/budget/sensitivity", test_dir());
+    struct stat st;
+    assert_int_equal(stat(vdir, &st), 0);
+    char cmd[PATH_MAX + 64];
+    snprintf(cmd, sizeof cmd, "test -z \"$(ls %s)\"", vdir);
+    assert_int_equal(system(cmd), 0); /* no machine variant for a run key */
+    snprintf(text + strlen(text), sizeof text - strlen(text),
+             "[render_cache]\ntrace_fraction = 0.02, 0.05\n");
+    const char *two = write_text("budget2.ini", text);
+    char db2[PATH_MAX];
+    snprintf(db2, sizeof db2, "%s/budget2.db", test_dir());
+    const char *bad[] = {"sensitivity", two, "--params", "trace_fraction", "--db", db2, NULL};
+    rcsim_exec(&o, NULL, 60, bad);
+    assert_int_equal(o.code, 2);
+    assert_non_null(strstr(o.err, "trace_fraction: the experiment's runs take more than one"));
+    assert_int_equal(stat(db2, &st), -1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -232,6 +293,7 @@ int main(void)
         cmocka_unit_test(variant_changes_one_value),
         cmocka_unit_test(bad_ranges_name_line_and_key),
         cmocka_unit_test(end_to_end),
+        cmocka_unit_test(run_key_ranges),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

@@ -1,11 +1,15 @@
 /* cmd_sensitivity.c - `rcsim sensitivity CONFIG [--params LIST] [--db
- * FILE] ...`: the experiment's runs again with each ranged value of their
- * machine file at the low and at the high end of its range, one at a
- * time, through the sweep (so --jobs, --emit-jobs and Slurm work as for a
- * sweep), and the sensitivity table that says which run had which. The
- * variants are machine files beside the database, in sensitivity/. */
+ * FILE] ...`: the experiment's runs again with each estimate at the low
+ * and at the high end of its range, one at a time, through the sweep (so
+ * --jobs, --emit-jobs and Slurm work as for a sweep), and the sensitivity
+ * table that says which run had which. An estimate is a ranged value of
+ * the runs' machine file, whose variants are machine files beside the
+ * database, in sensitivity/, or a run key with a range (run_estimates:
+ * the ray budget, the depth threshold, ...), varied by a --set. */
+#include <assert.h>
 #include <errno.h>
 #include <libgen.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -18,31 +22,60 @@
 #include "sweep.h"
 
 
-/* One machine: the base file or a variant, and what it sets. */
+/* One variant: the base runs or one estimate at one end, and what it
+ * sets (a machine file, or a run key). */
 typedef struct {
-    const sens_param *p; /* NULL: the base machine */
+    const sens_param *p; /* NULL: the base */
     const char *level;
     double value;
-    char path[4096];
+    char path[4096];     /* the machine file (a run key's variant: the base's) */
 } variant;
 
-/* The keys to vary: --params' list (each must have a range), or all. */
-static int pick_params(const sens_machine *m, const char *list, const char *machine,
-                       const sens_param ***out, int *n, rc_err *err)
+/* The run keys with a range, at the experiment's value (NAN where its
+ * runs differ in it: not varied): sens_params of line 0. */
+enum { MAX_RUN_ESTIMATES = 16 };
+typedef struct {
+    sens_param p[MAX_RUN_ESTIMATES];
+    int n;
+} run_params;
+
+static const sens_param *find_param(const sens_machine *m, const run_params *rp,
+                                    const char *key)
 {
-    const sens_param **ps = rc_or_abort(calloc((size_t)m->nparams + 1, sizeof *ps));
+    const sens_param *p = sens_find(m, key);
+    for (int i = 0; !p && i < rp->n; i++)
+        if (strcmp(rp->p[i].key, key) == 0)
+            p = &rp->p[i];
+    return p;
+}
+
+/* The keys to vary: --params' list (each must have a range), or all. */
+static int pick_params(const sens_machine *m, const run_params *rp, const char *list,
+                       const char *machine, const sens_param ***out, int *n, rc_err *err)
+{
+    int most = m->nparams + rp->n;
+    const sens_param **ps = rc_or_abort(calloc((size_t)most + 1, sizeof *ps));
     int k = 0;
     if (!list) {
         for (int i = 0; i < m->nparams; i++)
             ps[k++] = &m->params[i];
+        for (int i = 0; i < rp->n; i++)
+            if (isfinite(rp->p[i].base))
+                ps[k++] = &rp->p[i];
     } else {
         char *copy = rc_or_abort(strdup(list)), *save = NULL;
         for (char *t = strtok_r(copy, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
-            const sens_param *p = sens_find(m, t);
-            if (!p) {
-                rc_fail(err, "--params: %s has no range in %s (the keys with one: see the "
-                             "'range LOW HIGH' comments there)",
-                        t, machine);
+            const sens_param *p = find_param(m, rp, t);
+            if (!p || !isfinite(p->base)) {
+                if (!p)
+                    rc_fail(err, "--params: %s has no range in %s (the keys with one: see the "
+                                 "'range LOW HIGH' comments there) and is no run key with one "
+                                 "(rcsim help sensitivity)",
+                            t, machine);
+                else
+                    rc_fail(err, "--params: %s: the experiment's runs take more than one value "
+                                 "of it; vary it in an experiment that fixes it",
+                            t);
                 free(copy);
                 free(ps);
                 return -1;
@@ -50,7 +83,7 @@ static int pick_params(const sens_machine *m, const char *list, const char *mach
             int dup = 0;
             for (int j = 0; j < k; j++)
                 dup |= ps[j] == p;
-            if (!dup && k < m->nparams)
+            if (!dup && k < most)
                 ps[k++] = p;
         }
         free(copy);
@@ -68,9 +101,10 @@ static int pick_params(const sens_machine *m, const char *list, const char *mach
     return 0;
 }
 
-/* The one machine file of the experiment's runs. */
+/* The one machine file of the experiment's runs, and its value of every
+ * ranged run key (NAN where its runs differ). */
 static int machine_of(const char *config, char *const *sets, int nsets, char *out, size_t n,
-                      rc_err *err)
+                      run_params *rp, rc_err *err)
 {
     run_config *rcs;
     int nrun;
@@ -83,31 +117,52 @@ static int machine_of(const char *config, char *const *sets, int nsets, char *ou
             status = rc_fail(err, "%s: its runs use more than one machine file (%s, %s); the "
                                   "analysis varies one",
                              config, out, rcs[p].machine_path);
+    run_estimate est[MAX_RUN_ESTIMATES];
+    rp->n = run_estimates(est, MAX_RUN_ESTIMATES);
+    assert(rp->n <= MAX_RUN_ESTIMATES);
+    for (int i = 0; i < rp->n && nrun; i++) {
+        sens_param *sp = &rp->p[i];
+        snprintf(sp->section, sizeof sp->section, "%s", est[i].section);
+        snprintf(sp->key, sizeof sp->key, "%s", est[i].key);
+        sp->line = 0, sp->low = est[i].lo, sp->high = est[i].hi;
+        sp->base = run_estimate_value(&rcs[0], est[i].key);
+        for (int r = 1; r < nrun; r++)
+            if (run_estimate_value(&rcs[r], est[i].key) != sp->base)
+                sp->base = NAN;
+    }
     free(rcs);
     return status;
 }
 
-/* The sets of a sweep over variant v: the user's, then machine=. */
-static char **sets_for(char *const *sets, int nsets, const variant *v, char *buf, size_t n)
+/* The sets of a sweep over variant v: the user's, then machine= and, for
+ * a run key's variant, the key at its end. */
+static char **sets_for(char *const *sets, int nsets, const variant *v, char *buf, size_t n,
+                       char *key_buf, size_t key_n)
 {
-    char **s = rc_or_abort(calloc((size_t)nsets + 2, sizeof *s));
+    char **s = rc_or_abort(calloc((size_t)nsets + 3, sizeof *s));
     for (int i = 0; i < nsets; i++)
         s[i] = sets[i];
     snprintf(buf, n, "machine=%s", v->path);
     s[nsets] = buf;
+    if (v->p && v->p->line == 0) {
+        snprintf(key_buf, key_n, "%s.%s=%.17g", v->p->section, v->p->key, v->value);
+        s[nsets + 1] = key_buf;
+    }
     return s;
 }
+
+static int nsets_for(int nsets, const variant *v) { return nsets + 1 + (v->p && !v->p->line); }
 
 /* Runs (or emits) one sweep: CONFIG with the user's sets and v's machine. */
 static int sweep_variant(const char *config, char *const *sets, int nsets, const variant *v,
                          const char *db, int emit, const char *shard_dir, const char *jobs)
 {
-    char mset[4200];
-    char **s = sets_for(sets, nsets, v, mset, sizeof mset);
+    char mset[4200], kset[160];
+    char **s = sets_for(sets, nsets, v, mset, sizeof mset, kset, sizeof kset);
     char *argv[64 + 16];
     int argc = 0;
     argv[argc++] = (char *)config; /* as main passes it: after the command's name */
-    for (int i = 0; i <= nsets && argc < 64; i++) {
+    for (int i = 0; i < nsets_for(nsets, v) && argc < 64; i++) {
         argv[argc++] = "--set";
         argv[argc++] = s[i];
     }
@@ -133,11 +188,11 @@ static int record_variant(sqlite3 *db, const char *config, char *const *sets, in
                           const variant *v, const sens_param **ps, int np, int *rows,
                           int *missing, rc_err *err)
 {
-    char mset[4200];
-    char **s = sets_for(sets, nsets, v, mset, sizeof mset);
+    char mset[4200], kset[160];
+    char **s = sets_for(sets, nsets, v, mset, sizeof mset, kset, sizeof kset);
     run_config *rcs;
     int n;
-    int status = sweep_load_runs(config, s, nsets + 1, &rcs, &n, err);
+    int status = sweep_load_runs(config, s, nsets_for(nsets, v), &rcs, &n, err);
     free(s);
     if (status)
         return -1;
@@ -186,6 +241,41 @@ static int write_table(const char *db_path, const char *config, char *const *set
     return missing ? 1 : 0;
 }
 
+/* Every variant checked before anything is written: the machine files'
+ * (sens_check_variants), and each run key's ends as the sweep loads
+ * them (a range end may break a rule that joins keys). */
+static int check_variants(const char *config, char *const *sets, int nsets, const char *machine,
+                          const sens_machine *m, const sens_param **ps, int np, rc_err *err)
+{
+    const sens_param **mine = rc_or_abort(calloc((size_t)np + 1, sizeof *mine));
+    int nm = 0, status = 0;
+    for (int k = 0; k < np; k++)
+        if (ps[k]->line)
+            mine[nm++] = ps[k];
+    if (nm)
+        status = sens_check_variants(config, sets, nsets, machine, m, mine, nm, err);
+    free(mine);
+    for (int k = 0; k < np && !status; k++)
+        for (int e = 0; e < 2 && !status && !ps[k]->line; e++) {
+            variant v = {ps[k], e ? "high" : "low", e ? ps[k]->high : ps[k]->low, ""};
+            snprintf(v.path, sizeof v.path, "%s", machine);
+            char mset[4200], kset[160];
+            char **s = sets_for(sets, nsets, &v, mset, sizeof mset, kset, sizeof kset);
+            run_config *rcs;
+            int n;
+            status = sweep_load_runs(config, s, nsets_for(nsets, &v), &rcs, &n, err);
+            if (!status) {
+                free(rcs);
+            } else {
+                char why[sizeof err->msg];
+                snprintf(why, sizeof why, "%s", err->msg);
+                rc_fail(err, "%s at its %s end, %g: %.400s", ps[k]->key, v.level, v.value, why);
+            }
+            free(s);
+        }
+    return status;
+}
+
 int cmd_sensitivity(int argc, char **argv)
 {
     const char *config = NULL, *db_path = DB_DEFAULT_PATH, *params = NULL;
@@ -199,6 +289,7 @@ int cmd_sensitivity(int argc, char **argv)
                             {NULL, 0, NULL}};
     rc_err err = {""};
     sens_machine m = {0};
+    run_params rp = {0};
     const sens_param **ps = NULL;
     variant *vs = NULL;
     int np = 0;
@@ -223,10 +314,10 @@ int cmd_sensitivity(int argc, char **argv)
     }
     /* Every input is checked before a file is written. */
     char machine[4096];
-    if (machine_of(config, sets, set.n, machine, sizeof machine, &err) ||
+    if (machine_of(config, sets, set.n, machine, sizeof machine, &rp, &err) ||
         sens_machine_read(machine, &m, &err) ||
-        pick_params(&m, params, machine, &ps, &np, &err) || db_check_target(db_path, &err) ||
-        sens_check_variants(config, sets, set.n, machine, &m, ps, np, &err)) {
+        pick_params(&m, &rp, params, machine, &ps, &np, &err) || db_check_target(db_path, &err) ||
+        check_variants(config, sets, set.n, machine, &m, ps, np, &err)) {
         fprintf(stderr, "rcsim sensitivity: %s\n", err.msg);
         goto out;
     }
@@ -258,6 +349,10 @@ int cmd_sensitivity(int argc, char **argv)
             v->p = ps[k];
             v->level = e ? "high" : "low";
             v->value = e ? ps[k]->high : ps[k]->low;
+            if (!ps[k]->line) { /* a run key: the base machine, and a --set */
+                snprintf(v->path, sizeof v->path, "%s", machine);
+                continue;
+            }
             if (snprintf(v->path, sizeof v->path, "%s/%s.%s.%s.ini", vdir, stem, ps[k]->key,
                          v->level) >= (int)sizeof v->path) {
                 fprintf(stderr, "rcsim sensitivity: %s: path too long\n", vdir);

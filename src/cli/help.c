@@ -106,7 +106,9 @@ const cli_command cli_commands[] = {
     {"sensitivity",
      "CONFIG [--params KEY,KEY,...] [--set KEY=VALUE]... [--db FILE] [--jobs N]\n"
      "CONFIG [--params ...] [--set ...] [--db FILE] --emit-jobs [--shard-dir DIR]",
-     "an experiment again with each ranged machine value at both ends of its range",
+     "an experiment again with each estimate at both ends of its range: the machine file's "
+     "ranged values, and the run keys with a range (the ray budget trace_fraction, 1% to 10%, "
+     "and the render cache's other estimates)",
      sensitivity_opts,
      "rcsim sensitivity configs/experiments/sensitivity.ini --params local_ns,hop_ns --jobs 2",
      cmd_sensitivity},

@@ -51,6 +51,18 @@ int run_key_columns(const run_config *rc, run_key_value *out);
 /* The largest input file a run's identity reads (a patch file). */
 #define RUN_MAX_INPUT_BYTES (64u << 20)
 
+/* A run key whose value is an estimate, with the range that rcsim
+ * sensitivity varies and its source (the one table: run_config.c). */
+typedef struct {
+    const char *section, *key;
+    double lo, hi;
+    const char *why;
+} run_estimate;
+/* The estimates into out (at most max); returns how many there are. */
+int run_estimates(run_estimate *out, int max);
+/* rc's value of estimate key (a key run_estimates lists). */
+double run_estimate_value(const run_config *rc, const char *key);
+
 extern const char *const placement_names[4];
 extern const char *const sync_names[3];
 

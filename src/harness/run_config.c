@@ -109,6 +109,46 @@ static const run_key *run_key_named(const char *key)
     return NULL;
 }
 
+/* The run keys whose values are estimates: the range rcsim sensitivity
+ * varies, and its source. A key's type, limits and default are in
+ * run_keys; its range is here alone. */
+static const run_estimate estimates[] = {
+    {"render_cache", "trace_fraction", 0.01, 0.10,
+     "Walter et al. 2002: a frame traces 1% to 10% of its pixels; the seed gives no budget"},
+    {"render_cache", "depth_threshold", 0.05, 0.2,
+     "estimate: Walter et al. 1999 name a relative depth step, not its size; half to twice 10%"},
+    {"render_cache", "capacity_factor", 1.1, 2.0,
+     "estimate: Walter et al. 1999 keep somewhat more points than pixels, by no stated factor"},
+    {"render_cache", "display_batch", 256, 4096,
+     "estimate: the seed sends pixels to the display in batches of no stated size"},
+    {"frameless", "camera_update", 0.05, 0.2,
+     "estimate: Parker et al. 1999 update frameless's camera often, at no stated interval"},
+};
+
+int run_estimates(run_estimate *out, int max)
+{
+    int n = (int)(sizeof estimates / sizeof estimates[0]);
+    for (int i = 0; i < n; i++) {
+        const run_key *k = run_key_named(estimates[i].key);
+        /* a range of a number, inside the key's own limits, holding its
+         * default */
+        assert(k && (k->type == RK_DOUBLE || k->type == RK_DOUBLE_OPEN || k->type == RK_INT));
+        assert(estimates[i].lo >= k->lo && estimates[i].hi <= k->hi);
+        assert(k->def >= estimates[i].lo && k->def <= estimates[i].hi);
+        if (i < max)
+            out[i] = estimates[i];
+    }
+    return n;
+}
+
+double run_estimate_value(const run_config *rc, const char *key)
+{
+    const run_key *k = run_key_named(key);
+    assert(k && (k->type == RK_DOUBLE || k->type == RK_DOUBLE_OPEN || k->type == RK_INT));
+    const char *at = (const char *)rc + k->at;
+    return k->type == RK_INT ? (double)*(const int *)at : *(const double *)at;
+}
+
 static int apply_set(cfg_file *cf, const char *set, rc_err *err)
 {
     const char *eq = strchr(set, '=');

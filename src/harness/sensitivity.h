@@ -16,8 +16,8 @@
 typedef struct {
     char section[32];
     char key[64];
-    int line;                /* 1-based line of the machine file */
-    double base, low, high;  /* the file's value and its range */
+    int line;                /* 1-based line of the machine file; 0: a run key */
+    double base, low, high;  /* the value and its range */
 } sens_param;
 
 typedef struct {
