@@ -4,7 +4,7 @@
 # Dashed: ideal linear scaling from the fewest renderers.
 # Variables: db, out, name, exp, scene.
 load "plots/common.gp"
-band(y) = q(sprintf("WITH p AS (SELECT r.vcpus AS n, max(CASE WHEN s.level = 'base' THEN r.%s END) AS b, min(r.%s) AS lo, max(r.%s) AS hi FROM sensitivity s JOIN runs r ON r.id = s.run_id WHERE r.experiment = '%s' AND r.scene = '%s' GROUP BY r.vcpus) SELECT n, b, lo, hi, (SELECT b * 1.0 / n FROM p ORDER BY n LIMIT 1) * n FROM p ORDER BY n", y, y, y, exp, scene))
+band(y) = q(sprintf("WITH p AS (SELECT r.vcpus AS n, max(CASE WHEN s.level = 'base' THEN r.%s END) AS b, min(r.%s) AS lo, max(r.%s) AS hi FROM sensitivity s JOIN runs r ON r.id = s.run_id WHERE s.level <> 'probe' AND r.experiment = '%s' AND r.scene = '%s' GROUP BY r.vcpus) SELECT n, b, lo, hi, (SELECT b * 1.0 / n FROM p ORDER BY n LIMIT 1) * n FROM p ORDER BY n", y, y, y, exp, scene))
 set xlabel "renderers (processors)"
 set key inside top left
 load "plots/mark31.gp"

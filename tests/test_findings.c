@@ -136,10 +136,11 @@ static void rules_over_ranges(void **state)
                      SQLITE_OK);
     struct {
         const char *param, *level;
-        double still;
-    } ends[] = {{"local_ns", "base", 0.40}, {"shadow_ray", "base", 0.40},
-                {"local_ns", "low", 0.40},  {"local_ns", "high", 0.60},
-                {"shadow_ray", "high", 0.45}};
+        double value, still;
+    } ends[] = {{"local_ns", "base", 0.02, 0.40},   {"shadow_ray", "base", 1800, 0.40},
+                {"local_ns", "low", 0.01, 0.40},    {"local_ns", "high", 0.1, 0.60},
+                {"shadow_ray", "high", 2700, 0.45}, {"local_ns", "probe", 0.06, 0.55},
+                {"local_ns", "probe", 0.04, 0.45}};
     for (size_t e = 0; e < sizeof ends / sizeof ends[0]; e++)
         for (int d = 0; d < 2; d++) {
             long id = add_run(db, "findings", "teapot", "parallel_rc", 31, 512, d ? 3.0 : 1.0,
@@ -147,8 +148,8 @@ static void rules_over_ranges(void **state)
             double share = d ? 0.14 : ends[e].still;
             add_component(db, id, "trace_rays", 100, share);
             add_component(db, id, "project_points", 100, 1 - share);
-            char *sql = sqlite3_mprintf("INSERT INTO sensitivity VALUES (%Q, %Q, 1, %ld)",
-                                        ends[e].param, ends[e].level, id);
+            char *sql = sqlite3_mprintf("INSERT INTO sensitivity VALUES (%Q, %Q, %.17g, %ld)",
+                                        ends[e].param, ends[e].level, ends[e].value, id);
             assert_int_equal(sqlite3_exec(db, sql, NULL, NULL, NULL), SQLITE_OK);
             sqlite3_free(sql);
         }
@@ -166,9 +167,14 @@ static void rules_over_ranges(void **state)
         fail_msg("%s", o.out);
     char text[512];
     sscanf(line, "%511[^\n]", text);
-    /* the base holds; of the 3 ends with runs, local_ns high flips it */
-    if (!strstr(text, "holds at the base; fails at 1 of 3 ends: local_ns high"))
+    /* the base holds; local_ns high fails, and of the probes between (as
+     * rcsim sensitivity bisects) 0.04 holds and 0.06 fails (values that
+     * SQLite's reading of 17 digits need not give back exactly);
+     * shadow_ray holds at both of its values */
+    if (!strstr(text, "holds at the base; fails for local_ns >= 0.06 (holds at 0.04; of 0.01 to "
+                      "0.1)"))
         fail_msg("%s", text);
+    assert_null(strstr(text, "shadow_ray"));
     assert_non_null(strstr(o.out, "finding: room_trace_bound over the ranges: no-data"));
     /* the views were temporary: the plain command still sees every run
      * (the newest still-second run is the stray one, which fails) */

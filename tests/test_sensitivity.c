@@ -10,6 +10,7 @@
 #include <cmocka.h>
 
 #include <limits.h>
+#include <math.h>
 #include <sqlite3.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -286,6 +287,47 @@ static void run_key_ranges(void **state)
     assert_int_equal(stat(db2, &st), -1);
 }
 
+/* The flip point by hand: a finding that holds below a ray budget of
+ * 0.031 and fails from there, bisected from the base 0.02 (holds)
+ * toward the high end 0.10 (fails) to 5% of the range 0.01 to 0.10
+ * (0.0045): 0.06 fails, 0.04 fails, 0.03 holds, 0.035 fails, 0.0325
+ * fails, and the bracket [0.03, 0.0325] spans 0.0025. In whole numbers
+ * (a batch of 256 to 4096, base 1024, turning at 3000, step 192): 2560
+ * holds, 3328 fails, 2944 holds, 3136 fails, and [2944, 3136] spans 192. */
+static double judged[16];
+static int njudged;
+
+static int budget_rule(double v, void *ctx)
+{
+    judged[njudged++] = v;
+    return v < *(const double *)ctx ? 0 : 1; /* 0 holds, 1 fails */
+}
+
+static void flip_point_by_hand(void **state)
+{
+    (void)state;
+    double turn = 0.031, a, b;
+    njudged = 0;
+    assert_int_equal(sens_bisect(0.02, 0.10, 0, 1, 0.05 * (0.10 - 0.01), 0, budget_rule, &turn,
+                                 &a, &b),
+                     0);
+    const double want[] = {0.06, 0.04, 0.03, 0.035, 0.0325};
+    assert_int_equal(njudged, 5);
+    for (int i = 0; i < 5; i++)
+        assert_true(fabs(judged[i] - want[i]) < 1e-15);
+    assert_true(fabs(a - 0.03) < 1e-15 && fabs(b - 0.0325) < 1e-15);
+    turn = 3000;
+    njudged = 0;
+    assert_int_equal(sens_bisect(1024, 4096, 0, 1, 0.05 * (4096 - 256), 1, budget_rule, &turn, &a,
+                                 &b),
+                     0);
+    const double whole[] = {2560, 3328, 2944, 3136};
+    assert_int_equal(njudged, 4);
+    for (int i = 0; i < 4; i++)
+        assert_true(judged[i] == whole[i]);
+    assert_true(a == 2944 && b == 3136);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -294,6 +336,7 @@ int main(void)
         cmocka_unit_test(bad_ranges_name_line_and_key),
         cmocka_unit_test(end_to_end),
         cmocka_unit_test(run_key_ranges),
+        cmocka_unit_test(flip_point_by_hand),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

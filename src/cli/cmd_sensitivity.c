@@ -16,6 +16,7 @@
 #include <sys/stat.h>
 
 #include "cli.h"
+#include "findings.h"
 #include "grow.h"
 #include "record.h"
 #include "sensitivity.h"
@@ -276,6 +277,126 @@ static int check_variants(const char *config, char *const *sets, int nsets, cons
     return status;
 }
 
+/* ---- flip points ----
+ *
+ * Where a finding holds at the base and fails at an end of a range (or
+ * the other way), the value where it turns is found by bisection, to 5%
+ * of the range (a range of whole numbers in whole numbers): each step
+ * the experiment's runs at the midpoint, recorded as level 'probe' with
+ * its value, and the finding judged on them. findings --ranges reads
+ * the probes with the ends. */
+
+/* What every variant sweep of one analysis shares. */
+typedef struct {
+    const char *config;
+    char *const *sets;
+    int nsets;
+    const char *db_path, *jobs;
+    const sens_machine *m;
+    const char *machine, *vdir, *stem;
+} study;
+
+/* The verdicts on p's runs at level (and value, for a probe). */
+static int verdicts_at(sqlite3 *db, const sens_param *p, const char *level, double value,
+                       int *v)
+{
+    char *which = strcmp(level, "probe") == 0
+                      ? sqlite3_mprintf("parameter = %Q AND level = 'probe' AND abs(value - "
+                                        "%.17g) <= 1e-12 * abs(%.17g)",
+                                        p->key, value, value)
+                      : sqlite3_mprintf("parameter = %Q AND level = %Q", p->key, level);
+    int rc = which ? findings_evaluate(db, which, v) : -1;
+    sqlite3_free(which);
+    return rc;
+}
+
+/* The experiment's runs with p at value, recorded as a probe. */
+static int probe(const study *st, const sens_param *p, double value, rc_err *err)
+{
+    variant v = {p, "probe", value, ""};
+    if (p->line) {
+        if (snprintf(v.path, sizeof v.path, "%s/%s.%s.probe-%.9g.ini", st->vdir, st->stem, p->key,
+                     value) >= (int)sizeof v.path)
+            return rc_fail(err, "%s: path too long", st->vdir);
+        char *text = sens_variant_text(st->m, p, value);
+        int bad = sens_write_file(v.path, text, err);
+        free(text);
+        if (bad)
+            return -1;
+    } else {
+        snprintf(v.path, sizeof v.path, "%s", st->machine);
+    }
+    int rc = sweep_variant(st->config, st->sets, st->nsets, &v, st->db_path, 0, NULL, st->jobs);
+    if (rc)
+        return rc_fail(err, "%s at %g: its runs did not all finish (exit %d)", p->key, value, rc);
+    sqlite3 *db;
+    if (db_open(st->db_path, &db, err))
+        return -1;
+    int rows = 0, missing = 0;
+    sqlite3_exec(db, "BEGIN IMMEDIATE", NULL, NULL, NULL);
+    int status = sens_table_create(db, err) ||
+                 record_variant(db, st->config, st->sets, st->nsets, &v, &p, 1, &rows, &missing,
+                                err);
+    if (!status && missing)
+        status = rc_fail(err, "%s at %g: %d runs not in the database", p->key, value, missing);
+    sqlite3_exec(db, status ? "ROLLBACK" : "COMMIT", NULL, NULL, NULL);
+    db_close(db);
+    return status ? -1 : 0;
+}
+
+/* A probe's verdict for bisect_flips: finding i on p's runs at value. */
+typedef struct {
+    const study *st;
+    const sens_param *p;
+    int finding;
+    int *verdicts;
+    rc_err *err;
+} judging;
+
+static int judge_probe(double value, void *ctx)
+{
+    judging *j = ctx;
+    sqlite3 *db = NULL;
+    int bad = probe(j->st, j->p, value, j->err) || db_open(j->st->db_path, &db, j->err) ||
+              verdicts_at(db, j->p, "probe", value, j->verdicts);
+    db_close(db);
+    return bad ? -1 : j->verdicts[j->finding];
+}
+
+static int whole(double x) { return x == floor(x); }
+
+/* Bisects every finding that turns between p's base and either end. */
+static int bisect_flips(const study *st, const sens_param *p, rc_err *err)
+{
+    const int nf = findings_count();
+    int *vb = rc_or_abort(calloc((size_t)nf * 3, sizeof *vb)), *ve = vb + nf;
+    judging j = {st, p, 0, ve + nf, err};
+    sqlite3 *db = NULL;
+    int status = db_open(st->db_path, &db, err) || verdicts_at(db, p, "base", 0, vb);
+    for (int e = 0; e < 2 && !status; e++) {
+        status = verdicts_at(db, p, e ? "high" : "low", 0, ve);
+        for (int i = 0; i < nf && !status; i++) {
+            if (vb[i] == FINDING_NO_DATA || ve[i] == FINDING_NO_DATA || vb[i] == ve[i])
+                continue;
+            double a, b;
+            j.finding = i;
+            status = sens_bisect(p->base, e ? p->high : p->low, vb[i], ve[i],
+                                 0.05 * (p->high - p->low),
+                                 whole(p->low) && whole(p->high) && whole(p->base), judge_probe,
+                                 &j, &a, &b);
+            if (!status)
+                printf("sensitivity: %s %s at %s = %g, %s at %g (range %g to %g)\n",
+                       findings_id(i), finding_verdicts[vb[i]], p->key, a,
+                       finding_verdicts[ve[i]], b, p->low, p->high);
+        }
+    }
+    if (status && !err->msg[0])
+        rc_fail(err, "%s: the findings cannot be judged on its runs", p->key);
+    db_close(db);
+    free(vb);
+    return status ? -1 : 0;
+}
+
 int cmd_sensitivity(int argc, char **argv)
 {
     const char *config = NULL, *db_path = DB_DEFAULT_PATH, *params = NULL;
@@ -382,6 +503,14 @@ int cmd_sensitivity(int argc, char **argv)
         if (t < 0)
             fprintf(stderr, "rcsim sensitivity: %s\n", err.msg);
         status |= t != 0;
+        /* where a finding turns within a range, where exactly */
+        const study an = {config, sets, set.n, db_path, jobs, &m, machine, vdir, stem};
+        for (int k = 0; t == 0 && !status && k < np; k++) {
+            int b = bisect_flips(&an, ps[k], &err);
+            if (b < 0)
+                fprintf(stderr, "rcsim sensitivity: %s\n", err.msg);
+            status |= b != 0;
+        }
     }
 out:
     free(vs);

@@ -8,6 +8,7 @@
  * checks the same rules on smaller images. */
 #include "findings.h"
 
+#include <assert.h>
 #include <limits.h>
 #include <math.h>
 #include <stdarg.h>
@@ -841,6 +842,21 @@ static int evaluate_all(sqlite3 *db, const char *which, int *verdicts)
     return 0;
 }
 
+int findings_count(void) { return (int)N_FINDINGS; }
+
+const char *findings_id(int i)
+{
+    assert(i >= 0 && i < (int)N_FINDINGS);
+    return all[i].id;
+}
+
+int findings_evaluate(sqlite3 *db, const char *which, int *verdicts)
+{
+    int rc = evaluate_all(db, which, verdicts);
+    unrestrict(db);
+    return rc;
+}
+
 /* The database's message for a failed step, kept before unrestrict()
  * runs statements that succeed and leave "not an error" in its place. */
 static int ranges_failed(sqlite3 *db, rc_err *err)
@@ -851,6 +867,71 @@ static int ranges_failed(sqlite3 *db, rc_err *err)
     return -1;
 }
 
+/* One parameter's values with runs in the sensitivity table (its ends,
+ * its base and the probes between), and every finding's verdict at each. */
+enum { MAX_POINTS = 64 };
+typedef struct {
+    char param[64];
+    int n, base; /* base: the index of the base's value */
+    double value[MAX_POINTS];
+    int verdict[MAX_POINTS][N_FINDINGS];
+} param_points;
+
+static int points_of(sqlite3 *db, const char *param, param_points *pp)
+{
+    memset(pp, 0, sizeof *pp);
+    snprintf(pp->param, sizeof pp->param, "%s", param);
+    pp->base = -1;
+    sqlite3_stmt *st = NULL;
+    char *sql = sqlite3_mprintf("SELECT value, max(level = 'base') FROM main.sensitivity WHERE "
+                                "parameter = %Q GROUP BY value ORDER BY value",
+                                param);
+    int status = sql && sqlite3_prepare_v2(db, sql, -1, &st, NULL) == SQLITE_OK ? 0 : -1;
+    sqlite3_free(sql);
+    while (!status && pp->n < MAX_POINTS && sqlite3_step(st) == SQLITE_ROW) {
+        pp->value[pp->n] = sqlite3_column_double(st, 0);
+        if (sqlite3_column_int(st, 1))
+            pp->base = pp->n;
+        pp->n++;
+    }
+    sqlite3_finalize(st);
+    for (int k = 0; k < pp->n && !status; k++) {
+        /* within a part in 10^12: SQLite's reading of a 17-digit decimal
+         * need not give back the very double */
+        char *which = sqlite3_mprintf("parameter = %Q AND abs(value - %.17g) <= 1e-12 * abs(%.17g)",
+                                      param, pp->value[k], pp->value[k]);
+        status = which && !evaluate_all(db, which, pp->verdict[k]) ? 0 : -1;
+        sqlite3_free(which);
+    }
+    return status;
+}
+
+/* Where finding i turns over pp's values, appended to text: "fails for
+ * KEY >= x (holds at y; of lo to hi)", the side away from the base.
+ * Returns how many turns. */
+static int turns(const param_points *pp, size_t i, char *text, size_t n, int already)
+{
+    int found = 0, last = -1;
+    for (int k = 0; k < pp->n; k++) {
+        int v = pp->verdict[k][i];
+        if (v == FINDING_NO_DATA)
+            continue;
+        if (last >= 0 && pp->verdict[last][i] != v) {
+            int above = pp->base >= 0 && pp->base <= last; /* the base below the turn */
+            int far = above ? k : last, near = above ? last : k;
+            size_t len = strlen(text);
+            snprintf(text + len, n - len, "%s%s for %s %s %.4g (%s at %.4g; of %.4g to %.4g)",
+                     already + found ? ", " : "", finding_verdicts[pp->verdict[far][i]],
+                     pp->param, above ? ">=" : "<=", pp->value[far],
+                     finding_verdicts[pp->verdict[near][i]], pp->value[near], pp->value[0],
+                     pp->value[pp->n - 1]);
+            found++;
+        }
+        last = k;
+    }
+    return found;
+}
+
 int findings_over_ranges(sqlite3 *db, FILE *out, rc_err *err)
 {
     if (!(q(db, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = "
@@ -859,33 +940,28 @@ int findings_over_ranges(sqlite3 *db, FILE *out, rc_err *err)
                      "rcsim sensitivity on the experiments the findings read)\n");
         return 0;
     }
-    int base[N_FINDINGS], flips[N_FINDINGS] = {0}, ends[N_FINDINGS] = {0};
-    char flipped[N_FINDINGS][512];
-    memset(flipped, 0, sizeof flipped);
+    int base[N_FINDINGS], nturns[N_FINDINGS] = {0}, ranges[N_FINDINGS] = {0};
+    static char said[N_FINDINGS][1024];
+    memset(said, 0, sizeof said);
     if (evaluate_all(db, "level = 'base'", base))
         return ranges_failed(db, err);
     sqlite3_stmt *st = NULL;
-    int status = sqlite3_prepare_v2(db, "SELECT DISTINCT parameter, level FROM main.sensitivity "
-                                        "WHERE level <> 'base' ORDER BY parameter, level",
+    int status = sqlite3_prepare_v2(db, "SELECT DISTINCT parameter FROM main.sensitivity ORDER BY "
+                                        "parameter",
                                     -1, &st, NULL) == SQLITE_OK ? 0 : -1;
+    static param_points pp;
     while (!status && sqlite3_step(st) == SQLITE_ROW) {
-        char param[64], level[16];
+        char param[64];
         snprintf(param, sizeof param, "%s", (const char *)sqlite3_column_text(st, 0));
-        snprintf(level, sizeof level, "%s", (const char *)sqlite3_column_text(st, 1));
-        char *which = sqlite3_mprintf("parameter = %Q AND level = %Q", param, level);
-        int v[N_FINDINGS];
-        status = which && !evaluate_all(db, which, v) ? 0 : -1;
-        sqlite3_free(which);
+        status = points_of(db, param, &pp);
         for (size_t i = 0; i < N_FINDINGS && !status; i++) {
-            if (base[i] == FINDING_NO_DATA || v[i] == FINDING_NO_DATA)
+            int judged = 0;
+            for (int k = 0; k < pp.n; k++)
+                judged += pp.verdict[k][i] != FINDING_NO_DATA;
+            if (base[i] == FINDING_NO_DATA || judged < 2)
                 continue;
-            ends[i]++;
-            if (v[i] == base[i])
-                continue;
-            size_t len = strlen(flipped[i]);
-            snprintf(flipped[i] + len, sizeof flipped[i] - len, "%s%s %s", flips[i] ? ", " : "",
-                     param, level);
-            flips[i]++;
+            ranges[i]++;
+            nturns[i] += turns(&pp, i, said[i], sizeof said[i], nturns[i]);
         }
     }
     if (status) {
@@ -900,15 +976,13 @@ int findings_over_ranges(sqlite3 *db, FILE *out, rc_err *err)
             fprintf(out, "finding: %s over the ranges: no-data (its runs are not in the "
                          "sensitivity table)\n",
                     all[i].id);
-        else if (!flips[i])
-            fprintf(out, "finding: %s over the ranges: %s at the base and at all %d ends it has "
-                         "runs for\n",
-                    all[i].id, finding_verdicts[base[i]], ends[i]);
+        else if (!nturns[i])
+            fprintf(out, "finding: %s over the ranges: %s at the base and over every range (%d "
+                         "estimates with runs)\n",
+                    all[i].id, finding_verdicts[base[i]], ranges[i]);
         else
-            fprintf(out, "finding: %s over the ranges: %s at the base; %s at %d of %d ends: %s\n",
-                    all[i].id, finding_verdicts[base[i]],
-                    finding_verdicts[base[i] == FINDING_HOLDS ? FINDING_FAILS : FINDING_HOLDS],
-                    flips[i], ends[i], flipped[i]);
+            fprintf(out, "finding: %s over the ranges: %s at the base; %s\n", all[i].id,
+                    finding_verdicts[base[i]], said[i]);
     }
     return (int)N_FINDINGS;
 }

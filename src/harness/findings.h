@@ -19,6 +19,14 @@ extern const char *const finding_verdicts[4];
  * cannot be read. */
 int findings_print(sqlite3 *db, FILE *out);
 
+/* How many findings there are, and the id of finding i. */
+int findings_count(void);
+const char *findings_id(int i);
+
+/* Every finding's verdict (verdicts[findings_count()]) on the runs of the
+ * sensitivity table's rows that which (SQL over it) picks. Reads only. */
+int findings_evaluate(sqlite3 *db, const char *which, int *verdicts);
+
 /* The findings over the ranges of the machine file's estimates: each
  * evaluated on the base runs of the sensitivity table and again on the
  * runs of every parameter at each end (rcsim sensitivity run on the

@@ -2,6 +2,8 @@
  * sensitivity table (see sensitivity.h). */
 #include "sensitivity.h"
 
+#include <assert.h>
+
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>
@@ -233,15 +235,33 @@ int sens_check_variants(const char *config, char *const *sets, int nsets, const 
     return status ? -1 : 0;
 }
 
+/* level 'probe': a value between the base and an end, where a
+ * finding's verdict was bisected (rcsim sensitivity) */
 static const char *sens_schema =
     "CREATE TABLE IF NOT EXISTS sensitivity ("
-    " parameter TEXT NOT NULL, level TEXT NOT NULL CHECK (level IN ('low', 'base', 'high')),"
+    " parameter TEXT NOT NULL,"
+    " level TEXT NOT NULL CHECK (level IN ('low', 'base', 'high', 'probe')),"
     " value REAL NOT NULL, run_id INTEGER NOT NULL REFERENCES runs(id),"
     " PRIMARY KEY (parameter, level, run_id));";
 
 int sens_table_create(sqlite3 *db, rc_err *err)
 {
-    if (sqlite3_exec(db, sens_schema, NULL, NULL, NULL) != SQLITE_OK)
+    sqlite3_stmt *st = NULL;
+    int old = sqlite3_prepare_v2(db, "SELECT count(*) FROM sqlite_master WHERE name = "
+                                     "'sensitivity' AND sql NOT LIKE '%''probe''%'",
+                                 -1, &st, NULL) == SQLITE_OK &&
+              sqlite3_step(st) == SQLITE_ROW && sqlite3_column_int(st, 0) > 0;
+    sqlite3_finalize(st);
+    /* a table an older rcsim made, whose levels check has no probe:
+     * copied into the new one (the caller's transaction holds it whole) */
+    if (old && sqlite3_exec(db, "ALTER TABLE sensitivity RENAME TO sensitivity_before_probes",
+                            NULL, NULL, NULL) != SQLITE_OK)
+        return rc_fail(err, "sensitivity table: %s", sqlite3_errmsg(db));
+    if (sqlite3_exec(db, sens_schema, NULL, NULL, NULL) != SQLITE_OK ||
+        (old && sqlite3_exec(db, "INSERT INTO sensitivity SELECT * FROM "
+                                 "sensitivity_before_probes; DROP TABLE "
+                                 "sensitivity_before_probes;",
+                             NULL, NULL, NULL) != SQLITE_OK))
         return rc_fail(err, "sensitivity table: %s", sqlite3_errmsg(db));
     return 0;
 }
@@ -263,4 +283,27 @@ int sens_record(sqlite3 *db, const char *parameter, const char *level, double va
     if (rc != SQLITE_DONE)
         return rc_fail(err, "sensitivity table: %s", sqlite3_errmsg(db));
     return sqlite3_changes(db) ? 0 : 1;
+}
+
+int sens_bisect(double a, double b, int va, int vb, double step, int integral,
+                int (*judge)(double value, void *ctx), void *ctx, double *a_side,
+                double *b_side)
+{
+    assert(va != vb && step > 0);
+    while (fabs(b - a) > step) {
+        double mid = integral ? round((a + b) / 2) : (a + b) / 2;
+        if (mid == a || mid == b)
+            break;
+        int v = judge(mid, ctx);
+        if (v < 0)
+            return -1;
+        if (v == va)
+            a = mid;
+        else if (v == vb)
+            b = mid;
+        else
+            break;
+    }
+    *a_side = a, *b_side = b;
+    return 0;
 }

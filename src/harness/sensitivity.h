@@ -54,6 +54,16 @@ int sens_write_file(const char *path, const char *text, rc_err *err);
 int sens_check_variants(const char *config, char *const *sets, int nsets, const char *machine,
                         const sens_machine *m, const sens_param *const *ps, int np, rc_err *err);
 
+/* Where a verdict turns between a (verdict va) and b (verdict vb): the
+ * midpoint judged (judge returns its verdict, or -1 on an error) and the
+ * bracket halved until it spans at most step, a whole-number range in
+ * whole numbers. *lo_side and *hi_side: the last values with va and vb.
+ * Stops early where a midpoint has neither verdict (no-data). Returns 0,
+ * or -1 if judge failed. */
+int sens_bisect(double a, double b, int va, int vb, double step, int integral,
+                int (*judge)(double value, void *ctx), void *ctx, double *a_side,
+                double *b_side);
+
 /* The sensitivity table, made if missing. */
 int sens_table_create(sqlite3 *db, rc_err *err);
 
