@@ -372,59 +372,65 @@ static void serial_rc_fixed_requests(void **state)
     run_result_free(&a);
 }
 
-/* Frameless's estimate of a line's last writer, against a replay: all
- * renderers write pixel k of their lists at step k (renderer order within
- * a step), two rounds over the image; in the second round the last writer
- * of each pixel's line, and how many steps back, is what method_init
- * computed. */
+/* Frameless's estimate of a line's last writer, against a replay: tasks
+ * of B pixels of the permutation dealt to S tracers in turn (self: B = 1,
+ * the R renderers; with a master: B = 2, tracers 1..R-1), each tracer
+ * writing its task's pixels one a moment, tracers in order within a
+ * moment, two rounds over the image; in the second round the last writer
+ * of each pixel's line, and how many of a tracer's pixels back, is what
+ * method_init computed. */
 static void frameless_line_owners(void **state)
 {
     (void)state;
-    const int w = 13, h = 7, R = 3;
-    method_run mr;
-    memset(&mr, 0, sizeof mr);
-    rc_params p = params(0.02);
-    assert_int_equal(rc_shared_init(&mr.sh, &sc, w, h, 4, &p), 0);
-    mr.method = M_FRAMELESS;
-    mr.renderers = R;
-    assert_int_equal(method_init(&mr), 0);
-    int npix = w * h, rounds = (npix + R - 1) / R;
-    int lines = (npix * 12 + 127) / 128;
-    int *last = malloc((size_t)lines * sizeof *last), *last_round = malloc((size_t)lines * sizeof(int));
-    for (int l = 0; l < lines; l++)
-        last[l] = -1;
-    int checked = 0;
-    for (int pass = 0; pass < 2; pass++)
-        for (int k = 0; k < rounds; k++)
-            for (int r = 0; r < R; r++) {
-                int q = k * R + r;
-                if (q >= npix)
-                    continue;
-                int px = (int)mr.pixel_order[q], line = px * 12 / 128;
-                if (pass == 1) {
-                    /* the line's other pixels: its last writer, unless this
-                     * pixel is alone in its line */
-                    int alone = 1;
-                    for (int j = 0; j < npix; j++)
-                        alone &= j == px || j * 12 / 128 != line;
-                    if (alone) {
-                        assert_int_equal(mr.prev_writer[px], -1);
-                    } else {
-                        /* the line's other pixels were all written since this
-                         * one was, a cycle ago: the last write is another's */
-                        assert_int_equal(mr.prev_writer[px], last[line]);
-                        assert_int_equal((int)mr.prev_gap[px], rounds + k - last_round[line]);
+    const int w = 13, h = 7, R = 4;
+    for (int mode = 0; mode < 2; mode++) {
+        method_run mr;
+        memset(&mr, 0, sizeof mr);
+        rc_params p = params(0.02);
+        assert_int_equal(rc_shared_init(&mr.sh, &sc, w, h, 4, &p), 0);
+        mr.method = M_FRAMELESS;
+        mr.renderers = R;
+        mr.frameless_tasks = mode ? FRAMELESS_MASTER : FRAMELESS_SELF;
+        mr.task_pixels = 2;
+        assert_int_equal(method_init(&mr), 0);
+        const int S = mode ? R - 1 : R, B = mode ? 2 : 1, first = mode;
+        int npix = w * h, rounds = (npix + B * S - 1) / (B * S);
+        int lines = (npix * 12 + 127) / 128;
+        int *last = malloc((size_t)lines * sizeof *last);
+        int *last_moment = malloc((size_t)lines * sizeof(int));
+        for (int l = 0; l < lines; l++)
+            last[l] = -1;
+        int checked = 0;
+        for (int pass = 0; pass < 2; pass++)
+            for (int k = 0; k < rounds; k++)
+                for (int m = 0; m < B; m++)
+                    for (int t = 0; t < S; t++) {
+                        int q = (k * S + t) * B + m;
+                        if (q >= npix)
+                            continue;
+                        int px = (int)mr.pixel_order[q], line = px * 12 / 128;
+                        if (pass == 1) {
+                            int alone = 1;
+                            for (int j = 0; j < npix; j++)
+                                alone &= j == px || j * 12 / 128 != line;
+                            if (alone) {
+                                assert_int_equal(mr.prev_writer[px], -1);
+                            } else {
+                                assert_int_equal(mr.prev_writer[px], last[line]);
+                                assert_int_equal((int)mr.prev_gap[px],
+                                                 rounds * B + k * B + m - last_moment[line]);
+                            }
+                            checked++;
+                        }
+                        last[line] = first + t;
+                        last_moment[line] = (pass * rounds + k) * B + m;
                     }
-                    checked++;
-                }
-                last[line] = r;
-                last_round[line] = pass * rounds + k; /* rounds since the replay began */
-            }
-    assert_int_equal(checked, npix);
-    free(last);
-    free(last_round);
-    method_free(&mr);
-    rc_shared_free(&mr.sh);
+        assert_int_equal(checked, npix);
+        free(last);
+        free(last_moment);
+        method_free(&mr);
+        rc_shared_free(&mr.sh);
+    }
 }
 
 int main(void)

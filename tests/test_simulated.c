@@ -12,6 +12,7 @@
 
 #include "helpers.h"
 #include "rcache.h"
+#include "machine.h"
 #include "run.h"
 #include "scene.h"
 #include "sim.h"
@@ -614,6 +615,63 @@ static void shadow_walks_by_hand(void **state)
     scene_proxy_detach(s);
 }
 
+/* Frameless with a master (the default), by hand: 2 tracers, tasks of 4
+ * pixels. A tracer displays each pixel it traces (one message each, its
+ * display_tile events) and reports each task done (one message more), so
+ * its messages less its pixels are its reports, and its pixels lie
+ * within a task of 4 x its reports (the last may be cut by the end, even
+ * to none). The
+ * master posts 2 tasks to each tracer first, then one per report it
+ * took: its messages are its tasks, at most 4 + the reports and at least
+ * those less the 2 x 2 that may still be on their way. Its busy time is
+ * all charges: add_message's cycles and a post's a task, the allocator's
+ * lock for each report it frees (one per task past the first 4), and the
+ * memory its messages cost, nothing else. Every pixel of the 64x64 image was traced (the
+ * tasks walk the whole permutation), and the master traced none. */
+static void frameless_master_by_hand(void **state)
+{
+    (void)state;
+    run_result r;
+    char *a[] = {"method=frameless", "vcpus=3", "frameless.task_pixels=4", "duration=0.15"};
+    run(&r, a, 4);
+    assert_int_equal(r.nvcpus, 4); /* master, 2 tracers, the display */
+    uint64_t reports = 0, pixels = 0;
+    for (int v = 1; v <= 2; v++) {
+        const sim_vcpu_stats *t = &r.vcpu[v];
+        uint64_t px = t->events[C_DISPLAY_TILE], rep = t->messages_sent - px;
+        assert_true(px == t->events[C_TRACE_RAYS] && rep > 0);
+        assert_true(px <= 4 * rep && px >= 4 * (rep - 1));
+        reports += rep, pixels += px;
+    }
+    const sim_vcpu_stats *m = &r.vcpu[0];
+    assert_int_equal(m->events[C_TRACE_RAYS], 0);
+    assert_true(m->messages_sent <= 4 + reports && m->messages_sent + 4 >= 4 + reports);
+    rc_err err;
+    run_config rc;
+    assert_int_equal(run_config_load(config_path, a, 4, &rc, &err), 0);
+    run_machine *mach = machine_load(rc.machine_path, &err);
+    assert_non_null(mach);
+    sim_config sc;
+    memset(&sc, 0, sizeof sc);
+    machine_sim_config(mach, &sc);
+    double want = ((double)m->messages_sent *
+                       (double)(sc.op_cycles[OP_ADD_MESSAGE] + sc.message_cycles) +
+                   (double)(m->messages_sent - 4 + m->lock_acquires) * (double)sc.lock_cycles +
+                   (double)m->memory_cycles) /
+                  sc.clock_hz;
+    printf("  %llu tasks, %llu reports, %llu pixels; master busy %.6f s, charges %.6f s\n",
+           (unsigned long long)m->messages_sent, (unsigned long long)reports,
+           (unsigned long long)pixels, m->busy_seconds, want);
+    assert_true(fabs(m->busy_seconds - want) <= 1e-9 * want + 1.0 / sc.clock_hz);
+    assert_true(pixels >= 64 * 64);
+    /* the camera is still until 0.1 s: that frame is the reference */
+    assert_true(r.nframes >= 2 && fabs(r.frames[1].time - 0.1) < 1e-9);
+    printf("  frame at %.3f s: %.2f dB\n", r.frames[1].time, r.frames[1].psnr);
+    assert_true(r.frames[1].psnr == 100.0);
+    machine_free(mach);
+    run_result_free(&r);
+}
+
 /* ---- a vCPU's work space ---- */
 
 typedef struct {
@@ -736,6 +794,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(proxy_lines_by_hand),
         cmocka_unit_test(shadow_walks_by_hand),
+        cmocka_unit_test(frameless_master_by_hand),
         cmocka_unit_test(tile_changing_hands_by_hand),
         cmocka_unit_test(scratch_is_the_vcpus_own),
         cmocka_unit_test(deterministic_for_any_host_threads),

@@ -198,6 +198,8 @@ int run_execute(const run_config *rc, scene *s, int native, const char *frames_d
     mr.display_fps = rc->display_fps;
     mr.frame_interval = rc->frame_interval;
     mr.frameless_update = rc->frameless_update;
+    mr.frameless_tasks = rc->frameless_tasks;
+    mr.task_pixels = rc->frameless_task_pixels;
     mr.serial_batch = rc->serial_batch;
     mr.serial_policy = rc->serial_policy;
     /* locality scheduling: the nodes natively are one */

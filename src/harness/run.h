@@ -29,6 +29,7 @@ typedef struct {
     int host_threads;
     rc_params rc;
     double display_fps, frame_interval, frameless_update;
+    int frameless_tasks, frameless_task_pixels; /* FRAMELESS_MASTER or _SELF; pixels a task */
     int serial_policy, serial_batch;
     int size;     /* as given: both sides at once (0: none) */
     double scale; /* as given: the image (and a larger tile) shrunk by it */

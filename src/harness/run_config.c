@@ -34,7 +34,10 @@ enum { RK_INT, RK_LONG, RK_DOUBLE, RK_DOUBLE_OPEN, RK_CHOICE, RK_PATH, RK_VEC3 }
 enum { RK_OPTIONAL, RK_REQUIRED, RK_UNLESS_SIZE };
 /* RK_TEXT_IF_SET: in the text only away from its default, for a key added
  * after runs were recorded, so that those runs keep their identity. */
-enum { RK_NO_TEXT, RK_TEXT, RK_TEXT_IF_QUANTUM, RK_TEXT_IF_SET, RK_COLUMN_ONLY };
+/* RK_TEXT_IF_FRAMELESS: in the text of frameless runs alone; the other
+ * methods never read it. */
+enum { RK_NO_TEXT, RK_TEXT, RK_TEXT_IF_QUANTUM, RK_TEXT_IF_SET, RK_COLUMN_ONLY,
+       RK_TEXT_IF_FRAMELESS };
 
 typedef struct {
     const char *section, *key;
@@ -94,6 +97,12 @@ static const run_key run_keys[] = {
      AT(frame_interval), RK_TEXT, 0},
     {"frameless", "camera_update", RK_DOUBLE_OPEN, RK_OPTIONAL, 0.1, 0, 1.0000001, NULL,
      AT(frameless_update), RK_TEXT, 0},
+    /* the seed's frameless: a master hands out pixel tasks; self: each
+     * renderer walks its own share of the permutation (Parker et al.) */
+    {"frameless", "tasks", RK_CHOICE, RK_OPTIONAL, FRAMELESS_MASTER, 0, 0, frameless_task_names,
+     AT(frameless_tasks), RK_TEXT_IF_FRAMELESS, 0},
+    {"frameless", "task_pixels", RK_INT, RK_OPTIONAL, 1, 1, 4096, NULL, AT(frameless_task_pixels),
+     RK_TEXT_IF_FRAMELESS, 0},
     {"serial_rc", "requests", RK_CHOICE, RK_OPTIONAL, SERIAL_FIXED, 0, 0, serial_policy_names,
      AT(serial_policy), RK_TEXT, 0},
     {"serial_rc", "batch", RK_INT, RK_OPTIONAL, 256, 1, 1 << 20, NULL, AT(serial_batch), RK_TEXT,
@@ -335,6 +344,10 @@ static int cross_checks(cfg_file *cf, run_config *rc, rc_err *err)
     if (rc->method == M_SERIAL_RC && rc->vcpus < 2)
         return cfg_bad_key(cf, "run", "vcpus", err,
                        "serial_rc needs at least 2 (a front end and a tracer)");
+    if (rc->method == M_FRAMELESS && rc->frameless_tasks == FRAMELESS_MASTER && rc->vcpus < 2)
+        return cfg_bad_key(cf, "run", "vcpus", err,
+                       "frameless needs at least 2 (a master and a tracer; [frameless] tasks = "
+                       "self runs on 1)");
     return run_arrays_check(cf, rc, err);
 }
 
@@ -474,7 +487,8 @@ static int key_in_text(const run_key *k, const run_config *rc)
         assert(k->type == RK_DOUBLE || k->type == RK_INT);
         return k->type == RK_INT ? *(const int *)at != (int)k->def : *(const double *)at != k->def;
     }
-    return k->text == RK_TEXT || (k->text == RK_TEXT_IF_QUANTUM && rc->sync == 1);
+    return k->text == RK_TEXT || (k->text == RK_TEXT_IF_QUANTUM && rc->sync == 1) ||
+           (k->text == RK_TEXT_IF_FRAMELESS && rc->method == M_FRAMELESS);
 }
 
 void run_config_print(const run_config *rc, FILE *f)

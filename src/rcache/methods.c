@@ -16,6 +16,7 @@ const char *const method_names[M_COUNT + 1] = {"serial_rc", "parallel_rc", "rtrt
                                                NULL};
 const char *const scheduling_names[4] = {"static", "dynamic", "locality", NULL};
 const char *const serial_policy_names[3] = {"fixed", "adaptive", NULL};
+const char *const frameless_task_names[3] = {"master", "self", NULL};
 
 /* How long an idle renderer waits before it looks for work again. */
 #define IDLE_WAIT 1e-4
@@ -204,51 +205,67 @@ static void tiled_renderer(method_run *mr, int r)
 
 /* Frameless writes each pixel into the display's array on its own, and the
  * line it lands in was most likely written last by another renderer: the
- * pixels of one 128-byte line belong to random renderers. Every renderer
- * traces one pixel of its list at a time, at about the same rate (the
- * same scene, random pixels), so the k-th pixel of every list is written
- * at about the same moment, and the write before pixel p's in p's line is
- * the pixel of that line next before p in (k, renderer) order, cyclically
- * over the rounds. For each pixel: that pixel's renderer and the gap in
- * rounds. An estimate of who holds the line that needs no view of the
- * other renderers' clocks, so results stay deterministic. */
+ * pixels of one 128-byte line belong to random renderers. The permutation
+ * goes out in tasks of B pixels dealt to the S tracers in turn (self: B =
+ * 1 and tracer r takes every S-th pixel; with a master, tracers 1..S ask
+ * for their next task as they finish one, and all trace at about the same
+ * rate, so the turn holds). Task t goes to tracer t mod S in its round t
+ * div S, and its pixels follow one another: a write's moment is its round
+ * times B plus its place in the task, tracers in order within a moment.
+ * The write before pixel p's in p's line is the pixel of that line next
+ * before p in that order, cyclically over the rounds. For each pixel:
+ * that pixel's tracer and the gap, in a tracer's pixels. An estimate of
+ * who holds the line that needs no view of the other tracers' clocks, so
+ * results stay deterministic. */
+static int frameless_writers(const method_run *mr, uint64_t *S, uint64_t *B, int *first)
+{
+    int master = mr->frameless_tasks == FRAMELESS_MASTER;
+    *S = (uint64_t)(master ? mr->renderers - 1 : mr->renderers);
+    *B = master ? (uint64_t)mr->task_pixels : 1;
+    *first = master;
+    return master;
+}
+
 static int frameless_predecessors(method_run *mr)
 {
-    uint64_t npix = (uint64_t)mr->sh.width * mr->sh.height, R = (uint64_t)mr->renderers;
-    uint64_t rounds = (npix + R - 1) / R;
-    uint32_t *pos = malloc(npix * sizeof *pos);
+    uint64_t npix = (uint64_t)mr->sh.width * mr->sh.height, S, B;
+    int first;
+    frameless_writers(mr, &S, &B, &first);
+    assert(S >= 1 && B >= 1);
+    const uint64_t rounds = (npix + B * S - 1) / (B * S), T = rounds * B * S;
+    uint64_t *ord = malloc(npix * sizeof *ord);
     mr->prev_writer = malloc(npix * sizeof *mr->prev_writer);
     mr->prev_gap = malloc(npix * sizeof *mr->prev_gap);
-    if (!pos || !mr->prev_writer || !mr->prev_gap) {
-        free(pos);
+    if (!ord || !mr->prev_writer || !mr->prev_gap) {
+        free(ord);
         return -1;
     }
+    /* a pixel's place in the order of writes: moment x S + tracer */
     for (uint64_t q = 0; q < npix; q++)
-        pos[mr->pixel_order[q]] = (uint32_t)q;
+        ord[mr->pixel_order[q]] = ((q / (B * S)) * B + q % B) * S + (q / B) % S;
     const uint64_t px_bytes = 3 * sizeof(float), line = 128;
-    for (uint64_t first = 0; first < npix;) {
-        uint64_t l = first * px_bytes / line, end = first;
+    for (uint64_t lo = 0; lo < npix;) {
+        uint64_t l = lo * px_bytes / line, end = lo;
         while (end < npix && end * px_bytes / line == l)
             end++;
-        for (uint64_t i = first; i < end; i++) {
-            /* order of a write: round k, then renderer; q = k R + r */
-            uint64_t qi = pos[i], best = UINT64_MAX;
+        for (uint64_t i = lo; i < end; i++) {
+            uint64_t oi = ord[i], best = UINT64_MAX;
             mr->prev_writer[i] = -1;
             mr->prev_gap[i] = 0;
-            for (uint64_t j = first; j < end; j++) {
+            for (uint64_t j = lo; j < end; j++) {
                 if (j == i)
                     continue;
-                uint64_t back = (qi + rounds * R - pos[j]) % (rounds * R); /* steps before */
+                uint64_t back = (oi + T - ord[j]) % T; /* steps before */
                 if (back < best) {
                     best = back;
-                    mr->prev_writer[i] = (int32_t)(pos[j] % R);
-                    mr->prev_gap[i] = (uint32_t)(qi / R - pos[j] / R + (pos[j] > qi ? rounds : 0));
+                    mr->prev_writer[i] = (int32_t)(first + ord[j] % S);
+                    mr->prev_gap[i] = (uint32_t)(oi / S - ord[j] / S + (ord[j] > oi ? T / S : 0));
                 }
             }
         }
-        first = end;
+        lo = end;
     }
-    free(pos);
+    free(ord);
     return 0;
 }
 
@@ -276,9 +293,36 @@ static void frameless_write(method_run *mr, uint32_t idx, uint64_t done, double 
         sim_access_dirty(dst, bytes, owner);
 }
 
-/* Renderer r owns pixels pixel_order[r], [r+R], ... in that random order;
- * each is traced and sent to the display at once. The camera is read
- * again after every frameless_update share of its pixels. */
+/* One pixel: traced, written into the display's array and sent to the
+ * display at once (the seed: "whenever a renderer finishes tracing its
+ * pixel, it is displayed directly"). done: pixels this tracer wrote. */
+static void frameless_pixel(method_run *mr, const camera *c, uint32_t idx, uint64_t done,
+                            double t0, display_buffer *db)
+{
+    rc_region_begin(C_TRACE_RAYS);
+    trace_counts tc = {0};
+    trace_sample smp;
+    trace_pixel(mr->sh.s, c, idx % (uint32_t)mr->sh.width + 0.5,
+                idx / (uint32_t)mr->sh.width + 0.5, &smp, &tc);
+    rc_charge_trace(&tc);
+    sim_region_end(C_TRACE_RAYS, 1);
+    rc_region_begin(C_DISPLAY_TILE);
+    frameless_write(mr, idx, done, t0);
+    display_buffer_push(db, idx, smp.color);
+    sim_compute(OP_PIXEL_SEND, 1);
+    sim_region_end(C_DISPLAY_TILE, 1);
+}
+
+/* How many pixels a tracer writes between two readings of the camera:
+ * frameless_update of its share of the image. */
+static uint64_t camera_every(const method_run *mr, uint64_t share)
+{
+    uint64_t every = (uint64_t)ceil(mr->frameless_update * (double)share);
+    return every < 1 ? 1 : every;
+}
+
+/* Self-scheduled (Parker et al. 1999's static distribution): renderer r
+ * owns pixels pixel_order[r], [r+R], ... in that random order. */
 static void frameless_renderer(method_run *mr, int r)
 {
     uint64_t npix = (uint64_t)mr->sh.width * mr->sh.height, R = (uint64_t)mr->renderers;
@@ -287,9 +331,7 @@ static void frameless_renderer(method_run *mr, int r)
         sim_sleep_until(mr->duration);
         return;
     }
-    uint64_t every = (uint64_t)ceil(mr->frameless_update * (double)mine);
-    if (every < 1)
-        every = 1;
+    uint64_t every = camera_every(mr, mine);
     display_buffer db;
     display_buffer_init(&db, mr->sh.display_inbox, 1);
     db.frame = NULL; /* frameless_write charges the array, from the line's owner */
@@ -299,19 +341,95 @@ static void frameless_renderer(method_run *mr, int r)
     for (uint64_t k = 0; sim_running(); k++) {
         if (k % every == 0)
             rc_current_camera(&mr->sh, &c);
-        uint32_t idx = mr->pixel_order[(uint64_t)r + (k % mine) * R];
-        rc_region_begin(C_TRACE_RAYS);
-        trace_counts tc = {0};
-        trace_sample smp;
-        trace_pixel(mr->sh.s, &c, idx % (uint32_t)mr->sh.width + 0.5,
-                    idx / (uint32_t)mr->sh.width + 0.5, &smp, &tc);
-        rc_charge_trace(&tc);
-        sim_region_end(C_TRACE_RAYS, 1);
-        rc_region_begin(C_DISPLAY_TILE);
-        frameless_write(mr, idx, k, t0);
-        display_buffer_push(&db, idx, smp.color);
-        sim_compute(OP_PIXEL_SEND, 1);
-        sim_region_end(C_DISPLAY_TILE, 1);
+        frameless_pixel(mr, &c, mr->pixel_order[(uint64_t)r + (k % mine) * R], k, t0, &db);
+    }
+    display_buffer_free(&db);
+}
+
+/* Tasks a tracer has at once: the one it traces and the next, so that it
+ * never waits for the master's answer while there is work. */
+#define TASKS_AHEAD 2
+/* How often an idle master or tracer looks at its queue again: it spins
+ * on the queue's line, which a post invalidates, so it sees a task about
+ * one remote miss after it is posted (an estimate: 1 us, the Origin's
+ * remote latency is 0.5 to 1 us; IDLE_WAIT's 100 us would make a
+ * single-pixel task wait far longer than it takes to trace). */
+#define TASK_POLL 1e-6
+
+/* vCPU 0, the seed's master: deals the permutation out in tasks of
+ * task_pixels pixels, one for every report of a task done, to the tracer
+ * that made it. It takes each report (a message, freed), reads the next
+ * task's entries of the permutation and posts them: OP_ADD_MESSAGE a
+ * task, the messages' memory as the model charges any message. */
+static void frameless_master(method_run *mr)
+{
+    const uint64_t npix = (uint64_t)mr->sh.width * mr->sh.height, B = (uint64_t)mr->task_pixels;
+    const int S = mr->renderers - 1;
+    uint32_t *task = rc_or_abort(malloc(B * sizeof *task));
+    uint64_t next = 0;
+    for (int ahead = 0; ahead < TASKS_AHEAD; ahead++)
+        for (int k = 0; k < S; k++) {
+            for (uint64_t i = 0; i < B; i++)
+                task[i] = mr->pixel_order[next++ % npix];
+            sim_compute(OP_ADD_MESSAGE, 1);
+            sim_post(mr->requests[k], task, B * sizeof *task);
+        }
+    while (sim_running()) {
+        sim_msg *m = sim_take_all(mr->task_done);
+        if (!m) {
+            sim_sleep_until(sim_now() + TASK_POLL);
+            continue;
+        }
+        while (m) {
+            sim_msg *after = m->next;
+            sim_access_msg(m);
+            int k = m->from - 1;
+            assert(k >= 0 && k < S);
+            for (uint64_t i = 0; i < B; i++)
+                task[i] = mr->pixel_order[next++ % npix];
+            sim_compute(OP_ADD_MESSAGE, 1);
+            sim_post(mr->requests[k], task, B * sizeof *task);
+            sim_msg_free(m);
+            m = after;
+        }
+    }
+    free(task);
+}
+
+/* vCPUs 1..S under a master: each task's pixels traced and displayed,
+ * then reported done (one byte: the master knows the sender). */
+static void frameless_tracer(method_run *mr, int r)
+{
+    const uint64_t npix = (uint64_t)mr->sh.width * mr->sh.height;
+    uint64_t every = camera_every(mr, npix / (uint64_t)(mr->renderers - 1) + 1);
+    display_buffer db;
+    display_buffer_init(&db, mr->sh.display_inbox, 1);
+    db.frame = NULL;
+    camera c;
+    rc_current_camera(&mr->sh, &c);
+    double t0 = sim_now();
+    uint64_t done = 0;
+    while (sim_running()) {
+        sim_msg *m = sim_take_all(mr->requests[r - 1]);
+        if (!m) {
+            sim_sleep_until(sim_now() + TASK_POLL);
+            continue;
+        }
+        while (m) {
+            sim_msg *after = m->next;
+            sim_access_msg(m);
+            const uint32_t *px = (const uint32_t *)m->data;
+            size_t n = m->bytes / sizeof *px;
+            for (size_t i = 0; i < n && sim_running(); i++, done++) {
+                if (done % every == 0)
+                    rc_current_camera(&mr->sh, &c);
+                frameless_pixel(mr, &c, px[i], done, t0, &db);
+            }
+            const unsigned char report = 1;
+            sim_post(mr->task_done, &report, 1);
+            sim_msg_free(m);
+            m = after;
+        }
     }
     display_buffer_free(&db);
 }
@@ -465,8 +583,10 @@ void method_vcpu(int vcpu, void *arg)
     method_run *mr = arg;
     if (vcpu == mr->renderers)
         display_main(mr);
-    else if (mr->method == M_FRAMELESS)
+    else if (mr->method == M_FRAMELESS && mr->frameless_tasks == FRAMELESS_SELF)
         frameless_renderer(mr, vcpu);
+    else if (mr->method == M_FRAMELESS)
+        vcpu == 0 ? frameless_master(mr) : frameless_tracer(mr, vcpu);
     else if (mr->method == M_SERIAL_RC)
         vcpu == 0 ? serial_front_end(mr) : serial_tracer(mr, vcpu);
     else
@@ -563,6 +683,24 @@ int method_init(method_run *mr)
         if (frameless_predecessors(mr))
             return -1;
     }
+    if (mr->method == M_FRAMELESS && mr->frameless_tasks == FRAMELESS_MASTER) {
+        assert(mr->renderers >= 2 && mr->task_pixels >= 1);
+        int *all = rc_or_abort(malloc((size_t)mr->renderers * sizeof *all));
+        for (int v = 0; v < mr->renderers; v++)
+            all[v] = v;
+        mr->requests = calloc((size_t)mr->renderers, sizeof *mr->requests);
+        int bad = !mr->requests || !(mr->task_done = sim_mailbox_new()) ||
+                  sim_mailbox_parties(mr->task_done, all, mr->renderers);
+        free(all);
+        /* tracer i + 1's tasks: the master posts, the tracer takes */
+        for (int i = 0; !bad && i < mr->renderers - 1; i++) {
+            int parties[2] = {0, i + 1};
+            bad = !(mr->requests[i] = sim_mailbox_new()) ||
+                  sim_mailbox_parties(mr->requests[i], parties, 2);
+        }
+        if (bad)
+            return -1;
+    }
     if (mr->method == M_SERIAL_RC) {
         /* The front end's cache is one tile the size of the image. */
         mr->front = malloc(sizeof *mr->front);
@@ -604,5 +742,7 @@ void method_free(method_run *mr)
     for (int i = 0; mr->requests && i < mr->renderers - 1; i++)
         sim_mailbox_free(mr->requests[i]);
     free(mr->requests);
+    if (mr->task_done)
+        sim_mailbox_free(mr->task_done);
     free(mr->serial_traced);
 }

@@ -12,6 +12,10 @@ extern const char *const method_names[M_COUNT + 1];
 enum { S_STATIC, S_DYNAMIC, S_LOCALITY };
 enum { SERIAL_FIXED, SERIAL_ADAPTIVE };
 extern const char *const serial_policy_names[3];
+/* frameless: a master vCPU hands out tasks of task_pixels pixels (the
+ * seed), or each renderer walks its share of the permutation */
+enum { FRAMELESS_MASTER, FRAMELESS_SELF };
+extern const char *const frameless_task_names[3];
 extern const char *const scheduling_names[4];
 
 typedef struct {
@@ -27,6 +31,8 @@ typedef struct {
     double duration;
     double display_fps, frame_interval;
     double frameless_update; /* share of its pixels after which frameless re-reads the camera */
+    int frameless_tasks;     /* FRAMELESS_MASTER or FRAMELESS_SELF */
+    int task_pixels;         /* pixels in one of the master's tasks */
     int serial_policy;       /* SERIAL_FIXED or SERIAL_ADAPTIVE requests */
     int serial_batch;        /* the adaptive policy's first request size */
     tile_sched sched; /* the tiled methods' scheduler (tile_sched.c's) */
@@ -42,9 +48,12 @@ typedef struct {
     uint32_t *pixel_order;
     int32_t *prev_writer;
     uint32_t *prev_gap;
-    /* serial_rc: the front end's one image-sized tile and tracer mailboxes */
+    /* serial_rc: the front end's one image-sized tile and tracer mailboxes
+     * (frameless with a master: its tasks to tracer i + 1 in requests[i],
+     * and the tracers' reports of a task done in task_done) */
     rc_tile *front;
     sim_mailbox **requests;
+    sim_mailbox *task_done;
     uint64_t *serial_traced;
     /* display */
     float *frame;
