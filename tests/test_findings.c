@@ -201,6 +201,16 @@ static void add_sched_run(sqlite3 *db, const char *exp, const char *sched, int v
     sqlite3_free(sql);
 }
 
+/* A sched run with migration on: its longest tile wait. */
+static void add_migrating_run(sqlite3 *db, const char *sched, double wait)
+{
+    add_sched_run(db, "sched", sched, 31, 1.3e6, wait);
+    char *sql = sqlite3_mprintf("UPDATE runs SET migration = 'on' WHERE id = %lld",
+                                (long long)sqlite3_last_insert_rowid(db));
+    assert_int_equal(sqlite3_exec(db, sql, NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_free(sql);
+}
+
 /* Uneven work (imbalance at 31, 63, 255) and even work (sched at 31):
  * dynamic against static, and locality against the better of the two. */
 static void scheduling_rules(void **state)
@@ -223,11 +233,36 @@ static void scheduling_rules(void **state)
         add_sched_run(db, "sched", "static", 31, 1.35e6, 0.1);
         add_sched_run(db, "sched", "dynamic", 31, 1.19e6, 0.1);
         add_sched_run(db, "sched", "locality", 31, 1.30e6, 0.1); /* 0.963x */
+        /* migration on: locality 1.02x dynamic's shorter wait */
+        add_migrating_run(db, "static", 5.63e-3);
+        add_migrating_run(db, "dynamic", 4.94e-3);
+        add_migrating_run(db, "locality", 1.02 * 4.94e-3);
         sqlite3_close(db);
         const char *want = good ? "holds" : "fails";
         assert_string_equal(verdict_of(path, "dynamic_evens_uneven_work"), want);
         assert_string_equal(verdict_of(path, "dynamic_more_samples_uneven"), want);
         assert_string_equal(verdict_of(path, "locality_best_of_both"), want);
+    }
+    /* all as in the good case but with migration on, where locality's
+     * tiles starve (109 ms, 22x dynamic's wait): it fails */
+    {
+        char mpath[512];
+        sqlite3 *mdb = fresh_db("sched-mig.db", mpath, sizeof mpath);
+        for (int i = 0; i < 3; i++) {
+            double c = counts[i];
+            add_sched_run(mdb, "imbalance", "static", counts[i], 1e4 * c, 0.08);
+            add_sched_run(mdb, "imbalance", "dynamic", counts[i], 1.01e4 * c, 0.06);
+            add_sched_run(mdb, "imbalance", "locality", counts[i], 1e4 * c, 1.04 * 0.06);
+        }
+        add_sched_run(mdb, "sched", "static", 31, 1.35e6, 0.1);
+        add_sched_run(mdb, "sched", "dynamic", 31, 1.19e6, 0.1);
+        add_sched_run(mdb, "sched", "locality", 31, 1.30e6, 0.1);
+        add_migrating_run(mdb, "static", 5.63e-3);
+        add_migrating_run(mdb, "dynamic", 4.94e-3);
+        add_migrating_run(mdb, "locality", 109.3e-3);
+        sqlite3_close(mdb);
+        assert_string_equal(verdict_of(mpath, "locality_best_of_both"), "fails");
+        assert_string_equal(verdict_of(mpath, "dynamic_evens_uneven_work"), "holds");
     }
     /* every wait the same, and the even case below 0.95x: locality fails,
      * and so does dynamic's shorter wait */
@@ -240,6 +275,8 @@ static void scheduling_rules(void **state)
     add_sched_run(db, "sched", "static", 31, 1.35e6, 0.1);
     add_sched_run(db, "sched", "dynamic", 31, 1.19e6, 0.1);
     add_sched_run(db, "sched", "locality", 31, 1.25e6, 0.1); /* 0.926x */
+    for (int k = 0; k < 3; k++)
+        add_migrating_run(db, k == 0 ? "static" : k == 1 ? "dynamic" : "locality", 0.06);
     sqlite3_close(db);
     assert_string_equal(verdict_of(path, "locality_best_of_both"), "fails");
     assert_string_equal(verdict_of(path, "dynamic_evens_uneven_work"), "fails");

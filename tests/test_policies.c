@@ -10,6 +10,7 @@
 #include <cmocka.h>
 
 #include <limits.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -47,28 +48,29 @@ static void locality_lists_by_hand(void **state)
 {
     (void)state;
     tile_sched ts;
+    uint64_t peeks = 0;
     const int node[3] = {0, 0, 1}, hops[4] = {0, 2, 2, 0};
     assert_int_equal(tsched_init(&ts, 6, 3, 5), 0);
     assert_int_equal(tsched_locality_init(&ts, 2, node, hops), 0);
     const int *o = ts.order;
-    assert_int_equal(tsched_take(&ts, 1), o[2]);
-    assert_int_equal(tsched_take(&ts, 1), o[5]);
-    assert_int_equal(tsched_take(&ts, 1), o[0]); /* stolen from node 0 */
-    assert_int_equal(tsched_take(&ts, 0), o[1]); /* node 0's next: o[0] is taken */
-    tsched_return(&ts, o[2]);
-    assert_int_equal(tsched_take(&ts, 1), o[2]);
+    assert_int_equal(tsched_take(&ts, 1, 0, INFINITY, &peeks), o[2]);
+    assert_int_equal(tsched_take(&ts, 1, 0, INFINITY, &peeks), o[5]);
+    assert_int_equal(tsched_take(&ts, 1, 0, INFINITY, &peeks), o[0]); /* stolen from node 0 */
+    assert_int_equal(tsched_take(&ts, 0, 0, INFINITY, &peeks), o[1]); /* node 0's next: o[0] is taken */
+    tsched_return(&ts, o[2], 0);
+    assert_int_equal(tsched_take(&ts, 1, 0, INFINITY, &peeks), o[2]);
     /* node 0's list: o[0], o[1], o[3], o[4]; two left */
-    assert_int_equal(tsched_take(&ts, 0), o[3]);
-    assert_int_equal(tsched_take(&ts, 1), o[4]);
-    assert_int_equal(tsched_take(&ts, 0), -1);
+    assert_int_equal(tsched_take(&ts, 0, 0, INFINITY, &peeks), o[3]);
+    assert_int_equal(tsched_take(&ts, 1, 0, INFINITY, &peeks), o[4]);
+    assert_int_equal(tsched_take(&ts, 0, 0, INFINITY, &peeks), -1);
     /* given back at the same list clock, the first position goes first;
      * one given back a take earlier has waited longer and goes before an
      * earlier position */
-    tsched_return(&ts, o[4]);
-    tsched_return(&ts, o[3]);
-    assert_int_equal(tsched_take(&ts, 0), o[3]);
-    tsched_return(&ts, o[1]);
-    assert_int_equal(tsched_take(&ts, 0), o[4]);
+    tsched_return(&ts, o[4], 0);
+    tsched_return(&ts, o[3], 0);
+    assert_int_equal(tsched_take(&ts, 0, 0, INFINITY, &peeks), o[3]);
+    tsched_return(&ts, o[1], 0);
+    assert_int_equal(tsched_take(&ts, 0, 0, INFINITY, &peeks), o[4]);
     tsched_free(&ts);
 
     /* three nodes, a tile each; from node 0, node 2 is nearer (2 hops)
@@ -76,10 +78,57 @@ static void locality_lists_by_hand(void **state)
     const int node3[3] = {0, 1, 2}, hops3[9] = {0, 3, 2, 3, 0, 2, 2, 2, 0};
     assert_int_equal(tsched_init(&ts, 3, 3, 9), 0);
     assert_int_equal(tsched_locality_init(&ts, 3, node3, hops3), 0);
-    assert_int_equal(tsched_take(&ts, 0), ts.order[0]);
-    assert_int_equal(tsched_take(&ts, 0), ts.order[2]);
-    assert_int_equal(tsched_take(&ts, 0), ts.order[1]);
-    assert_int_equal(tsched_take(&ts, 0), -1);
+    assert_int_equal(tsched_take(&ts, 0, 0, INFINITY, &peeks), ts.order[0]);
+    assert_int_equal(tsched_take(&ts, 0, 0, INFINITY, &peeks), ts.order[2]);
+    assert_int_equal(tsched_take(&ts, 0, 0, INFINITY, &peeks), ts.order[1]);
+    assert_int_equal(tsched_take(&ts, 0, 0, INFINITY, &peeks), -1);
+    tsched_free(&ts);
+}
+
+/* The starvation bound by hand: 4 tiles dealt as static deals them
+ * (order[i] to renderer i % 2), renderer 0 on node 0 and renderer 1 on
+ * node 1, which has migrated to node 0: every take comes from node 0.
+ * With visits of 0.25 s the bound is 4 x 0.25 / 2 = 0.5 s (dynamic's
+ * round). Node 1's tiles, o[1] and o[3], are taken once they have waited
+ * past it (at 0.6 s, never given back: waiting since 0), before node 0's
+ * own; o[1] given back at 0.7 s has not waited long enough at 1.1 s.
+ * Without a bound node 1's list is never robbed while node 0 has a free
+ * tile. */
+static void locality_starvation_bound_by_hand(void **state)
+{
+    (void)state;
+    tile_sched ts;
+    const int node[2] = {0, 1}, hops[4] = {0, 1, 1, 0};
+    assert_int_equal(tsched_init(&ts, 4, 2, 3), 0);
+    assert_int_equal(tsched_locality_init(&ts, 2, node, hops), 0);
+    assert_true(tsched_starvation_bound(&ts, 0.25) == 0.5);
+    assert_true(isinf(tsched_starvation_bound(&ts, 0)));
+    const int *o = ts.order;
+    const double bound = 0.5;
+    uint64_t peeks = 0;
+    assert_int_equal(tsched_take(&ts, 0, 0.0, bound, &peeks), o[0]);
+    assert_int_equal(tsched_take(&ts, 0, 0.0, bound, &peeks), o[2]);
+    tsched_return(&ts, o[0], 0.25);
+    tsched_return(&ts, o[2], 0.25);
+    assert_int_equal(tsched_take(&ts, 0, 0.25, bound, &peeks), o[0]);
+    tsched_return(&ts, o[0], 0.5);
+    assert_int_equal(tsched_take(&ts, 0, 0.6, bound, &peeks), o[1]); /* overdue */
+    assert_int_equal(tsched_take(&ts, 0, 0.6, bound, &peeks), o[3]); /* overdue */
+    assert_int_equal(tsched_take(&ts, 0, 0.6, bound, &peeks), o[2]); /* node 0's, longest */
+    tsched_return(&ts, o[1], 0.7);
+    assert_int_equal(tsched_take(&ts, 0, 1.1, bound, &peeks), o[0]);
+    assert_int_equal(peeks, 7); /* one other list looked at a take */
+    tsched_free(&ts);
+    /* no bound: node 0's own tiles go round, node 1's wait for ever */
+    assert_int_equal(tsched_init(&ts, 4, 2, 3), 0);
+    assert_int_equal(tsched_locality_init(&ts, 2, node, hops), 0);
+    peeks = 0;
+    for (int k = 0; k < 8; k++) {
+        int t = tsched_take(&ts, 0, 10.0 * k, INFINITY, &peeks);
+        assert_true(t == ts.order[0] || t == ts.order[2]);
+        tsched_return(&ts, t, 10.0 * k + 1);
+    }
+    assert_int_equal(peeks, 0);
     tsched_free(&ts);
 }
 
@@ -444,6 +493,7 @@ int main(void)
         cmocka_unit_test(serial_rc_fixed_requests),
         cmocka_unit_test(frameless_line_owners),
         cmocka_unit_test(locality_lists_by_hand),
+        cmocka_unit_test(locality_starvation_bound_by_hand),
         cmocka_unit_test(locality_pins_tiles_to_their_lists_node),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

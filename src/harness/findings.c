@@ -581,6 +581,16 @@ static int locality_best_of_both(sqlite3 *db, numbers *n)
             imbalance_counts[i], v[i][0], v[i][1], v[i][2], ratio(n, v[i][2], best));
         holds &= v[i][2] <= 1.05 * best;
     }
+    /* migration on: a node's renderers may leave its list behind */
+    double mig[3];
+    for (int k = 0; k < 3; k++)
+        mig[k] = need(n, column(db, sched_run(db, schedulers[k], "first_touch", "on"),
+                                "longest_tile_wait"));
+    best = fmin(mig[0], mig[1]);
+    say(n, "; migration on (sched, %d): longest tile wait (s) static %.4g, dynamic %.4g, "
+           "locality %.4g (x%.3f)",
+        most, mig[0], mig[1], mig[2], ratio(n, mig[2], best));
+    holds &= mig[2] <= 1.05 * best;
     return verdict(n, holds);
 }
 
@@ -691,7 +701,7 @@ static const finding all[] = {
      dynamic_more_samples_uneven, "imbalance"},
     {"locality_best_of_both", "sched and imbalance, first touch: locality within 5% of the "
                               "better of static and dynamic, in samples/s on even work and in "
-                              "the longest tile wait on uneven work",
+                              "the longest tile wait on uneven work and with migration on",
      locality_best_of_both, "sched imbalance"},
     {"scaling_beyond_31", "prediction, scale64 teapot: samples/s and points/s at the most "
                           "renderers at least 0.9x linear from 31",

@@ -177,7 +177,8 @@ static void tiled_renderer(method_run *mr, int r)
     display_buffer db;
     display_buffer_init(&db, mr->sh.display_inbox, mr->sh.p.display_batch);
     db.frame = mr->frame;
-    uint64_t k = 0;
+    uint64_t k = 0, peeks = 0, visits = 0;
+    double visiting = 0; /* seconds in this renderer's visits so far */
     while (sim_running()) {
         if (mr->scheduling == S_STATIC) {
             if (tsched_static_count(&mr->sched, r) == 0) {
@@ -188,13 +189,16 @@ static void tiled_renderer(method_run *mr, int r)
         } else {
             /* locality: the list of the node this renderer runs on now
              * (it may have migrated); dynamic ignores the node */
-            int tile = tsched_take(&mr->sched, sim_node());
+            double bound = tsched_starvation_bound(&mr->sched, visits ? visiting / visits : 0);
+            int tile = tsched_take(&mr->sched, sim_node(), sim_now(), bound, &peeks);
             if (tile < 0) {
                 sim_sleep_until(sim_now() + IDLE_WAIT);
                 continue;
             }
+            double t0 = sim_now();
             work_tile(mr, tile, &db, r);
-            tsched_return(&mr->sched, tile);
+            visiting += sim_now() - t0, visits++;
+            tsched_return(&mr->sched, tile, sim_now());
         }
     }
     display_buffer_flush(&db);

@@ -8,6 +8,7 @@
 #include "tile_sched.h"
 
 #include <assert.h>
+#include <math.h>
 #include <stdlib.h>
 
 #include "rng.h"
@@ -21,8 +22,11 @@ static int list_init(tile_list *l, int n, int owner)
     l->tile = malloc((size_t)(n > 0 ? n : 1) * sizeof *l->tile);
     l->busy = sim_alloc((size_t)(n > 0 ? n : 1), owner);
     l->stamp = sim_alloc((size_t)(n > 0 ? n : 1) * sizeof *l->stamp, owner);
+    l->back_at = sim_alloc((size_t)(n > 0 ? n : 1) * sizeof *l->back_at, owner);
+    for (int i = 0; l->back_at && i < n; i++)
+        l->back_at[i] = 0;
     l->lock = sim_lock_new();
-    return l->tile && l->busy && l->stamp && l->lock ? 0 : -1;
+    return l->tile && l->busy && l->stamp && l->back_at && l->lock ? 0 : -1;
 }
 
 static void list_free(tile_list *l)
@@ -30,6 +34,7 @@ static void list_free(tile_list *l)
     free(l->tile);
     sim_release(l->busy);
     sim_release(l->stamp);
+    sim_release(l->back_at);
     sim_lock_free(l->lock);
 }
 
@@ -58,14 +63,37 @@ static int list_take(tile_list *l)
     return best < 0 ? -1 : l->tile[best];
 }
 
-static void list_return(tile_list *l, int pos)
+/* The free tile of l that has waited longest past bound seconds at now,
+ * marked busy; -1 if none has. */
+static int list_take_overdue(tile_list *l, double now, double bound)
+{
+    sim_lock_acquire(l->lock);
+    int best = -1;
+    for (int i = 0; i < l->ntiles; i++)
+        if (!l->busy[i] && now - l->back_at[i] > bound &&
+            (best < 0 || l->back_at[i] < l->back_at[best]))
+            best = i;
+    sim_access(l->busy, (size_t)l->ntiles, 0);
+    sim_access(l->back_at, (size_t)l->ntiles * sizeof *l->back_at, 0);
+    if (best >= 0) {
+        l->busy[best] = 1;
+        l->clock++;
+        sim_access(&l->busy[best], 1, 1);
+    }
+    sim_lock_release(l->lock);
+    return best < 0 ? -1 : l->tile[best];
+}
+
+static void list_return(tile_list *l, int pos, double now)
 {
     assert(pos >= 0 && pos < l->ntiles && l->busy[pos]);
     sim_lock_acquire(l->lock);
     l->busy[pos] = 0;
     l->stamp[pos] = l->clock;
+    l->back_at[pos] = now;
     sim_access(&l->busy[pos], 1, 1);
     sim_access(&l->stamp[pos], sizeof *l->stamp, 1);
+    sim_access(&l->back_at[pos], sizeof *l->back_at, 1);
     sim_lock_release(l->lock);
 }
 
@@ -182,12 +210,19 @@ int tsched_locality_init(tile_sched *ts, int nodes, const int *renderer_node, co
     return bad ? -1 : 0;
 }
 
-int tsched_take(tile_sched *ts, int node)
+int tsched_take(tile_sched *ts, int node, double now, double bound, uint64_t *peeks)
 {
     int nodes = ts->nlists - 1;
     if (nodes == 0) /* dynamic: the global list */
         return list_take(&ts->lists[0]);
     assert(node >= 0 && node < nodes);
+    if (nodes > 1 && isfinite(bound)) {
+        int other = ts->steal_order[node * nodes + 1 + (int)(*peeks % (uint64_t)(nodes - 1))];
+        ++*peeks;
+        int tile = list_take_overdue(&ts->lists[1 + other], now, bound);
+        if (tile >= 0)
+            return tile;
+    }
     for (int k = 0; k < nodes; k++) {
         int tile = list_take(&ts->lists[1 + ts->steal_order[node * nodes + k]]);
         if (tile >= 0)
@@ -196,9 +231,14 @@ int tsched_take(tile_sched *ts, int node)
     return -1;
 }
 
-void tsched_return(tile_sched *ts, int tile)
+void tsched_return(tile_sched *ts, int tile, double now)
 {
     /* dynamic: list 0, at the tile's own index (tsched_init) */
     assert(tile >= 0 && tile < ts->ntiles);
-    list_return(&ts->lists[ts->list_of[tile]], ts->pos_of[tile]);
+    list_return(&ts->lists[ts->list_of[tile]], ts->pos_of[tile], now);
+}
+
+double tsched_starvation_bound(const tile_sched *ts, double mean_visit)
+{
+    return mean_visit > 0 ? (double)ts->ntiles * mean_visit / (double)ts->renderers : INFINITY;
 }

@@ -15,6 +15,7 @@ typedef struct {
     int *tile;       /* the tiles it holds */
     uint8_t *busy;   /* by position in tile[] */
     uint64_t *stamp; /* the list's clock when each was given back */
+    double *back_at; /* and when (virtual seconds), for the starvation bound */
     uint64_t clock;
 } tile_list;
 
@@ -39,9 +40,19 @@ int tsched_static_tile(const tile_sched *ts, int renderer, uint64_t k);
 /* Dynamic, and locality once tsched_locality_init has made its lists: the
  * free tile that waited longest (-1 if all are taken) of the global list,
  * or of the list of node (a renderer's node now) and then the nearest
- * others; and giving it back to the list that holds it. */
-int tsched_take(tile_sched *ts, int node);
-void tsched_return(tile_sched *ts, int tile);
+ * others; and giving it back, at now, to the list that holds it.
+ * Locality first looks at one other list (the next of the caller's
+ * *peeks, in steal order) for a free tile that has waited longer than
+ * bound seconds, which it takes wherever it lives: a list whose renderers
+ * have migrated away is served all the same. bound = INFINITY: never. */
+int tsched_take(tile_sched *ts, int node, double now, double bound, uint64_t *peeks);
+void tsched_return(tile_sched *ts, int tile, double now);
+/* The bound that keeps locality's longest wait near dynamic's: dynamic's
+ * one list, served longest-waiting first by R renderers, takes a tile
+ * again once the others free have been, about ntiles / R visits after it
+ * was given back, ntiles x visit / R seconds for a mean visit of visit
+ * seconds (INFINITY before the first). */
+double tsched_starvation_bound(const tile_sched *ts, double mean_visit);
 
 /* Locality: one list a node, each holding the tiles that static
  * scheduling deals to the renderers of that node (renderer_node[r]; hops
