@@ -365,38 +365,42 @@ static void frameless_renderer(method_run *mr, int r)
  * that made it. It takes each report (a message, freed), reads the next
  * task's entries of the permutation and posts them: OP_ADD_MESSAGE a
  * task, the messages' memory as the model charges any message. */
-static void frameless_master(method_run *mr)
+/* The messages waiting in mb, or NULL after a poll's wait. */
+static sim_msg *take_or_poll(sim_mailbox *mb)
+{
+    sim_msg *m = sim_take_all(mb);
+    if (!m)
+        sim_sleep_until(sim_now() + TASK_POLL);
+    return m;
+}
+
+/* The next task_pixels entries of the permutation (from *next, cyclic),
+ * posted to tracer k + 1. */
+static void deal_task(method_run *mr, int k, uint32_t *task, uint64_t *next)
 {
     const uint64_t npix = (uint64_t)mr->sh.width * mr->sh.height, B = (uint64_t)mr->task_pixels;
+    for (uint64_t i = 0; i < B; i++)
+        task[i] = mr->pixel_order[(*next)++ % npix];
+    sim_compute(OP_ADD_MESSAGE, 1);
+    sim_post(mr->requests[k], task, B * sizeof *task);
+}
+
+static void frameless_master(method_run *mr)
+{
     const int S = mr->renderers - 1;
-    uint32_t *task = rc_or_abort(malloc(B * sizeof *task));
+    uint32_t *task = rc_or_abort(malloc((size_t)mr->task_pixels * sizeof *task));
     uint64_t next = 0;
     for (int ahead = 0; ahead < TASKS_AHEAD; ahead++)
-        for (int k = 0; k < S; k++) {
-            for (uint64_t i = 0; i < B; i++)
-                task[i] = mr->pixel_order[next++ % npix];
-            sim_compute(OP_ADD_MESSAGE, 1);
-            sim_post(mr->requests[k], task, B * sizeof *task);
-        }
-    while (sim_running()) {
-        sim_msg *m = sim_take_all(mr->task_done);
-        if (!m) {
-            sim_sleep_until(sim_now() + TASK_POLL);
-            continue;
-        }
-        while (m) {
-            sim_msg *after = m->next;
+        for (int k = 0; k < S; k++)
+            deal_task(mr, k, task, &next);
+    while (sim_running())
+        for (sim_msg *m = take_or_poll(mr->task_done), *after; m; m = after) {
+            after = m->next;
             sim_access_msg(m);
-            int k = m->from - 1;
-            assert(k >= 0 && k < S);
-            for (uint64_t i = 0; i < B; i++)
-                task[i] = mr->pixel_order[next++ % npix];
-            sim_compute(OP_ADD_MESSAGE, 1);
-            sim_post(mr->requests[k], task, B * sizeof *task);
+            assert(m->from >= 1 && m->from <= S);
+            deal_task(mr, m->from - 1, task, &next);
             sim_msg_free(m);
-            m = after;
         }
-    }
     free(task);
 }
 
@@ -413,14 +417,9 @@ static void frameless_tracer(method_run *mr, int r)
     rc_current_camera(&mr->sh, &c);
     double t0 = sim_now();
     uint64_t done = 0;
-    while (sim_running()) {
-        sim_msg *m = sim_take_all(mr->requests[r - 1]);
-        if (!m) {
-            sim_sleep_until(sim_now() + TASK_POLL);
-            continue;
-        }
-        while (m) {
-            sim_msg *after = m->next;
+    while (sim_running())
+        for (sim_msg *m = take_or_poll(mr->requests[r - 1]), *after; m; m = after) {
+            after = m->next;
             sim_access_msg(m);
             const uint32_t *px = (const uint32_t *)m->data;
             size_t n = m->bytes / sizeof *px;
@@ -432,9 +431,7 @@ static void frameless_tracer(method_run *mr, int r)
             const unsigned char report = 1;
             sim_post(mr->task_done, &report, 1);
             sim_msg_free(m);
-            m = after;
         }
-    }
     display_buffer_free(&db);
 }
 

@@ -38,6 +38,19 @@ static void list_free(tile_list *l)
     sim_lock_free(l->lock);
 }
 
+/* Position best of l (its flags just read under its lock) marked busy,
+ * the lock released: its tile, or -1 for best < 0. */
+static int list_claim(tile_list *l, int best)
+{
+    if (best >= 0) {
+        l->busy[best] = 1;
+        l->clock++;
+        sim_access(&l->busy[best], 1, 1);
+    }
+    sim_lock_release(l->lock);
+    return best < 0 ? -1 : l->tile[best];
+}
+
 /* The free tile of l that waited longest, marked busy; -1 if none. */
 static int list_take(tile_list *l)
 {
@@ -54,13 +67,7 @@ static int list_take(tile_list *l)
         }
     }
     sim_access(l->busy, (size_t)l->ntiles, 0);
-    if (best >= 0) {
-        l->busy[best] = 1;
-        l->clock++;
-        sim_access(&l->busy[best], 1, 1);
-    }
-    sim_lock_release(l->lock);
-    return best < 0 ? -1 : l->tile[best];
+    return list_claim(l, best);
 }
 
 /* The free tile of l that has waited longest past bound seconds at now,
@@ -75,13 +82,7 @@ static int list_take_overdue(tile_list *l, double now, double bound)
             best = i;
     sim_access(l->busy, (size_t)l->ntiles, 0);
     sim_access(l->back_at, (size_t)l->ntiles * sizeof *l->back_at, 0);
-    if (best >= 0) {
-        l->busy[best] = 1;
-        l->clock++;
-        sim_access(&l->busy[best], 1, 1);
-    }
-    sim_lock_release(l->lock);
-    return best < 0 ? -1 : l->tile[best];
+    return list_claim(l, best);
 }
 
 static void list_return(tile_list *l, int pos, double now)
