@@ -187,6 +187,7 @@ static int teardown(void **state)
 static rc_params params(double fraction)
 {
     rc_params p = {0};
+    p.age_hidden_factor = 2;
     p.trace_fraction = fraction;
     p.depth_threshold = 0.1;
     p.capacity_factor = 1.25;

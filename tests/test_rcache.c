@@ -38,6 +38,7 @@ static int teardown(void **state)
 static rc_params params(void)
 {
     rc_params p = {0};
+    p.age_hidden_factor = 2;
     p.trace_fraction = 0.5;
     p.depth_threshold = 0.1;
     p.capacity_factor = 1.25;
@@ -319,36 +320,42 @@ static rc_point *add_point(rc_tile *t, const camera *c, double px, double py, do
  * of an age: whole steps 42, 43, 42, 43, 43, 42 (fractions 170, 84, 254,
  * 168, 82, 252 carried). Two points in one pixel, the far one hidden
  * from the first visit on: the near one is 42, 85, 127, 170, 213 and goes
- * at the sixth visit; the far one 42, 128, 212 and goes at the fourth. */
+ * at the sixth visit; the far one 42, 128, 212 and goes at the fourth.
+ * With age_hidden_factor 3 the far one is 42, 171 and goes at the third
+ * (171 + 3 x 42 = 297). */
 static void points_age_out(void **state)
 {
     (void)state;
-    rc_shared sh;
-    rc_params p = params();
-    assert_int_equal(rc_shared_init(&sh, &sc, 4, 4, 4, &p), 0);
-    camera c = camera_at(&sc.path, 0, 4, 4);
-    rc_tile *t = &sh.tiles[0];
-    assert_int_equal(t->cap, 21);
-    add_point(t, &c, 2.5, 2.5, 1.0); /* near first, far second */
-    add_point(t, &c, 2.5, 2.5, 2.0);
-    t->new_points = 7;
-    const int near_age[] = {42, 85, 127, 170, 213};
-    const int far_age[] = {42, 128, 212};
-    for (int v = 0; v < 6; v++) {
-        rc_clear_tile(t);
-        rc_project_points(&sh, t, &c);
-        int want = (v < 3) + (v < 5);
-        assert_int_equal(t->npoints, want);
-        for (int k = 0; k < t->npoints; k++) {
-            int is_far = t->points[k].hidden;
-            /* the z-test: the near point holds the pixel, the far one lost */
-            assert_int_equal(t->pix_point[2 * 4 + 2] == k, !is_far);
-            assert_int_equal(t->points[k].age, is_far ? far_age[v] : near_age[v]);
+    for (int factor = 2; factor <= 3; factor++) {
+        rc_shared sh;
+        rc_params p = params();
+        p.age_hidden_factor = factor;
+        assert_int_equal(rc_shared_init(&sh, &sc, 4, 4, 4, &p), 0);
+        camera c = camera_at(&sc.path, 0, 4, 4);
+        rc_tile *t = &sh.tiles[0];
+        assert_int_equal(t->cap, 21);
+        add_point(t, &c, 2.5, 2.5, 1.0); /* near first, far second */
+        add_point(t, &c, 2.5, 2.5, 2.0);
+        t->new_points = 7;
+        const int near_age[] = {42, 85, 127, 170, 213};
+        const int far_age[] = {42, factor == 2 ? 128 : 171, 212};
+        const int far_visits = factor == 2 ? 3 : 2;
+        for (int v = 0; v < 6; v++) {
+            rc_clear_tile(t);
+            rc_project_points(&sh, t, &c);
+            int want = (v < far_visits) + (v < 5);
+            assert_int_equal(t->npoints, want);
+            for (int k = 0; k < t->npoints; k++) {
+                int is_far = t->points[k].hidden;
+                /* the z-test: the near point holds the pixel, the far one lost */
+                assert_int_equal(t->pix_point[2 * 4 + 2] == k, !is_far);
+                assert_int_equal(t->points[k].age, is_far ? far_age[v] : near_age[v]);
+            }
         }
+        assert_int_equal(t->evicted[EV_AGE], 2);
+        assert_int_equal(t->age_frac, 252);
+        rc_shared_free(&sh);
     }
-    assert_int_equal(t->evicted[EV_AGE], 2);
-    assert_int_equal(t->age_frac, 252);
-    rc_shared_free(&sh);
 }
 
 /* No new points, no ageing: while the camera moves nothing is traced,

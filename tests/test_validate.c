@@ -128,17 +128,19 @@ static void path_start_shifts_the_path(void **state)
     scene_free(&s);
 }
 
-/* path_start and repetition enter a run's identity only when set, so the
- * runs recorded before they existed keep their hashes. */
+/* path_start, repetition and age_hidden_factor enter a run's identity
+ * only away from their defaults, so the runs recorded before they
+ * existed keep their hashes. */
 static void new_keys_keep_old_identities(void **state)
 {
     (void)state;
     const char *path = config_with("id.ini", "", "vcpus = 1\nwidth = 16\nheight = 16\ntile_size = 8\n");
     run_config a, b, c;
     rc_err err;
-    char *zero[] = {"path_start=0", "repetition=0"}, *set[] = {"path_start=1", "repetition=2"};
-    if (run_config_load(path, NULL, 0, &a, &err) || run_config_load(path, zero, 2, &b, &err) ||
-        run_config_load(path, set, 2, &c, &err))
+    char *zero[] = {"path_start=0", "repetition=0", "render_cache.age_hidden_factor=2"},
+         *set[] = {"path_start=1", "repetition=2", "render_cache.age_hidden_factor=3"};
+    if (run_config_load(path, NULL, 0, &a, &err) || run_config_load(path, zero, 3, &b, &err) ||
+        run_config_load(path, set, 3, &c, &err))
         fail_msg("%s", err.msg);
     char *ta = run_config_text(&a, 1), *tb = run_config_text(&b, 1), *tc = run_config_text(&c, 1);
     assert_string_equal(ta, tb);
@@ -146,6 +148,9 @@ static void new_keys_keep_old_identities(void **state)
     assert_null(strstr(ta, "repetition"));
     assert_non_null(strstr(tc, "path_start = 1"));
     assert_non_null(strstr(tc, "repetition = 2"));
+    assert_null(strstr(ta, "age_hidden_factor"));
+    assert_non_null(strstr(tc, "age_hidden_factor = 3"));
+    assert_int_equal(a.rc.age_hidden_factor, 2);
     free(ta);
     free(tb);
     free(tc);

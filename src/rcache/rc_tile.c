@@ -623,7 +623,8 @@ void rc_project_points(rc_shared *sh, rc_tile *t, const camera *c)
     const unsigned step = rc_age_step(t);
     /* A point stays fresh while the camera it was traced with is the one
      * projecting it: then its ray went through this very pixel. */
-    const rc_ageing ag = {step, AGE_HIDDEN_FACTOR * step,
+    assert(sh->p.age_hidden_factor >= 1);
+    const rc_ageing ag = {step, (unsigned)sh->p.age_hidden_factor * step,
                           t->projected && camera_equal(c, &t->proj_cam)};
     const int tx = t->x0 / sh->tile_size, ty = t->y0 / sh->tile_size;
     t->proj_cam = *c;

@@ -74,11 +74,11 @@ extern const char *const evict_names[EV_COUNT + 1];
  * should reach the age of 128 before being overwritten": with n new
  * points a frame in a cache of cap points, a point lives cap / n frames,
  * so the increment is AGE_TARGET * n / cap. Points "not visible in the
- * current frame" age faster: AGE_HIDDEN_FACTOR times (the factor is an
- * estimate, range 1 to 4: Walter et al. give none). At 255 a point is
+ * current frame" age faster: rc_params.age_hidden_factor times (the key
+ * [render_cache] age_hidden_factor, 2, an estimate with its range in
+ * run_config.c: Walter et al. give no factor). At 255 a point is
  * evicted. Ages are whole numbers; the fraction is carried per tile. */
 #define AGE_TARGET 128
-#define AGE_HIDDEN_FACTOR 2
 
 /* A point of a cloud. The position and the four bytes of state come
  * first, 16 bytes together: projection loads them as one vector a point
@@ -108,6 +108,7 @@ typedef struct {
     double trace_fraction;  /* rays a still visit may trace, as a share of the tile's pixels */
     double depth_threshold; /* relative depth step that marks a discontinuity */
     double capacity_factor; /* point capacity / pixel count */
+    int age_hidden_factor;  /* how many times faster a point not visible ages (>= 1) */
     int trace_during_motion;
     int hole_keep;          /* 1: a hole with no neighbours keeps its old colour */
     vec3 hole_color;        /* used when hole_keep is 0 */

@@ -72,6 +72,7 @@ static void bench_reprojection(const scene *s)
 {
     const int side = 1024;
     rc_params p = {0};
+    p.age_hidden_factor = 2;
     p.trace_fraction = 1.0;
     p.depth_threshold = 0.1;
     p.capacity_factor = 1.25;
