@@ -12,6 +12,7 @@
 #include <sys/resource.h>
 
 #include <math.h>
+#include <sched.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -265,6 +266,9 @@ int sim_running(void)
     return sim_wall(self->m) < self->m->cfg.duration;
 }
 
+/* Natively, the shortest wait nanosleep is asked for (seconds). */
+#define NATIVE_SHORTEST_SLEEP 50e-6
+
 void sim_sleep_until(double t)
 {
     vcpu *v = self;
@@ -290,8 +294,17 @@ void sim_sleep_until(double t)
     if (!(t > now))
         return;
     double d = t - now;
-    struct timespec ts = {(time_t)d, (long)((d - (double)(time_t)d) * 1e9)};
-    nanosleep(&ts, NULL);
+    if (d < NATIVE_SHORTEST_SLEEP) {
+        /* shorter than the kernel's timer slack (50 us by default): a
+         * nanosleep would last that long whatever it asks, so a vCPU
+         * polling a queue every microsecond would wait 50 times too long;
+         * it gives the core away until the time has passed instead */
+        while (sim_wall(v->m) < t)
+            sched_yield();
+    } else {
+        struct timespec ts = {(time_t)d, (long)((d - (double)(time_t)d) * 1e9)};
+        nanosleep(&ts, NULL);
+    }
     v->idle_seconds += sim_wall(v->m) - now;
 }
 
