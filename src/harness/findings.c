@@ -944,8 +944,7 @@ static int turns(const param_points *pp, size_t i, char *text, size_t n, int alr
 
 int findings_over_ranges(sqlite3 *db, FILE *out, rc_err *err)
 {
-    if (!(q(db, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = "
-                "'sensitivity'") > 0)) {
+    if (!has_table(db, "sensitivity")) {
         fprintf(out, "findings over the ranges: no sensitivity table in the database (run "
                      "rcsim sensitivity on the experiments the findings read)\n");
         return 0;
