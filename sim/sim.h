@@ -214,7 +214,9 @@ typedef struct sim_msg {
     uint64_t seq;   /* the sender's interaction count */
     uint64_t va;    /* where the message's buffer is, for the memory model */
     int home;       /* the node it was written on (-1 natively) */
-    size_t bytes;
+    int owner;      /* the vCPU whose buffer it is, for reuse (-1: none) */
+    size_t room;    /* the data it can hold */
+    size_t bytes;   /* the data it holds */
     unsigned char data[];
 } sim_msg;
 

@@ -1025,6 +1025,67 @@ static void free_of_anothers_buffer_by_hand(void **state)
     assert_true(end_clock[1] == 1077.0);
 }
 
+/* Natively, as simulated: a buffer vCPU 0 sent goes back to vCPU 0 when
+ * vCPU 1 frees it, and vCPU 0's next message of its size reuses it, so
+ * the two threads never free each other's malloc chunks (whose cost,
+ * glibc's arena lock and lines, doubled add_points' native time with two
+ * renderers). A buffer of another size class is another block. */
+static sim_mailbox *reuse_box[2];
+static void *reuse_sent, *reuse_again, *reuse_other, *reuse_returned;
+
+static sim_msg *take_one(sim_mailbox *mb)
+{
+    sim_msg *m;
+    while (!(m = sim_take_all(mb)) && sim_running()) {
+        sim_compute(0, 100); /* simulated: time passes to the post */
+        sched_yield();       /* natively a take does not wait */
+    }
+    return m;
+}
+
+static void give_back(int id, void *arg)
+{
+    (void)arg;
+    if (id == 1) {
+        sim_msg_free(take_one(reuse_box[1])); /* vCPU 0's buffer */
+        sim_post(reuse_box[0], "back", 4);
+        return;
+    }
+    sim_msg *m = sim_msg_alloc(40);
+    reuse_sent = m;
+    sim_post_msg(reuse_box[1], m, 40);
+    sim_msg *back = take_one(reuse_box[0]); /* posted after the free */
+    reuse_returned = atomic_load(&sim_self()->pool.returned);
+    sim_msg_free(back); /* vCPU 1's, back to vCPU 1 */
+    sim_msg *again = sim_msg_alloc(50), *other = sim_msg_alloc(4000);
+    reuse_again = again;
+    reuse_other = other;
+    sim_msg_free(again);
+    sim_msg_free(other);
+}
+
+static void buffers_go_back_to_their_sender(void **state)
+{
+    (void)state;
+    /* glibc reuses a freed chunk too, as a rule: the returned list is
+     * what tells the pool's way from free()'s */
+    for (int native = 1; native >= 0; native--) {
+        sim_config c = config(2, native ? 0 : 1, native ? 10.0 : 1e6);
+        reuse_box[0] = sim_mailbox_new();
+        reuse_box[1] = sim_mailbox_new();
+        sim_machine *m = native ? sim_native_new(&c) : sim_simulated_new(&c);
+        assert_non_null(m);
+        assert_int_equal(sim_run(m, give_back, NULL), 0);
+        sim_free(m);
+        sim_mailbox_free(reuse_box[0]);
+        sim_mailbox_free(reuse_box[1]);
+        assert_non_null(reuse_sent);
+        assert_ptr_equal(reuse_returned, reuse_sent); /* given back, not to malloc */
+        assert_ptr_equal(reuse_again, reuse_sent);
+        assert_ptr_not_equal(reuse_other, reuse_sent);
+    }
+}
+
 /* memmap_lookup keeps a vCPU's recent lookups: each change to the map
  * (placement, sharing, release, a new allocation) must be seen by the
  * next lookup of the same address, never the remembered mapping. */
@@ -1280,6 +1341,7 @@ int main(void)
         cmocka_unit_test(heap_orders_by_clock_then_id),
         cmocka_unit_test(allocations_take_colours),
         cmocka_unit_test(free_of_anothers_buffer_by_hand),
+        cmocka_unit_test(buffers_go_back_to_their_sender),
         cmocka_unit_test(lookups_see_map_changes),
         cmocka_unit_test(lookups_remembered_answer_as_the_map),
         cmocka_unit_test(lookups_find_every_mapping),

@@ -162,9 +162,7 @@ int sim_mailbox_parties(sim_mailbox *mb, const int *ids, int n)
 
 sim_msg *sim_msg_alloc(size_t room)
 {
-    sim_msg *m = malloc(sizeof *m + room);
-    if (!m)
-        abort(); /* a lost message would silently lose points */
+    sim_msg *m = msgpool_get(sim_self(), room);
     m->bytes = room;
     /* not posted yet: nobody's buffer (sim_msg_free charges a buffer it
      * gives back to another vCPU's allocator by these) */
@@ -178,7 +176,7 @@ sim_msg *sim_msg_alloc(size_t room)
 /* Stamps m (bytes of it filled) and puts it in mb: v's post, checked. */
 static void post(vcpu *v, sim_mailbox *mb, sim_msg *m, size_t bytes)
 {
-    assert(bytes <= m->bytes); /* no more than its room */
+    assert(bytes <= m->room); /* no more than its room */
     stamp s = stamp_now(v);
     m->next = NULL;
     m->from = s.from;
@@ -452,7 +450,8 @@ void sim_msg_free(sim_msg *msg)
     if (v && v->m->simulated && v->m->cfg.memory && msg->home >= 0 && msg->from >= 0 &&
         msg->from != v->id)
         free_elsewhere(v, msg);
-    free(msg);
+    if (msg)
+        msgpool_put(v, msg);
 }
 
 size_t sim_mailbox_pending_bytes(sim_mailbox *mb)

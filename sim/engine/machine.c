@@ -215,6 +215,8 @@ void sim_free(sim_machine *m)
     host_free(m);
     order_free(m);
     pthread_mutex_destroy(&m->lock);
+    for (int i = 0; i < m->n; i++)
+        msgpool_free(&m->v[i]);
     free(m->v);
     free(m->result.per_vcpu);
     free(m);

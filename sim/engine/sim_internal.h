@@ -105,6 +105,24 @@ typedef struct {
     int last; /* the entry found last: runs of accesses to one array are common */
 } memmap_recent;
 
+/* A vCPU's message buffers for reuse (msgpool.c): its class lists, which
+ * only it touches, and those that receivers gave back, pushed atomically. */
+enum { MSGPOOL_CLASSES = 18 }; /* 64 bytes to 8 MB */
+typedef struct {
+    sim_msg *free[MSGPOOL_CLASSES];
+    int kept[MSGPOOL_CLASSES];
+    _Atomic(sim_msg *) returned;
+} msgpool;
+
+/* A buffer of at least room bytes of data, v's own (v NULL: a plain one). */
+sim_msg *msgpool_get(vcpu *v, size_t room);
+/* Releases m from v: back to its owner's pool, or free() if it has none. */
+void msgpool_put(vcpu *v, sim_msg *m);
+/* Files m, one of v's own, in v's lists. */
+void msgpool_keep(vcpu *v, sim_msg *m);
+/* Frees every buffer v keeps (its run is over: nobody pushes). */
+void msgpool_free(vcpu *v);
+
 struct vcpu {
     struct sim_machine *m;
     int id;
@@ -141,6 +159,7 @@ struct vcpu {
     vheap watchers;          /* the V_WAIT_SET vCPUs watching this one */
     _Atomic uint64_t poke_at; /* running: a clock at or past this pokes the scheduler */
     memmap_recent recent;     /* its last memmap lookups */
+    msgpool pool;             /* its message buffers */
 };
 
 struct sim_machine {
