@@ -2,6 +2,7 @@
 #
 #   make          build build/rcsim and its man page, build/rcsim.1 (man -l build/rcsim.1)
 #   make run      the main job (see README)
+#   make movie    a run's display as an MP4 beside its references (CONFIG=, SETS=, MOVIE=)
 #   make test     every test, plain and under ASan+UBSan (build/asan/), the threaded
 #                 ones under TSan too (build/tsan/)
 #   make bench    benchmark figures as "bench: NAME VALUE UNIT" lines
@@ -75,7 +76,7 @@ LTO_LINK := $(if $(LTO),-flto=auto $(CFLAGS))
 
 PACKAGES := gcc make libembree-dev libsqlite3-dev sqlite3 gnuplot-nox libpng-dev \
             libinih-dev libcmocka-dev libboost-context-dev povray-examples parallel man-db \
-            valgrind
+            valgrind ffmpeg
 
 LAYERS   := sim/base sim/engine model src/config src/scene src/rcache src/harness src/cli
 SRC      := $(foreach d,$(LAYERS),$(wildcard $(d)/*.c))
@@ -84,7 +85,7 @@ LIB_OBJ  := $(filter-out $(BUILD)/obj/src/cli/main.o,$(APP_OBJ))
 TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
 BENCHES  := $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(wildcard tests/bench/*.c))
 
-.PHONY: all deps run plots paper scale512 findings findings-ranges experiments sweep validate validate-counts sensitivity mutants images fuzz fuzz-build test test-plain test-asan test-tsan bench clean
+.PHONY: all deps run movie plots paper scale512 findings findings-ranges experiments sweep validate validate-counts sensitivity mutants images fuzz fuzz-build test test-plain test-asan test-tsan bench clean
 all: $(BUILD)/rcsim $(BUILD)/rcsim.1
 
 deps:
@@ -203,6 +204,22 @@ run: $(BUILD)/rcsim
 	$(BUILD)/rcsim sweep configs/experiments/quickstart.ini --db $(DB)
 	$(BUILD)/rcsim report --db $(DB) --where "experiment = 'quickstart'"
 	@$(MAKE) --no-print-directory plots DB=$(DB)
+	@$(MAKE) --no-print-directory movie
+
+# The display as a movie (plots/movie.sh): CONFIG's first run (default
+# the quickstart's, with SETS="--set vcpus=8": 8 renderers), run again
+# with its frames and their references into a scratch folder (and a
+# scratch database, so that it runs even when DB has it), then encoded
+# into MOVIE, with a strip of five frames in STRIP.
+MOVIE ?= plots/out/quickstart_movie.mp4
+STRIP ?= plots/out/quickstart_movie_strip.png
+movie: $(BUILD)/rcsim deps
+	@mkdir -p $(dir $(MOVIE)) $(dir $(STRIP))
+	@tmp=$$(mktemp -d) && trap 'rm -rf "$$tmp"' EXIT && \
+	$(BUILD)/rcsim run $(or $(CONFIG),configs/experiments/quickstart.ini) \
+	  $(if $(CONFIG),$(SETS),$(or $(SETS),--set vcpus=8)) \
+	  --db "$$tmp/movie.db" --frames-dir "$$tmp/frames" > "$$tmp/run.txt" && \
+	sh plots/movie.sh "$$tmp/frames" $(MOVIE) $(STRIP)
 
 # The figures from an existing database (DB=FILE to pick another).
 plots: deps

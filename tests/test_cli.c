@@ -315,6 +315,109 @@ static void help_for_every_command(void **state)
     }
 }
 
+/* configs/README.md is rcsim keys --markdown, made from the loaders'
+ * tables: a key added, or a default or limit changed, without the file
+ * regenerated fails here. The plain listing names every key too. */
+static void keys_markdown_is_configs_readme(void **state)
+{
+    (void)state;
+    const char *md[] = {"keys", "--markdown", NULL}, *plain[] = {"keys", NULL};
+    rcsim_outcome o, p;
+    rcsim_exec(&o, NULL, 30, md);
+    rcsim_exec(&p, NULL, 30, plain);
+    assert_int_equal(o.code, 0);
+    assert_int_equal(p.code, 0);
+    assert_string_equal(o.err, "");
+    char *want = read_all("configs/README.md");
+    assert_non_null(want);
+    if (strcmp(o.out, want) != 0)
+        fail_msg("configs/README.md differs from rcsim keys --markdown: run "
+                 "'build/rcsim keys --markdown > configs/README.md'");
+    free(want);
+    const char *some[] = {"[render_cache] trace_fraction", "[camera] keyN",
+                          "[room] triangles", "[memory] local_ns", "[costs] add_message",
+                          "estimate 0.01 to 0.1", NULL};
+    for (int i = 0; some[i]; i++)
+        if (!strstr(p.out, some[i]))
+            fail_msg("rcsim keys lacks %s", some[i]);
+}
+
+/* make movie's two steps on a small run: rcsim run --frames-dir writes
+ * each frame, its reference and frames.tsv; plots/movie.sh encodes them.
+ * ffprobe reads an H.264 MP4 of one picture a recorded frame, at the
+ * frames' interval, the display beside its reference over the curve, and
+ * the strip is a PNG. A failed encoding leaves no file behind. */
+static void movie_of_a_small_run(void **state)
+{
+    (void)state;
+    char here[1024], text[4096], cmd[8192], out[600], frames[600];
+    assert_non_null(getcwd(here, sizeof here));
+    snprintf(text, sizeof text,
+             "[run]\nscene = %s/configs/scenes/teapot.ini\nmachine = "
+             "%s/configs/machines/origin3800-32.ini\nmethod = parallel_rc\nvcpus = 2\n"
+             "size = 32\ntile_size = 8\nduration = 1.5\n[display]\nframe_interval = 0.25\n",
+             here, here);
+    char cfg[300];
+    snprintf(cfg, sizeof cfg, "%s", write_text("movie.ini", text));
+    snprintf(frames, sizeof frames, "%s/movie-frames", test_dir());
+    snprintf(out, sizeof out, "%s/movie.mp4", test_dir());
+    snprintf(cmd, sizeof cmd,
+             "%s run %s --db %s/movie.db --frames-dir %s > /dev/null && "
+             "sh plots/movie.sh %s %s %s/strip.png > /dev/null",
+             rcsim_path(), cfg, test_dir(), frames, frames, out, test_dir());
+    assert_int_equal(system(cmd), 0);
+    /* 0, 0.25, ..., 1.25: six frames (the last at 1.5 would be the run's end) */
+    snprintf(cmd, sizeof cmd, "grep -vc '^#' %s/frames.tsv > %s/n.txt; ls %s/ref_*.png | wc -l >> %s/n.txt",
+             frames, test_dir(), frames, test_dir());
+    assert_int_equal(system(cmd), 0);
+    char np[600];
+    snprintf(np, sizeof np, "%s/n.txt", test_dir());
+    char *counts = read_all(np);
+    int n = 0, refs = 0;
+    assert_int_equal(sscanf(counts, "%d %d", &n, &refs), 2);
+    free(counts);
+    assert_true(n >= 5);
+    assert_int_equal(refs, n);
+    snprintf(cmd, sizeof cmd,
+             "ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+             "stream=codec_name,width,height,nb_read_frames -show_entries format=duration "
+             "-of default=noprint_wrappers=1 %s > %s/probe.txt",
+             out, test_dir());
+    assert_int_equal(system(cmd), 0);
+    snprintf(np, sizeof np, "%s/probe.txt", test_dir());
+    char *probe = read_all(np);
+    assert_non_null(probe);
+    int frames_read = -1, width = 0, height = 0;
+    double duration = -1;
+    const char *at;
+    assert_non_null(strstr(probe, "codec_name=h264"));
+    assert_non_null(at = strstr(probe, "width="));
+    width = atoi(at + 6);
+    assert_non_null(at = strstr(probe, "height="));
+    height = atoi(at + 7);
+    assert_non_null(at = strstr(probe, "nb_read_frames="));
+    frames_read = atoi(at + 15);
+    assert_non_null(at = strstr(probe, "duration="));
+    duration = atof(at + 9);
+    free(probe);
+    assert_int_equal(frames_read, n);
+    assert_true(fabs(duration - n * 0.25) < 1e-3);
+    /* 32 + 32 wide, scaled 10x to 640; the 160-pixel curve under 320 */
+    assert_int_equal(width, 640);
+    assert_int_equal(height, 320 + 160);
+    snprintf(np, sizeof np, "%s/strip.png", test_dir());
+    size_t len = 0;
+    char *png = read_bytes(np, &len);
+    assert_true(png && len > 8 && memcmp(png, "\x89PNG\r\n\x1a\n", 8) == 0);
+    free(png);
+    /* frames that are not there: refused, and nothing written */
+    snprintf(cmd, sizeof cmd, "sh plots/movie.sh %s/none %s/bad.mp4 2> /dev/null", test_dir(),
+             test_dir());
+    assert_int_not_equal(system(cmd), 0);
+    snprintf(np, sizeof np, "%s/bad.mp4", test_dir());
+    assert_int_not_equal(access(np, F_OK), 0);
+}
+
 /* A misspelt command or option names the nearest one; one far from all
  * names none. */
 static void misspelt_names_suggest_the_nearest(void **state)
@@ -527,6 +630,8 @@ int main(void)
         cmocka_unit_test(run_bad_input),
         cmocka_unit_test(calibrate_writes_a_machine),
         cmocka_unit_test(help_for_every_command),
+        cmocka_unit_test(keys_markdown_is_configs_readme),
+        cmocka_unit_test(movie_of_a_small_run),
         cmocka_unit_test(misspelt_names_suggest_the_nearest),
         cmocka_unit_test(man_page_from_the_help),
     };

@@ -84,6 +84,7 @@ int cmd_findings(int argc, char **argv);
 int cmd_sensitivity(int argc, char **argv);
 int cmd_validate(int argc, char **argv);
 int cmd_help(int argc, char **argv);
+int cmd_keys(int argc, char **argv);
 
 /* argv[0] as rcsim was started, for the commands a sweep emits. */
 extern const char *cli_program;

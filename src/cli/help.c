@@ -20,7 +20,8 @@ static const cli_option run_opts[] = {
     {"--set", "KEY=VALUE", "a run key (or SECTION.KEY) for this run, over the config's; repeatable"},
     {"--db", "FILE", "the results database (default results/results.db)"},
     {"--native", NULL, "run on host threads and the wall clock, not the simulated machine"},
-    {"--frames-dir", "DIR", "write every recorded frame there as a PNG"},
+    {"--frames-dir", "DIR", "write every recorded frame there as a PNG, its reference beside it, "
+                            "and frames.tsv (time, PSNR): what make movie encodes"},
     {NULL, NULL, NULL}};
 
 static const cli_option sweep_opts[] = {
@@ -45,6 +46,10 @@ static const cli_option calibrate_opts[] = {
 static const cli_option report_opts[] = {
     {"--db", "FILE", "the results database (default results/results.db)"},
     {"--where", "SQL", "a condition on the runs table (one, read only)"},
+    {NULL, NULL, NULL}};
+
+static const cli_option keys_opts[] = {
+    {"--markdown", NULL, "as configs/README.md: a table of each kind of file"},
     {NULL, NULL, NULL}};
 
 static const cli_option findings_opts[] = {
@@ -116,6 +121,10 @@ const cli_command cli_commands[] = {
      "the validate experiment natively in rounds, the costs fitted to them, every case simulated, "
      "and the table of errors",
      validate_opts, "rcsim validate --db results/results.db", cmd_validate},
+    {"keys", "[--markdown]",
+     "every key an experiment, scene or machine file may set: section, type, default, limits, "
+     "unit, and what it is with its source or estimate",
+     keys_opts, "rcsim keys --markdown > configs/README.md", cmd_keys},
     {"help", "[COMMAND] [--man]", "this help, a command's, or the manual page", help_opts,
      "rcsim help sweep", cmd_help},
     {NULL, NULL, NULL, NULL, NULL, NULL},

@@ -39,41 +39,70 @@ typedef struct {
     int integer;
     double lo, hi;
     int optional; /* 1: a file may leave it out, and it is 0 then */
+    const char *unit, *about; /* for rcsim keys */
 } machine_key;
+
+/* Where a machine key's value comes from: each file gives its own. */
+#define MACHINE_SOURCE "each machine file, at its line: the source, or an estimate with its range"
 
 /* the most cycles one operation may cost */
 #define COST_MAX 1000000000L
 
 static const machine_key machine_keys[] = {
-    {"machine", "cpus", 1, 2, SIM_MAX_VCPUS, 0},
-    {"machine", "nodes", 1, 1, SIM_MAX_VCPUS, 0},
-    {"machine", "cpus_per_node", 1, 1, 64, 0},
-    {"machine", "nodes_per_router", 1, 1, 64, 0},
-    {"machine", "clock_mhz", 0, 1, 1e5, 0},
-    {"memory", "line_bytes", 1, 8, 4096, 0},
-    {"memory", "line_cycles", 1, 0, 1e6, 0},
-    {"memory", "message_cycles", 1, 0, 1e8, 0},
-    {"memory", "lock_cycles", 1, 0, 1e8, 0},
-    {"memory", "l1_bytes", 1, 64, 1073741824.0, 0},
-    {"memory", "l1_ways", 1, 1, 64, 0},
-    {"memory", "l1_line_bytes", 1, 8, 4096, 0},
-    {"memory", "l1_hit_cycles", 1, 0, 1000, 0},
-    {"memory", "l2_bytes", 1, 1024, 4294967296.0, 0},
-    {"memory", "l2_ways", 1, 1, 64, 0},
-    {"memory", "l2_hit_cycles", 1, 1, 1000, 0},
-    {"memory", "page_bytes", 1, 512, 1073741824.0, 0},
-    {"memory", "local_ns", 0, 1, 1e5, 0},
-    {"memory", "remote_factor", 0, 1, 100, 0},
-    {"memory", "hop_ns", 0, 0, 1e5, 0},
-    {"memory", "migration_probability", 0, 0, 1, 0},
-    {"memory", "node_bandwidth_gbs", 0, 0.001, 1e5, 0},
-    {"memory", "bandwidth_window_us", 0, 0, 1e5, 0},
+    {"machine", "cpus", 1, 2, SIM_MAX_VCPUS, 0,
+     "CPUs", "processors of the machine"},
+    {"machine", "nodes", 1, 1, SIM_MAX_VCPUS, 0,
+     "nodes", "memory nodes"},
+    {"machine", "cpus_per_node", 1, 1, 64, 0,
+     "CPUs", "processors sharing a node's memory"},
+    {"machine", "nodes_per_router", 1, 1, 64, 0,
+     "nodes", "nodes on one router of the interconnect"},
+    {"machine", "clock_mhz", 0, 1, 1e5, 0,
+     "MHz", "the processor clock: a cycle is the time unit"},
+    {"memory", "line_bytes", 1, 8, 4096, 0,
+     "bytes", "the L2 (secondary cache) line"},
+    {"memory", "line_cycles", 1, 0, 1e6, 0,
+     "cycles", "a miss in memory the model does not place (flat memory)"},
+    {"memory", "message_cycles", 1, 0, 1e8, 0,
+     "cycles", "a message's fixed cost beyond its lines (allocation, copy set-up, free)"},
+    {"memory", "lock_cycles", 1, 0, 1e8, 0,
+     "cycles", "an uncontended lock and unlock"},
+    {"memory", "l1_bytes", 1, 64, 1073741824.0, 0,
+     "bytes", "the primary data cache"},
+    {"memory", "l1_ways", 1, 1, 64, 0,
+     "ways", "its associativity"},
+    {"memory", "l1_line_bytes", 1, 8, 4096, 0,
+     "bytes", "its line"},
+    {"memory", "l1_hit_cycles", 1, 0, 1000, 0,
+     "cycles", "an L1 hit, a line's load"},
+    {"memory", "l2_bytes", 1, 1024, 4294967296.0, 0,
+     "bytes", "the secondary cache"},
+    {"memory", "l2_ways", 1, 1, 64, 0,
+     "ways", "its associativity"},
+    {"memory", "l2_hit_cycles", 1, 1, 1000, 0,
+     "cycles", "an L2 hit: an L1 miss that the L2 serves"},
+    {"memory", "page_bytes", 1, 512, 1073741824.0, 0,
+     "bytes", "a page: the unit of placement and migration"},
+    {"memory", "local_ns", 0, 1, 1e5, 0,
+     "ns", "a miss served by the CPU's own node"},
+    {"memory", "remote_factor", 0, 1, 100, 0,
+     "x", "a remote miss's latency over a local one, at one hop"},
+    {"memory", "hop_ns", 0, 0, 1e5, 0,
+     "ns", "each router hop beyond the first"},
+    {"memory", "migration_probability", 0, 0, 1, 0,
+     "", "the chance the OS moves a thread at a system call (migration = on)"},
+    {"memory", "node_bandwidth_gbs", 0, 0.001, 1e5, 0,
+     "GB/s", "a node's memory bandwidth, shared by its CPUs"},
+    {"memory", "bandwidth_window_us", 0, 0, 1e5, 0,
+     "us", "the window over which bandwidth is shared"},
     /* the R12000 keeps 4 misses in flight (MIPS R12000 manual); 64 bounds
      * what a host may measure */
-    {"memory", "outstanding_misses", 1, 1, 64, 0},
+    {"memory", "outstanding_misses", 1, 1, 64, 0,
+     "misses", "misses one CPU keeps in flight"},
     /* a line dirty in another CPU's cache on the same node; 0 (or left
      * out): as a local miss, which is what the Origin files assume */
-    {"memory", "intervention_ns", 0, 0, 1e5, 1},
+    {"memory", "intervention_ns", 0, 0, 1e5, 1,
+     "ns", "a line dirty in another CPU's cache on the same node"},
 };
 
 /* section.key's row, or NULL for a key machine files do not have. */
@@ -129,6 +158,27 @@ double machine_key_clamp(const char *section, const char *key, double v)
 {
     const machine_key *k = key_of(section, key);
     return v < k->lo ? k->lo : v > k->hi ? k->hi : v;
+}
+
+int machine_key_docs(key_doc *out, int max)
+{
+    int n = 0;
+    for (size_t i = 0; i < sizeof machine_keys / sizeof machine_keys[0]; i++, n++) {
+        const machine_key *k = &machine_keys[i];
+        if (n < max)
+            out[n] = (key_doc){.section = k->section, .key = k->key,
+                               .kind = k->integer ? KD_INT : KD_REAL, .required = !k->optional,
+                               .lo = k->lo, .hi = k->hi, .unit = k->unit, .about = k->about,
+                               .source = MACHINE_SOURCE};
+    }
+    for (int i = 0; i < OP_COUNT; i++, n++) {
+        assert(op_abouts[i]);
+        if (n < max)
+            out[n] = (key_doc){.section = "costs", .key = op_names[i], .kind = KD_INT,
+                               .required = 1, .hi = COST_MAX, .unit = "cycles",
+                               .about = op_abouts[i], .source = MACHINE_SOURCE};
+    }
+    return n;
 }
 
 /* The cost table: cycles for every operation the render cache reports. */

@@ -8,6 +8,7 @@
 #include <stdint.h>
 
 #include "err.h"
+#include "keydoc.h"
 #include "sim.h"
 
 typedef struct run_machine run_machine;
@@ -31,6 +32,9 @@ double machine_key_clamp(const char *section, const char *key, double v);
  * not have. */
 int machine_key_range(const char *section, const char *key, double *lo, double *hi,
                       int *integer);
+/* Every key of a machine file, [costs] too, as rcsim keys prints it, into
+ * out (at most max); returns how many there are. */
+int machine_key_docs(key_doc *out, int max);
 
 const char *machine_name(const run_machine *m);
 int machine_cpus(const run_machine *m);

@@ -15,6 +15,46 @@
 #include "refcache.h"
 #include "render.h"
 
+/* Frame i as the display showed it, frame_NNNN_tTIME.png, and the
+ * reference it was measured against beside it, ref_NNNN_tTIME.png: what
+ * --frames-dir writes, and plots/movie.sh puts side by side. */
+static int write_frame(const char *dir, int i, const recorded_frame *f, const image *ref,
+                       rc_err *err)
+{
+    image shown;
+    if (image_alloc(&shown, ref->width, ref->height, err))
+        return -1;
+    size_t npix = (size_t)ref->width * ref->height;
+    for (size_t p = 0; p < npix; p++)
+        shown.px[p] = v3(f->rgb[3 * p], f->rgb[3 * p + 1], f->rgb[3 * p + 2]);
+    char path[CFG_PATH_MAX + 64];
+    snprintf(path, sizeof path, "%s/frame_%04d_t%07.3f.png", dir, i, f->time);
+    int bad = image_write_png(&shown, path, err);
+    image_free(&shown);
+    snprintf(path, sizeof path, "%s/ref_%04d_t%07.3f.png", dir, i, f->time);
+    return bad || image_write_png(ref, path, err) ? -1 : 0;
+}
+
+/* frames.tsv: each frame's time and PSNR, after a line with the image's
+ * size and the frames' interval (the movie's rate). */
+static int write_frame_table(const char *dir, const run_config *rc, const run_result *out,
+                             rc_err *err)
+{
+    char path[CFG_PATH_MAX + 64];
+    snprintf(path, sizeof path, "%s/frames.tsv", dir);
+    FILE *f = fopen(path, "w");
+    if (!f)
+        return rc_fail(err, "%s: %s", path, strerror(errno));
+    fprintf(f, "# width %d height %d interval %.17g\n", rc->width, rc->height,
+            rc->frame_interval);
+    for (int i = 0; i < out->nframes; i++)
+        fprintf(f, "%d\t%.6f\t%.6f\n", i, out->frames[i].time, out->frames[i].psnr);
+    int bad = ferror(f);
+    if (fclose(f) != 0 || bad)
+        return rc_fail(err, "%s: %s", path, strerror(errno));
+    return 0;
+}
+
 /* Error of every recorded frame against the full ray-traced image of the
  * camera at that moment (the same code as `rcsim render`). References
  * are reused while the camera holds still, and kept for other runs of
@@ -44,24 +84,13 @@ static int frame_errors(const run_config *rc, const scene *s, const method_run *
         fe->time = f->time;
         fe->rmse = image_rmse(f->rgb, ref.px, npix);
         fe->psnr = rmse_to_psnr(fe->rmse);
-        if (frames_dir) {
-            image shown;
-            if (image_alloc(&shown, rc->width, rc->height, err))
-                break;
-            for (size_t p = 0; p < npix; p++)
-                shown.px[p] = v3(f->rgb[3 * p], f->rgb[3 * p + 1], f->rgb[3 * p + 2]);
-            char path[CFG_PATH_MAX + 64];
-            snprintf(path, sizeof path, "%s/frame_%04d_t%07.3f.png", frames_dir, i, f->time);
-            int bad = image_write_png(&shown, path, err);
-            image_free(&shown);
-            if (bad) {
-                image_free(&ref);
-                return -1;
-            }
+        if (frames_dir && write_frame(frames_dir, i, f, &ref, err)) {
+            image_free(&ref);
+            return -1;
         }
     }
     image_free(&ref);
-    return 0;
+    return frames_dir ? write_frame_table(frames_dir, rc, out, err) : 0;
 }
 
 /* ---- running ---- */

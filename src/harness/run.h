@@ -6,6 +6,7 @@
 #include <stdio.h>
 
 #include "config.h"
+#include "keydoc.h"
 #include "machine.h"
 #include "methods.h"
 #include "scene.h"
@@ -59,6 +60,9 @@ typedef struct {
     double lo, hi;
     const char *why;
 } run_estimate;
+/* Every run key as rcsim keys prints it, into out (at most max); returns
+ * how many there are. An estimate's about is its source. */
+int run_key_docs(key_doc *out, int max);
 /* The estimates into out (at most max); returns how many there are. */
 int run_estimates(run_estimate *out, int max);
 /* rc's value of estimate key (a key run_estimates lists). */

@@ -14,19 +14,6 @@
 #include "rng.h"
 #include "grow.h"
 
-const char *const component_names[C_COUNT + 1] = {
-    "clear_tile", "add_points", "project_points", "depth_test", "trace_rays", "display_tile", NULL};
-
-const char *const op_names[OP_COUNT + 1] = {
-    "pixel_clear", "point_copy", "point_transform", "ztest", "depth_test_pixel",
-    "primary_ray", "shadow_ray", "reflect_ray", "newton_iter", "leaf_test", "shade_light",
-    "pixel_filter", "pixel_send", "display_pixel", "depth_test_hole", "add_message",
-    "clear_tile_call", "add_points_call", "project_points_call", "depth_test_call",
-    "trace_rays_call", "display_tile_call", NULL};
-_Static_assert(sizeof op_names / sizeof op_names[0] == OP_COUNT + 1, "an op without a name");
-_Static_assert(C_CLEAR_TILE == 0 && C_DISPLAY_TILE == 5 && C_COUNT == 6,
-               "the call ops follow the components' order");
-
 void rc_region_begin(int c)
 {
     assert(c >= 0 && c < C_COUNT);
@@ -34,8 +21,6 @@ void rc_region_begin(int c)
     sim_compute(OP_CALL + c, 1);
 }
 
-const char *const evict_names[EV_COUNT + 1] = {"age", "behind", "offscreen", "occluded",
-                                               "replaced", "capacity", NULL};
 
 rc_projector rc_projector_of(const camera *c)
 {

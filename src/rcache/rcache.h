@@ -53,6 +53,8 @@ enum {
     OP_COUNT = OP_CALL + C_COUNT
 };
 extern const char *const op_names[OP_COUNT + 1];
+/* What each operation is, one line each (rcsim keys). */
+extern const char *const op_abouts[OP_COUNT];
 
 /* Why a point left the cache. */
 enum {

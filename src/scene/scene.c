@@ -12,18 +12,17 @@
 #include "config.h"
 #include "patch_io.h"
 #include "room.h"
+#include "scene_keys.h"
 
-/* Coordinates beyond this are surely a mistake, and float overflow would
- * follow in Embree's boxes. */
-#define COORD_MAX 1e15
+#define COORD_MAX SCENE_COORD_MAX
 
 static int load_material(cfg_file *cf, const char *sec, material *m, rc_err *err)
 {
     snprintf(m->name, sizeof m->name, "%s", sec + strlen("material "));
-    if (cfg_vec3(cf, sec, "diffuse", 1, v3(0, 0, 0), 0, 1, &m->diffuse, err) ||
-        cfg_vec3(cf, sec, "specular", 0, v3(0, 0, 0), 0, 1, &m->specular, err) ||
-        cfg_double(cf, sec, "shininess", 0, 20, 1, 10000, &m->shininess, err) ||
-        cfg_double(cf, sec, "reflect", 0, 0, 0, 1, &m->reflect, err))
+    if (skey_vec3(cf, sec, "diffuse", &m->diffuse, err) ||
+        skey_vec3(cf, sec, "specular", &m->specular, err) ||
+        skey_double(cf, sec, "shininess", &m->shininess, err) ||
+        skey_double(cf, sec, "reflect", &m->reflect, err))
         return -1;
     return 0;
 }
@@ -54,7 +53,7 @@ static int find_material(const scene *s, const char *name)
 static int material_key(cfg_file *cf, const char *sec, const scene *s, int *out, rc_err *err)
 {
     const char *name;
-    if (cfg_string(cf, sec, "material", 1, NULL, &name, err))
+    if (skey_string(cf, sec, "material", &name, err))
         return -1;
     *out = find_material(s, name);
     if (*out < 0)
@@ -67,9 +66,9 @@ static int load_bezier(cfg_file *cf, scene *s, double scale, rc_err *err)
 {
     char path[CFG_PATH_MAX];
     long expect, depth;
-    if (cfg_path(cf, "bezier", "patch_file", 1, path, sizeof path, err) ||
-        cfg_long(cf, "bezier", "patch_count", 1, 0, 1, 1000000, &expect, err) ||
-        cfg_long(cf, "bezier", "subdivision_depth", 0, 3, 0, 8, &depth, err) ||
+    if (skey_path(cf, "bezier", "patch_file", path, sizeof path, err) ||
+        skey_long(cf, "bezier", "patch_count", &expect, err) ||
+        skey_long(cf, "bezier", "subdivision_depth", &depth, err) ||
         material_key(cf, "bezier", s, &s->bezier_material, err))
         return -1;
     bezier_patch *patches = NULL; /* set by patch_load (initialised for the */
@@ -113,12 +112,11 @@ static int load_room(cfg_file *cf, scene *s, double scale, rc_err *err)
 {
     long seed, tris, nlights;
     vec3 color, offset;
-    if (cfg_long(cf, "room", "seed", 0, 1, 0, 2147483647L, &seed, err) ||
-        cfg_long(cf, "room", "triangles", 0, 846563, ROOM_MIN_TRIANGLES, ROOM_MAX_TRIANGLES,
-                 &tris, err) ||
-        cfg_long(cf, "room", "lights", 0, 80, 1, ROOM_MAX_LIGHTS, &nlights, err) ||
-        cfg_vec3(cf, "room", "light_color", 1, v3(0, 0, 0), 0, 100, &color, err) ||
-        cfg_vec3(cf, "room", "light_offset", 0, v3(0, 0, 0), -1e6, 1e6, &offset, err))
+    if (skey_long(cf, "room", "seed", &seed, err) ||
+        skey_long(cf, "room", "triangles", &tris, err) ||
+        skey_long(cf, "room", "lights", &nlights, err) ||
+        skey_vec3(cf, "room", "light_color", &color, err) ||
+        skey_vec3(cf, "room", "light_offset", &offset, err))
         return -1;
     for (int r = 0; r < RM_COUNT; r++) {
         char sec[64];
@@ -147,8 +145,7 @@ static int load_lights(cfg_file *cf, scene *s, rc_err *err)
     const char *sec;
     while ((sec = cfg_next_section(cf, "light ", &cur))) {
         vec3 pos, color;
-        if (cfg_vec3(cf, sec, "position", 1, v3(0, 0, 0), -COORD_MAX, COORD_MAX, &pos, err) ||
-            cfg_vec3(cf, sec, "color", 1, v3(0, 0, 0), 0, 100, &color, err) ||
+        if (skey_vec3(cf, sec, "position", &pos, err) || skey_vec3(cf, sec, "color", &color, err) ||
             add_light(s, pos, color, err))
             return -1;
     }
@@ -177,9 +174,10 @@ static int parse_key(cfg_file *cf, const cfg_entry *e, camera_key *k, rc_err *er
     k->fov = v[7];
     if (k->time < 0)
         return cfg_bad(cf, e, err, "time must be >= 0 seconds");
-    if (!(k->fov > 0 && k->fov < 180))
-        return cfg_bad(cf, e, err, "field of view %g out of range (allowed: (0, 180) degrees)",
-                       k->fov);
+    const key_doc *row = skey_row("camera", "keyN");
+    if (!(k->fov > row->lo && k->fov < row->hi))
+        return cfg_bad(cf, e, err, "field of view %g out of range (allowed: (%g, %g) degrees)",
+                       k->fov, row->lo, row->hi);
     if (v_len(v_sub(k->look, k->pos)) == 0)
         return cfg_bad(cf, e, err, "look-at point equals the camera position");
     return 0;
@@ -188,8 +186,8 @@ static int parse_key(cfg_file *cf, const cfg_entry *e, camera_key *k, rc_err *er
 static int load_camera(cfg_file *cf, scene *s, rc_err *err)
 {
     camera_path *p = &s->path;
-    if (cfg_vec3(cf, "camera", "up", 0, v3(0, 1, 0), -1e6, 1e6, &p->up, err) ||
-        cfg_double(cf, "camera", "near", 0, 1e-4, 1e-12, 1e12, &p->near, err))
+    if (skey_vec3(cf, "camera", "up", &p->up, err) ||
+        skey_double(cf, "camera", "near", &p->near, err))
         return -1;
     if (v_len(p->up) == 0)
         return cfg_bad_key(cf, "camera", "up", err, "up vector has zero length");
@@ -302,15 +300,15 @@ static int load_all(cfg_file *cf, scene *s, rc_err *err)
 {
     const char *name;
     long depth;
-    if (cfg_string(cf, "scene", "name", 1, NULL, &name, err) ||
-        cfg_vec3(cf, "scene", "background", 0, v3(0, 0, 0), 0, 100, &s->background, err) ||
-        cfg_double(cf, "scene", "ambient", 0, 0.05, 0, 1, &s->ambient, err) ||
-        cfg_long(cf, "scene", "max_depth", 0, 1, 1, 16, &depth, err))
+    if (skey_string(cf, "scene", "name", &name, err) ||
+        skey_vec3(cf, "scene", "background", &s->background, err) ||
+        skey_double(cf, "scene", "ambient", &s->ambient, err) ||
+        skey_long(cf, "scene", "max_depth", &depth, err))
         return -1;
     snprintf(s->name, sizeof s->name, "%s", name);
     s->max_depth = (int)depth;
     double scale;
-    if (cfg_double(cf, "scene", "scale", 0, 1, 1e-9, 1e9, &scale, err) ||
+    if (skey_double(cf, "scene", "scale", &scale, err) ||
         load_materials(cf, s, err) || load_camera(cf, s, err) || load_lights(cf, s, err))
         return -1;
     int nfile_lights = s->nlights; /* the room's come scaled already */
@@ -335,7 +333,7 @@ int scene_input_file(const char *path, char *out, int outsz, rc_err *err)
     if (cfg_load(path, &cf, err))
         return -1;
     int rc = cfg_peek(&cf, "bezier", "patch_file")
-                 ? cfg_path(&cf, "bezier", "patch_file", 1, out, outsz, err)
+                 ? skey_path(&cf, "bezier", "patch_file", out, outsz, err)
                  : 0;
     cfg_free(&cf);
     return rc;

@@ -13,6 +13,7 @@
 #include "bezier.h"
 #include "camera.h"
 #include "err.h"
+#include "keydoc.h"
 #include "mesh.h"
 
 #define SCENE_MAX_MATERIALS 32
@@ -79,6 +80,9 @@ int scene_load(const char *path, scene *s, rc_err *err);
  * is in its config hash. */
 int scene_input_file(const char *path, char *out, int outsz, rc_err *err);
 void scene_free(scene *s);
+/* Every key of a scene file as rcsim keys prints it, into out (at most
+ * max); returns how many there are. */
+int scene_key_docs(key_doc *out, int max);
 
 /* Allocates the proxy through sim_alloc (call after sim_memory_reset) and
  * frees it; trace.c reports a ray's accesses to it. */
