@@ -984,17 +984,27 @@ static void post_take_free(int id, void *arg)
         return;
     }
     sim_sleep_until(100000);
+    double t0 = sim_now();
     sim_msg *m = sim_take_all(free_box);
     assert_non_null(m);
-    double before = sim_now();
+    double t1 = sim_now();
     sim_msg_free(m);
-    end_clock[1] = sim_now() - before;
+    double t2 = sim_now();
+    assert_null(sim_take_all(free_box)); /* empty now */
+    end_clock[1] = t2 - t1;
+    end_clock[2] = t1 - t0;
+    end_clock[3] = sim_now() - t2;
 }
 
-/* vCPU 1 frees the buffer vCPU 0 posted: the sender's allocator line (the
- * first line of its arena, SIM_ARENA_BASE(0)) is declared written by vCPU
- * 0 and then written, one access of 1000 cycles here, and the lock's 77:
- * 1077 cycles by hand. The post wrote the buffer after that line. */
+/* vCPU 1 takes the message vCPU 0 posted: the box's header line (below
+ * vCPU 0's arena, in the mailboxes' area) was written last by the post,
+ * so it is declared written by vCPU 0 and then written by the take, one
+ * access of 1000 cycles here. vCPU 1 frees the buffer: the sender's
+ * allocator line (the first line of its arena, SIM_ARENA_BASE(0)) is
+ * declared written by vCPU 0 and then written, 1000 cycles, and the
+ * lock's 77: 1077 cycles by hand. A second take finds the box empty and
+ * its line last written by vCPU 1 itself: a read, 1000 cycles, nothing
+ * declared. The post wrote the buffer after the allocator's line. */
 static void free_of_anothers_buffer_by_hand(void **state)
 {
     (void)state;
@@ -1009,20 +1019,32 @@ static void free_of_anothers_buffer_by_hand(void **state)
     assert_int_equal(sim_run(m, post_take_free, NULL), 0);
     sim_free(m);
     sim_mailbox_free(free_box);
-    assert_int_equal(ncalls, 3);
+    assert_int_equal(ncalls, 6);
     /* the post: vCPU 0 writes its buffer, past the allocator's line */
     assert_int_equal(calls[0].kind, 0);
     assert_int_equal(calls[0].id, 0);
     assert_true(calls[0].va >= SIM_ARENA_BASE(0) + 128 && calls[0].write);
-    /* the free, on vCPU 1 */
+    /* the take, on vCPU 1: the box's line from vCPU 0 */
+    uint64_t box_line = calls[1].va;
+    assert_true(box_line >= SIM_ARENA_BASE(0) - (1ull << 30) && box_line < SIM_ARENA_BASE(0));
     assert_int_equal(calls[1].kind, 1);
     assert_int_equal(calls[1].id, 1);
-    assert_int_equal(calls[1].va, SIM_ARENA_BASE(0));
     assert_int_equal(calls[1].writer, 0);
     assert_int_equal(calls[2].kind, 0);
-    assert_int_equal(calls[2].va, SIM_ARENA_BASE(0));
-    assert_int_equal(calls[2].write, 1);
+    assert_true(calls[2].va == box_line && calls[2].write == 1 && calls[2].id == 1);
+    assert_true(end_clock[2] == 1000.0);
+    /* the free, on vCPU 1 */
+    assert_int_equal(calls[3].kind, 1);
+    assert_int_equal(calls[3].id, 1);
+    assert_int_equal(calls[3].va, SIM_ARENA_BASE(0));
+    assert_int_equal(calls[3].writer, 0);
+    assert_int_equal(calls[4].kind, 0);
+    assert_int_equal(calls[4].va, SIM_ARENA_BASE(0));
+    assert_int_equal(calls[4].write, 1);
     assert_true(end_clock[1] == 1077.0);
+    /* the empty take: its own line, read */
+    assert_true(calls[5].kind == 0 && calls[5].va == box_line && calls[5].write == 0);
+    assert_true(end_clock[3] == 1000.0);
 }
 
 /* Natively, as simulated: a buffer vCPU 0 sent goes back to vCPU 0 when

@@ -125,6 +125,19 @@ struct sim_mailbox {
     pthread_mutex_t mu;
     queued_msg *q; /* not yet taken, in host arrival order */
     int nq, capq;
+    /* nq, for a native take to see an empty box without the lock: the
+     * lock's line is written by whoever took or posted last, very often
+     * the other renderer of a tile that moved, and a native tile visit
+     * takes from an empty inbox nearly every time (173,000 takes a
+     * second to 767 messages on the 128x128 teapot turning with two
+     * renderers, dynamic tiles: 265 ns a take, add_points' whole time). */
+    _Atomic int queued;
+    /* Simulated: the header line's address, and who wrote it last (a
+     * post that a take has since taken, or a take that took something),
+     * by stamp; writer -1: nobody yet. */
+    uint64_t line;
+    stamp last_write;
+    int last_writer, last_node; /* the node it wrote from, then */
     size_t untaken_bytes;
     take_record *log;     /* taken messages, for pending-bytes queries */
     int nlog, caplog;
@@ -138,6 +151,9 @@ sim_mailbox *sim_mailbox_new(void)
     if (mb) {
         pthread_mutex_init(&mb->mu, NULL);
         mb->prune_at = 256;
+        mb->line = memmap_mailbox_line();
+        mb->last_writer = -1;
+        mb->last_node = -1;
     }
     return mb;
 }
@@ -201,6 +217,7 @@ static void post(vcpu *v, sim_mailbox *mb, sim_msg *m, size_t bytes)
     RC_GROW_OR_ABORT(mb->q, mb->nq, mb->capq, 64);
     mb->q[mb->nq++] = (queued_msg){s, bytes, m};
     mb->untaken_bytes += bytes;
+    atomic_store_explicit(&mb->queued, mb->nq, memory_order_release);
     pthread_mutex_unlock(&mb->mu);
     /* Only now may the clock move on: a reader that sees this vCPU past
      * the stamp relies on the message being in the box already. */
@@ -380,6 +397,51 @@ static void log_take(const sim_machine *mc, sim_mailbox *mb, const queued_msg *e
     r->bytes = e->bytes;
 }
 
+/* Under mb's lock, a simulated take that got k messages: the box's
+ * header line was written last by the latest of the last take and the
+ * posts it got (a post it does not see is later than the take, by
+ * order_wait_among, and cannot have been first). The take reads the
+ * line, and writes it if it took anything: from the last writer's cache
+ * when that is another vCPU, on the node the writer wrote from (a post's
+ * m->home; a vCPU may have migrated since). Sets *writer (-1: this vCPU
+ * or none) and *node for box_line_access, and records the take as the
+ * last write. */
+static void box_line_writer(vcpu *v, sim_mailbox *mb, const queued_msg *got, int k, stamp now,
+                            int *writer, int *node)
+{
+    const sim_memory_model *mm = v->m->cfg.memory;
+    stamp last = mb->last_write;
+    int w = mb->last_writer, n = mb->last_node;
+    for (int i = 0; i < k; i++)
+        if (got[i].s.from >= 0 && (w < 0 || stamp_less(&last, &got[i].s))) {
+            last = got[i].s;
+            w = got[i].s.from;
+            n = got[i].m->home;
+        }
+    int here = mm->node_of(mm->state, v->id);
+    if (k > 0) {
+        mb->last_write = now;
+        mb->last_writer = v->id;
+        mb->last_node = here;
+    }
+    *writer = w == v->id || n < 0 ? -1 : w;
+    *node = *writer >= 0 ? n : here;
+}
+
+/* The take's access to the header line (outside the lock: the model
+ * keeps its own state safe). */
+static void box_line_access(vcpu *v, const sim_mailbox *mb, int writer, int node, int write)
+{
+    const sim_memory_model *mm = v->m->cfg.memory;
+    if (writer >= 0 && mm->written_by)
+        mm->written_by(mm->state, v->id, mb->line, 1, writer, node);
+    sim_mem_op op = {.vaddr = mb->line, .bytes = 1, .write = write,
+                     .owner = writer >= 0 ? writer : v->id, .home = node, .writer = -1,
+                     .locked = 0, .reader = -1, .now = atomic_load(&v->clock),
+                     .region = v->region};
+    charge_memory(v, mm->access(mm->state, v->id, &op));
+}
+
 sim_msg *sim_take_all(sim_mailbox *mb)
 {
     vcpu *v = sim_self();
@@ -387,6 +449,8 @@ sim_msg *sim_take_all(sim_mailbox *mb)
     check_member(v, &mb->parties, "mailbox");
     if (simulated)
         order_wait_among(v, mb->parties.ids, mb->parties.n);
+    else if (atomic_load_explicit(&mb->queued, memory_order_acquire) == 0)
+        return NULL; /* natively every message is visible: none is there */
     stamp now = stamp_now(v);
     pthread_mutex_lock(&mb->mu);
     /* what it sees to got, the rest kept in their order */
@@ -405,13 +469,21 @@ sim_msg *sim_take_all(sim_mailbox *mb)
         }
     }
     mb->nq = kept;
+    atomic_store_explicit(&mb->queued, kept, memory_order_relaxed);
+    int line_model = simulated && v->m->cfg.memory, writer = -1, node = -1;
+    if (line_model)
+        box_line_writer(v, mb, got, k, now, &writer, &node);
     if (k == 0) { /* nothing visible: the box is as it was */
         pthread_mutex_unlock(&mb->mu);
+        if (line_model)
+            box_line_access(v, mb, writer, node, 0);
         return NULL;
     }
     if (simulated && mb->nlog > mb->prune_at)
         prune_log(mb, order_seen_by_all(v->m));
     pthread_mutex_unlock(&mb->mu);
+    if (line_model)
+        box_line_access(v, mb, writer, node, 1);
     /* Host arrival order is an accident; the stamp order is not. */
     size_t n = (size_t)k;
     if (n < 32) /* a few (a tile's inbox): not worth the merge's three arrays */

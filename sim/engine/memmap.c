@@ -74,12 +74,20 @@ static void compact(void)
 
 static uint64_t arena_next[SIM_MAX_VCPUS];
 
+/* Mailboxes' header lines (their lock and queue, which every post and
+ * take writes) live in the last MAILBOX_AREA bytes below vCPU 0's arena,
+ * one 128-byte line each in the order the boxes were made, apart from
+ * sim_alloc's addresses so that they move none of them. */
+#define MAILBOX_AREA (1ull << 30)
+static uint64_t mailboxes_made;
+
 void sim_memory_reset(void)
 {
     pthread_rwlock_wrlock(&map_lock);
     next_va = VA_BASE;
     nallocs = 0;
     memset(arena_next, 0, sizeof arena_next);
+    mailboxes_made = 0;
     map_changed();
     pthread_rwlock_unlock(&map_lock);
 }
@@ -106,7 +114,7 @@ void *sim_alloc(size_t bytes, int owner)
     uint64_t colour = (nallocs++ * VA_COLOUR_STEP) % VA_COLOURS * VA_COLOUR_BYTES;
     maps[i] = (mapping){(uintptr_t)p, bytes ? bytes : 1, next_va + colour, owner, -1};
     next_va += (colour + (bytes ? bytes : 1) + VA_ALIGN - 1) / VA_ALIGN * VA_ALIGN;
-    assert(next_va <= SIM_ARENA_BASE(0)); /* below vCPU 0's arena */
+    assert(next_va <= SIM_ARENA_BASE(0) - MAILBOX_AREA); /* below the mailboxes' lines */
     map_changed();
     pthread_rwlock_unlock(&map_lock);
     return p;
@@ -222,3 +230,12 @@ uint64_t memmap_arena(int id, uint64_t bytes)
 }
 
 uint64_t memmap_arena_state(int id) { return SIM_ARENA_BASE(id); }
+
+uint64_t memmap_mailbox_line(void)
+{
+    pthread_rwlock_wrlock(&map_lock);
+    uint64_t k = mailboxes_made++;
+    pthread_rwlock_unlock(&map_lock);
+    assert((k + 1) * 128 <= MAILBOX_AREA);
+    return SIM_ARENA_BASE(0) - MAILBOX_AREA + k * 128;
+}

@@ -296,6 +296,8 @@ int memmap_lookup(memmap_recent *r, const void *p, uint64_t *va, int *owner, int
 uint64_t memmap_arena(int id, uint64_t bytes);
 /* The line of vCPU id's arena that stands for its allocator's state. */
 uint64_t memmap_arena_state(int id);
+/* A new mailbox's header line (the next in the run's order of making). */
+uint64_t memmap_mailbox_line(void);
 
 /* The flat cost of bytes the memory model cannot place: line_cycles per
  * line, by size alone (host addresses vary between runs). */

@@ -420,6 +420,10 @@ static void frameless_tracer(method_run *mr, int r)
     while (sim_running())
         for (sim_msg *m = take_or_poll(mr->requests[r - 1]), *after; m; m = after) {
             after = m->next;
+            if (!sim_running()) { /* the run is over: a task not begun is not done */
+                sim_msg_free(m);
+                continue;
+            }
             sim_access_msg(m);
             const uint32_t *px = (const uint32_t *)m->data;
             size_t n = m->bytes / sizeof *px;
