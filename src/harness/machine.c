@@ -42,9 +42,6 @@ typedef struct {
     const char *unit, *about; /* for rcsim keys */
 } machine_key;
 
-/* Where a machine key's value comes from: each file gives its own. */
-#define MACHINE_SOURCE "each machine file, at its line: the source, or an estimate with its range"
-
 /* the most cycles one operation may cost */
 #define COST_MAX 1000000000L
 
@@ -160,6 +157,9 @@ double machine_key_clamp(const char *section, const char *key, double v)
     return v < k->lo ? k->lo : v > k->hi ? k->hi : v;
 }
 
+/* A machine key's source is not here: each file gives its value and,
+ * in the value's comment, its source or its range (rcsim keys says so
+ * once, above the machine keys). */
 int machine_key_docs(key_doc *out, int max)
 {
     int n = 0;
@@ -168,15 +168,14 @@ int machine_key_docs(key_doc *out, int max)
         if (n < max)
             out[n] = (key_doc){.section = k->section, .key = k->key,
                                .kind = k->integer ? KD_INT : KD_REAL, .required = !k->optional,
-                               .lo = k->lo, .hi = k->hi, .unit = k->unit, .about = k->about,
-                               .source = MACHINE_SOURCE};
+                               .lo = k->lo, .hi = k->hi, .unit = k->unit, .about = k->about};
     }
     for (int i = 0; i < OP_COUNT; i++, n++) {
         assert(op_abouts[i]);
         if (n < max)
             out[n] = (key_doc){.section = "costs", .key = op_names[i], .kind = KD_INT,
                                .required = 1, .hi = COST_MAX, .unit = "cycles",
-                               .about = op_abouts[i], .source = MACHINE_SOURCE};
+                               .about = op_abouts[i]};
     }
     return n;
 }
