@@ -367,12 +367,14 @@ static void movie_of_a_small_run(void **state)
              rcsim_path(), cfg, test_dir(), frames, frames, out, test_dir());
     assert_int_equal(system(cmd), 0);
     /* 0, 0.25, ..., 1.25: six frames (the last at 1.5 would be the run's end) */
-    snprintf(cmd, sizeof cmd, "grep -vc '^#' %s/frames.tsv > %s/n.txt; ls %s/ref_*.png | wc -l >> %s/n.txt",
-             frames, test_dir(), frames, test_dir());
+    snprintf(cmd, sizeof cmd,
+             "grep -vc '^#' %s/frames.tsv > %s/n.txt; ls %s/ref_*.png | wc -l >> %s/n.txt", frames,
+             test_dir(), frames, test_dir());
     assert_int_equal(system(cmd), 0);
     char np[600];
     snprintf(np, sizeof np, "%s/n.txt", test_dir());
     char *counts = read_all(np);
+    assert_non_null(counts);
     int n = 0, refs = 0;
     assert_int_equal(sscanf(counts, "%d %d", &n, &refs), 2);
     free(counts);

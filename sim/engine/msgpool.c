@@ -124,12 +124,11 @@ void msgpool_put(vcpu *v, sim_msg *m)
 void msgpool_free(vcpu *v)
 {
     take_returned(v);
-    for (int k = 0; k < MSGPOOL_CLASSES; k++)
+    for (int k = 0; k < MSGPOOL_CLASSES; k++) {
         for (sim_msg *m = v->pool.free[k], *next; m; m = next) {
             next = m->next;
             free(m);
         }
-    for (int k = 0; k < MSGPOOL_CLASSES; k++) {
         v->pool.free[k] = NULL;
         v->pool.kept[k] = 0;
     }

@@ -57,7 +57,9 @@ static const run_key run_keys[] = {
      "the scene config (configs/scenes/)"},
     {"run", "method", RK_CHOICE, RK_REQUIRED, 0, 0, 0, method_names, AT(method), RK_TEXT, 1,
      "",
-     "parallel_rc: the seed's, a render cache a tile; serial_rc: one cache, a front end and tracers (Walter et al. 1999); rtrt: every pixel traced (Parker et al. 1999); frameless: pixels traced and shown at once (the seed, Parker et al. 1999)"},
+     "parallel_rc: the seed's, a render cache a tile; serial_rc: one cache, a front end and "
+     "tracers (Walter et al. 1999); rtrt: every pixel traced (Parker et al. 1999); frameless: "
+     "pixels traced and shown at once (the seed, Parker et al. 1999)"},
     {"run", "vcpus", RK_INT, RK_REQUIRED, 0, 1, SIM_MAX_VCPUS, NULL, AT(vcpus), RK_TEXT, 1,
      "renderers",
      "renderers; the display is one more CPU of the machine"},
@@ -73,17 +75,20 @@ static const run_key run_keys[] = {
     {"run", "scheduling", RK_CHOICE, RK_OPTIONAL, S_STATIC, 0, 0, scheduling_names,
      AT(scheduling), RK_TEXT, 1,
      "",
-     "static: the seed's seeded permutation of tiles dealt over the renderers; dynamic: one list behind a lock; locality: a list a node (rcsim's, in no paper)"},
+     "static: the seed's seeded permutation of tiles dealt over the renderers; dynamic: one list "
+     "behind a lock; locality: a list a node (rcsim's, in no paper)"},
     {"run", "placement", RK_CHOICE, RK_OPTIONAL, 0, 0, 0, placement_names, AT(placement),
      RK_TEXT, 1,
      "",
-     "where pages go: first touch, round robin over nodes, or pinned to the owner's node (dplace, SGI)"},
+     "where pages go: first touch, round robin over nodes, or pinned to the owner's node "
+     "(dplace, SGI)"},
     {"run", "migration", RK_CHOICE, RK_OPTIONAL, 0, 0, 0, off_on, AT(migration), RK_TEXT, 1,
      "",
      "whether the OS moves renderers between CPUs (the machine's migration_probability)"},
     {"run", "sync", RK_CHOICE, RK_OPTIONAL, 0, 0, 0, sync_names, AT(sync), RK_TEXT, 1,
      "",
-     "exact: every interaction in virtual-time order; quantum: vCPUs within quantum cycles of each other"},
+     "exact: every interaction in virtual-time order; quantum: vCPUs within quantum cycles of "
+     "each other"},
     {"run", "seed", RK_LONG, RK_OPTIONAL, 1, 0, 2147483647.0, NULL, AT(seed), RK_TEXT, 1,
      "",
      "the seed of every random choice a run makes"},
@@ -165,7 +170,8 @@ static const run_key run_keys[] = {
     {"frameless", "tasks", RK_CHOICE, RK_OPTIONAL, FRAMELESS_MASTER, 0, 0, frameless_task_names,
      AT(frameless_tasks), RK_TEXT_IF_FRAMELESS, 0,
      "",
-     "frameless: master (the seed's: vCPU 0 hands out pixel tasks) or self (each renderer walks its share of the permutation)"},
+     "frameless: master (the seed's: vCPU 0 hands out pixel tasks) or self (each renderer walks "
+     "its share of the permutation)"},
     {"frameless", "task_pixels", RK_INT, RK_OPTIONAL, 1, 1, 4096, NULL, AT(frameless_task_pixels),
      RK_TEXT_IF_FRAMELESS, 0,
      "pixels",
@@ -173,7 +179,8 @@ static const run_key run_keys[] = {
     {"serial_rc", "requests", RK_CHOICE, RK_OPTIONAL, SERIAL_FIXED, 0, 0, serial_policy_names,
      AT(serial_policy), RK_TEXT, 0,
      "",
-     "serial_rc: fixed: trace_fraction of the image a frame, split over the tracers (Walter et al. 1999, 2002); adaptive: a request that doubles and halves (rcsim's earlier)"},
+     "serial_rc: fixed: trace_fraction of the image a frame, split over the tracers (Walter et "
+     "al. 1999, 2002); adaptive: a request that doubles and halves (rcsim's earlier)"},
     {"serial_rc", "batch", RK_INT, RK_OPTIONAL, 256, 1, 1 << 20, NULL, AT(serial_batch), RK_TEXT,
      0,
      "pixels",
@@ -226,7 +233,9 @@ int run_key_docs(key_doc *out, int max)
         const run_key *k = &run_keys[i];
         const run_estimate *e = estimate_of(k->key);
         out[i] = (key_doc){.section = k->section, .key = k->key, .kind = kinds[k->type],
-                           .required = k->required == RK_OPTIONAL ? 0 : k->required == RK_REQUIRED ? 1 : 2,
+                           .required = k->required == RK_OPTIONAL   ? 0
+                                       : k->required == RK_REQUIRED ? 1
+                                                                    : 2,
                            .def = k->def, .lo = k->lo,
                            .hi = k->hi, .names = k->names, .unit = k->unit, .about = k->about,
                            .source = e ? e->why : NULL, .estimate = e != NULL,

@@ -174,7 +174,7 @@ static int parse_key(cfg_file *cf, const cfg_entry *e, camera_key *k, rc_err *er
     k->fov = v[7];
     if (k->time < 0)
         return cfg_bad(cf, e, err, "time must be >= 0 seconds");
-    const key_doc *row = skey_row("camera", "keyN");
+    const key_doc *row = skey_keyframe_row("camera", "keyN");
     if (!(k->fov > row->lo && k->fov < row->hi))
         return cfg_bad(cf, e, err, "field of view %g out of range (allowed: (%g, %g) degrees)",
                        k->fov, row->lo, row->hi);

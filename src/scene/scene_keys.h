@@ -14,7 +14,7 @@
 #include "keydoc.h"
 
 /* The row of a keyframe key (its limits are the field of view's). */
-const key_doc *skey_row(const char *sec, const char *key);
+const key_doc *skey_keyframe_row(const char *sec, const char *key);
 int skey_long(cfg_file *cf, const char *sec, const char *key, long *out, rc_err *err);
 int skey_double(cfg_file *cf, const char *sec, const char *key, double *out, rc_err *err);
 int skey_vec3(cfg_file *cf, const char *sec, const char *key, vec3 *out, rc_err *err);
