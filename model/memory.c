@@ -156,6 +156,27 @@ int mem_home(const mem_model *m, uint64_t vaddr, int owner)
     return (int)((vaddr / m->p.page_bytes) % (uint64_t)nodes);
 }
 
+/* What one contiguous access costs, line by line: the first line's
+ * latency in full; every later line's, hit or miss, overlapped with the
+ * lines before it (the CPU keeps outstanding_misses lines in flight, see
+ * the machine config), summed and divided once; queueing is not hidden.
+ * An access that starts the moment the vCPU's last one ended, with no
+ * work charged between (a tile's arrays cleared one after another),
+ * continues its stream: its first line overlaps too, as an out-of-order
+ * CPU issues the misses of independent accesses together. */
+typedef struct {
+    uint64_t first, rest;
+    uint64_t wait; /* queueing, which no overlap hides */
+    int lines;
+    int continues; /* the access continues the last one's stream */
+} access_cost;
+
+/* The line being charged is the access's first, paid in full. */
+static int first_line(const access_cost *c)
+{
+    return c->lines == 0 && !c->continues;
+}
+
 /* A line from node at's memory: latency by hops; the queue there is
  * added to *wait, which no overlap hides. */
 static uint64_t fetch(mem_model *m, int vcpu, int here, int at, uint64_t now, uint64_t *wait)
@@ -174,10 +195,11 @@ static uint64_t fetch(mem_model *m, int vcpu, int here, int at, uint64_t now, ui
 }
 
 /* A line held dirty in the cache of a vCPU on node owner_node. */
-static uint64_t intervention(mem_model *m, int vcpu, int here, int home, int owner_node)
+static uint64_t intervention(mem_model *m, int vcpu, int here, int home, int owner_node,
+                             const access_cost *c)
 {
     m->st[vcpu].interventions++;
-    return topo_dirty_cycles(&m->p.topo, here, home, owner_node);
+    return topo_dirty_cycles(&m->p.topo, here, home, owner_node, first_line(c));
 }
 
 static uint64_t l2_hit(mem_model *m, int vcpu)
@@ -187,14 +209,14 @@ static uint64_t l2_hit(mem_model *m, int vcpu)
 }
 
 static uint64_t locked_line(mem_model *m, int vcpu, int here, uint64_t line, int home,
-                            const sim_mem_op *op, uint64_t *wait)
+                            const sim_mem_op *op, access_cost *c)
 {
     dir_result r = directory_access(&m->dir, line, vcpu, here, op->write);
     m->st[vcpu].invalidations += (uint64_t)r.invalidated;
     if (r.kind == DIR_DIRTY)
-        return intervention(m, vcpu, here, home, r.owner_node);
+        return intervention(m, vcpu, here, home, r.owner_node, c);
     if (r.kind == DIR_MISS)
-        return fetch(m, vcpu, here, home, op->now, wait);
+        return fetch(m, vcpu, here, home, op->now, &c->wait);
     return l2_hit(m, vcpu);
 }
 
@@ -215,13 +237,13 @@ static void l1_drop(mem_model *m, int vcpu, uint64_t line)
 }
 
 /* The L2's part of one line: its latency (no overlap applied); a
- * fetch's queueing goes to *wait. */
+ * fetch's queueing goes to c->wait. */
 static uint64_t one_line(mem_model *m, int vcpu, int here, uint64_t line, const sim_mem_op *op,
-                         uint64_t *wait)
+                         access_cost *c)
 {
     uint64_t addr = line << m->l2[vcpu].line_shift;
     if (op->locked)
-        return locked_line(m, vcpu, here, line, home_of(m, addr, op), op, wait);
+        return locked_line(m, vcpu, here, line, home_of(m, addr, op), op, c);
     cache_result r = cache_access(&m->l2[vcpu], addr, op->write);
     if (r.evicted)
         l1_drop(m, vcpu, r.evicted_line);
@@ -230,46 +252,33 @@ static uint64_t one_line(mem_model *m, int vcpu, int here, uint64_t line, const 
         /* still dirty in this cache from our own last write, unread since */
         if (r.hit)
             return l2_hit(m, vcpu);
-        return fetch(m, vcpu, here, home_of(m, addr, op), op->now, wait);
+        return fetch(m, vcpu, here, home_of(m, addr, op), op->now, &c->wait);
     }
     if (shared_write && op->writer >= 0) {
         /* dirty in another writer's cache: take it from there (that
          * writer's first node: where it runs now is its own business) */
         m->st[vcpu].invalidations++;
         int owner_node = topo_node_of_cpu(&m->p.topo, op->writer % m->p.cpus);
-        return intervention(m, vcpu, here, home_of(m, addr, op), owner_node);
+        return intervention(m, vcpu, here, home_of(m, addr, op), owner_node, c);
     }
     if (shared_write) {
         /* the reader holds the line: take it exclusive, removing its copy */
         m->st[vcpu].invalidations++;
         if (r.hit)
             m->st[vcpu].l2_hits++;
-        return fetch(m, vcpu, here, home_of(m, addr, op), op->now, wait);
+        return fetch(m, vcpu, here, home_of(m, addr, op), op->now, &c->wait);
     }
     if (r.hit)
         return l2_hit(m, vcpu);
     if (op->writer >= 0 && op->writer != vcpu)
-        return intervention(m, vcpu, here, home_of(m, addr, op), op->home);
+        return intervention(m, vcpu, here, home_of(m, addr, op), op->home, c);
     uint64_t writer_node;
     if (linemap_get(&m->stale[vcpu], line, &writer_node) && writer_node) {
         linemap_put(&m->stale[vcpu], line, 0);
-        return intervention(m, vcpu, here, home_of(m, addr, op), (int)writer_node - 1);
+        return intervention(m, vcpu, here, home_of(m, addr, op), (int)writer_node - 1, c);
     }
-    return fetch(m, vcpu, here, home_of(m, addr, op), op->now, wait);
+    return fetch(m, vcpu, here, home_of(m, addr, op), op->now, &c->wait);
 }
-
-/* What one contiguous access costs, line by line: the first line's
- * latency in full; every later line's, hit or miss, overlapped with the
- * lines before it (the CPU keeps outstanding_misses lines in flight, see
- * the machine config), summed and divided once; queueing is not hidden.
- * An access that starts the moment the vCPU's last one ended, with no
- * work charged between (a tile's arrays cleared one after another),
- * continues its stream: its first line overlaps too, as an out-of-order
- * CPU issues the misses of independent accesses together. */
-typedef struct {
-    uint64_t first, rest, wait;
-    int lines;
-} access_cost;
 
 static void add_line(access_cost *c, uint64_t latency)
 {
@@ -282,10 +291,10 @@ static void add_line(access_cost *c, uint64_t latency)
 /* one_line, counted for the access's region: an L2 miss is a line the
  * L2 did not serve itself */
 static uint64_t l2_line(mem_model *m, int vcpu, int here, uint64_t line, const sim_mem_op *op,
-                        uint64_t *wait)
+                        access_cost *c)
 {
     uint64_t hits = m->st[vcpu].l2_hits;
-    uint64_t cycles = one_line(m, vcpu, here, line, op, wait);
+    uint64_t cycles = one_line(m, vcpu, here, line, op, c);
     if (m->st[vcpu].l2_hits == hits && op->region >= 0 && op->region < SIM_MAX_REGIONS)
         m->st[vcpu].region_l2_misses[op->region]++;
     return cycles;
@@ -313,7 +322,7 @@ static void through_l1(mem_model *m, int vcpu, int here, const sim_mem_op *op, a
         }
         count_l1_misses(m, vcpu, op, 1);
         uint64_t line = sub >> m->sub_shift;
-        add_line(c, line == asked ? l2_hit(m, vcpu) : l2_line(m, vcpu, here, line, op, &c->wait));
+        add_line(c, line == asked ? l2_hit(m, vcpu) : l2_line(m, vcpu, here, line, op, c));
         asked = line;
     }
 }
@@ -322,7 +331,7 @@ static uint64_t access(void *state, int vcpu, const sim_mem_op *op)
 {
     mem_model *m = state;
     int here = topo_node_of_cpu(&m->p.topo, m->cpu[vcpu]);
-    access_cost c = {0, 0, 0, 0};
+    access_cost c = {0, 0, 0, 0, op->now == m->stream_end[vcpu]};
     /* Shared, locked and other vCPUs' message lines are decided line by
      * line at the L2 (the coherence cases above) and never held in the L1,
      * so no L1 copy can go stale. */
@@ -332,13 +341,12 @@ static uint64_t access(void *state, int vcpu, const sim_mem_op *op)
         uint64_t shift = m->l2[vcpu].line_shift, end = op->vaddr + op->bytes - 1;
         uint64_t first = op->vaddr >> shift, last = end >> shift;
         for (uint64_t line = first; line <= last; line++)
-            add_line(&c, l2_line(m, vcpu, here, line, op, &c.wait));
+            add_line(&c, l2_line(m, vcpu, here, line, op, &c));
         uint64_t l1_shift = m->l1[vcpu].line_shift;
         count_l1_misses(m, vcpu, op, (end >> l1_shift) - (op->vaddr >> l1_shift) + 1);
     }
-    int continues = op->now == m->stream_end[vcpu];
-    uint64_t overlapped = continues ? c.first + c.rest : c.rest;
-    uint64_t cost = (continues ? 0 : c.first) + (overlapped + m->outstanding - 1) / m->outstanding +
+    uint64_t overlapped = c.continues ? c.first + c.rest : c.rest;
+    uint64_t cost = (c.continues ? 0 : c.first) + (overlapped + m->outstanding - 1) / m->outstanding +
                     c.wait;
     m->stream_end[vcpu] = op->now + cost;
     return cost;

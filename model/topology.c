@@ -37,11 +37,20 @@ uint64_t topo_miss_cycles(const topology *t, int from, int home)
  * 1.5x to 2x a clean remote miss (an estimate; see the machine config).
  * Where the machine says what a hand-off between two caches of one node
  * costs (intervention_ns: the host's cores, measured by rcsim calibrate),
- * a line dirty on the requester's own node costs that instead. */
-uint64_t topo_dirty_cycles(const topology *t, int from, int home, int owner)
+ * a line dirty on the requester's own node costs that instead. The host
+ * has two figures: a line inside a buffer the other core wrote comes at
+ * its prefetchers' streaming rate, a line alone takes a whole round trip
+ * (intervention_line_ns), some 10x more. The model overlaps every line of
+ * an access after its first, so the first pays the round trip and the
+ * rest the stream. The Origin files give neither: the R12000 has no
+ * prefetcher that would tell the two apart (MIPS R10000 user's manual). */
+uint64_t topo_dirty_cycles(const topology *t, int from, int home, int owner, int first)
 {
-    if (t->intervention_ns > 0 && owner == from && home == from)
-        return (uint64_t)llround(t->intervention_ns * 1e-9 * t->clock_hz);
+    if (t->intervention_ns > 0 && owner == from && home == from) {
+        double ns = first && t->intervention_line_ns > 0 ? t->intervention_line_ns
+                                                         : t->intervention_ns;
+        return (uint64_t)llround(ns * 1e-9 * t->clock_hz);
+    }
     uint64_t local = topo_miss_cycles(t, from, from);
     uint64_t net_home_owner = topo_miss_cycles(t, home, owner) - local;
     uint64_t net_owner_from = topo_miss_cycles(t, owner, from) - local;

@@ -14,7 +14,11 @@ typedef struct {
     double hop_ns;        /* each router hop past the first */
     double clock_hz;
     double intervention_ns; /* a line dirty in another cache of the same
-                             * node; 0: as a local miss */
+                             * node, within a stream of them; 0: as a
+                             * local miss */
+    double intervention_line_ns; /* the same, for the first line of an
+                                  * access, which no stream hides; 0: as
+                                  * intervention_ns */
 } topology;
 
 int topo_node_of_cpu(const topology *t, int cpu);
@@ -28,7 +32,8 @@ int topo_hops(const topology *t, int node_a, int node_b);
 /* Cycles of a miss by a CPU on node `from` to memory on node `home`. */
 uint64_t topo_miss_cycles(const topology *t, int from, int home);
 /* Cycles of a miss by a CPU on node `from` to a line whose home is `home`
- * and which a cache on node `owner` holds dirty (three legs). */
-uint64_t topo_dirty_cycles(const topology *t, int from, int home, int owner);
+ * and which a cache on node `owner` holds dirty (three legs); `first`: the
+ * first line of an access. */
+uint64_t topo_dirty_cycles(const topology *t, int from, int home, int owner, int first);
 
 #endif

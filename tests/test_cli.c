@@ -603,7 +603,8 @@ static void calibrate_writes_a_machine(void **state)
     assert_non_null(strstr(text, "[costs]"));
     /* the hand-off between cores, where there are two */
     assert_true(sysconf(_SC_NPROCESSORS_ONLN) < 2 ? strstr(text, "one core") != NULL
-                                                    : strstr(text, "intervention_ns = ") != NULL);
+                                                    : strstr(text, "intervention_ns = ") != NULL &&
+                                                          strstr(text, "intervention_line_ns = "));
     free(text);
     /* the validate experiment loads it and runs on it */
     snprintf(set, sizeof set, "machine=%s", out);

@@ -190,7 +190,7 @@ static void caches_made_together_are_apart(void **state)
 static void hops_and_latency(void **state)
 {
     (void)state;
-    topology t = {16, 4, 4, 300.0, 1.5, 50.0, 400e6, 0};
+    topology t = {16, 4, 4, 300.0, 1.5, 50.0, 400e6, 0, 0};
     assert_int_equal(topo_node_of_cpu(&t, 0), 0);
     assert_int_equal(topo_node_of_cpu(&t, 7), 1);
     assert_int_equal(topo_hops(&t, 2, 2), 0);
@@ -212,7 +212,7 @@ static void hops_and_latency(void **state)
 static void hops_through_metarouters(void **state)
 {
     (void)state;
-    topology t = {128, 4, 4, 300.0, 1.5, 50.0, 400e6, 0};
+    topology t = {128, 4, 4, 300.0, 1.5, 50.0, 400e6, 0, 0};
     assert_int_equal(topo_hops(&t, 0, 31), 4);
     assert_int_equal(topo_hops(&t, 0, 32), 3);
     assert_int_equal(topo_hops(&t, 4, 32), 4);  /* router 1 to router 8: one dimension, then across */
@@ -229,23 +229,28 @@ static void hops_through_metarouters(void **state)
 static void intervention_within_a_node(void **state)
 {
     (void)state;
-    topology t = {16, 4, 4, 300.0, 1.5, 50.0, 400e6, 0};
-    assert_int_equal(topo_dirty_cycles(&t, 5, 5, 5), 120);
+    topology t = {16, 4, 4, 300.0, 1.5, 50.0, 400e6, 0, 0};
+    assert_int_equal(topo_dirty_cycles(&t, 5, 5, 5, 1), 120);
     /* requester and home on node 0 (a local miss, 120), owner on node 12:
      * 220 - 120 = 100 cycles of network from the home to the owner and
      * 100 back to the requester */
-    uint64_t across = topo_dirty_cycles(&t, 0, 0, 12);
+    uint64_t across = topo_dirty_cycles(&t, 0, 0, 12, 1);
     assert_int_equal(across, 120 + 100 + 100);
     t.intervention_ns = 250; /* 100 cycles at 400 MHz */
-    assert_int_equal(topo_dirty_cycles(&t, 5, 5, 5), 100);
-    assert_int_equal(topo_dirty_cycles(&t, 0, 0, 12), across);
+    assert_int_equal(topo_dirty_cycles(&t, 5, 5, 5, 1), 100);
+    assert_int_equal(topo_dirty_cycles(&t, 0, 0, 12, 1), across);
     /* the requester's own node is the home, but the owner is elsewhere */
-    assert_int_not_equal(topo_dirty_cycles(&t, 5, 5, 12), 100);
+    assert_int_not_equal(topo_dirty_cycles(&t, 5, 5, 12, 1), 100);
+    /* a lone line's round trip, for the first line of an access only */
+    t.intervention_line_ns = 1000; /* 400 cycles */
+    assert_int_equal(topo_dirty_cycles(&t, 5, 5, 5, 1), 400);
+    assert_int_equal(topo_dirty_cycles(&t, 5, 5, 5, 0), 100);
+    assert_int_equal(topo_dirty_cycles(&t, 0, 0, 12, 1), across);
 }
 
 static mem_params origin16(int placement, int migration)
 {
-    mem_params p = {.topo = {16, 4, 4, 300.0, 1.5, 50.0, 400e6, 0},
+    mem_params p = {.topo = {16, 4, 4, 300.0, 1.5, 50.0, 400e6, 0, 0},
                     .cpus = 64,
                     .l1_bytes = 32768, .l1_ways = 2, .l1_line_bytes = 32, .l1_hit_cycles = 2,
                     .l2_bytes = 8u << 20, .l2_ways = 2, .line_bytes = 128, .l2_hit_cycles = 11,
@@ -424,6 +429,38 @@ static void a_write_invalidates_a_sharer(void **state)
                       .locked = 0, .reader = -1, .now = 0};
     assert_int_equal(h.access(h.state, 4, &msg), 240);
     assert_int_equal(mem_model_stats(m, 4)->interventions, 2);
+    mem_model_free(m);
+}
+
+/* The host's two figures for a line the other core wrote (one node, 1
+ * GHz): a line alone is a round trip (intervention_line_ns, 200 cycles);
+ * in a longer read the lines after the first stream at intervention_ns
+ * (20 cycles), 4 in flight. A one-line message: 200. An 8-line one: 200
+ * for its first line, then 7 x 20 / 4 = 35. The same 8 lines read
+ * straight after, continuing that stream: all 8 overlapped, 8 x 20 / 4. */
+static void a_lone_line_pays_the_round_trip(void **state)
+{
+    (void)state;
+    mem_params p = origin16(PLACE_ROUND_ROBIN, 0);
+    p.topo = (topology){1, 2, 1, 100.0, 1, 0, 1e9, 20.0, 200.0};
+    p.cpus = 2, p.line_bytes = 64, p.l1_line_bytes = 32, p.outstanding_misses = 4;
+    mem_model *m = mem_model_new(&p, 2);
+    sim_memory_model h = mem_model_hooks(m);
+    sim_mem_op msg = {.vaddr = 1 << 20, .bytes = 48, .write = 0, .owner = 0, .home = 0,
+                      .writer = 0, .locked = 0, .reader = -1, .now = 0};
+    assert_int_equal(h.access(h.state, 1, &msg), 200);
+    msg.vaddr = 2 << 20, msg.bytes = 512, msg.now = 1000;
+    assert_int_equal(h.access(h.state, 1, &msg), 235);
+    msg.vaddr = 3 << 20, msg.now = 1235;
+    assert_int_equal(h.access(h.state, 1, &msg), 40);
+    assert_int_equal(mem_model_stats(m, 1)->interventions, 17);
+    /* without the lone-line figure, the first line streams like the rest */
+    p.topo.intervention_line_ns = 0;
+    mem_model *flat = mem_model_new(&p, 2);
+    h = mem_model_hooks(flat);
+    msg.vaddr = 1 << 20, msg.bytes = 48, msg.now = 0;
+    assert_int_equal(h.access(h.state, 1, &msg), 20);
+    mem_model_free(flat);
     mem_model_free(m);
 }
 
@@ -717,6 +754,7 @@ int main(void)
         cmocka_unit_test(hops_and_latency),
         cmocka_unit_test(hops_through_metarouters),
         cmocka_unit_test(intervention_within_a_node),
+        cmocka_unit_test(a_lone_line_pays_the_round_trip),
         cmocka_unit_test(prefetch_changes_nothing),
         cmocka_unit_test(placement_homes),
         cmocka_unit_test(remote_latency_through_the_model),

@@ -357,16 +357,20 @@ int calibrate_write(const char *path, const host_memory *hm, const calib_costs *
             clamped("message_cycles", fmax(1, cycles_of(hm->message_ns))));
     fprintf(f, "lock_cycles = %.0f           ; an uncontended mutex lock and unlock\n",
             clamped("lock_cycles", fmax(1, cycles_of(hm->lock_ns))));
-    /* The model overlaps a contiguous access's lines, outstanding_misses
-     * at a time; the host's cores move a buffer one has written to the
-     * other at bulk_line_ns a line, far faster than one line's round trip
-     * (its prefetchers), which is how the render cache's data moves
-     * between them (a tile's arrays, the display's array, a message) */
+    /* The model overlaps a contiguous access's lines after its first,
+     * outstanding_misses at a time. The host's cores move a buffer one
+     * has written to the other at bulk_line_ns a line (its prefetchers),
+     * some 50x faster than one line alone, which takes a round trip: the
+     * first line of an access pays that (a tile's inbox, a one-point
+     * message), the lines after it the stream (a tile's arrays, a batch) */
     if (hm->handoff_ns > 0 && hm->cross_bulk_line_ns > 0)
         fprintf(f, "intervention_ns = %.1f ; in one read, %.2f ns a line of 64 KB the other "
-                   "core wrote x outstanding_misses (one line: %.1f ns; 256 bytes: %.1f ns)\n\n",
+                   "core wrote x outstanding_misses (256 bytes: %.1f ns)\n"
+                   "intervention_line_ns = %.1f ; one line the other core wrote: half a "
+                   "round trip of turns on one flag\n\n",
                 clamped("intervention_ns", hm->cross_bulk_line_ns * outstanding),
-                hm->cross_bulk_line_ns, hm->handoff_ns, hm->cross_message_ns);
+                hm->cross_bulk_line_ns, hm->cross_message_ns,
+                clamped("intervention_line_ns", hm->handoff_ns));
     else
         fprintf(f, "; one core: no line passes between cores (intervention_ns left out)\n\n");
     fprintf(f, "[costs]\n; Fitted to a native run of the calibration case (see rcsim "

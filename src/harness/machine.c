@@ -100,6 +100,10 @@ static const machine_key machine_keys[] = {
      * out): as a local miss, which is what the Origin files assume */
     {"memory", "intervention_ns", 0, 0, 1e5, 1,
      "ns", "a line dirty in another CPU's cache on the same node"},
+    /* the same line alone, with no stream for a prefetcher to follow;
+     * 0 (or left out): as intervention_ns */
+    {"memory", "intervention_line_ns", 0, 0, 1e5, 1,
+     "ns", "the first line of an access dirty in another CPU's cache on the same node"},
 };
 
 /* section.key's row, or NULL for a key machine files do not have. */
@@ -195,7 +199,7 @@ static int load_costs(cfg_file *mf, run_machine *m, rc_err *err)
 static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
 {
     long lb, lc, mc, kc, l2, ways, hit, page, l1, l1_ways, l1_line, l1_hit;
-    double local_ns, factor, hop_ns, mig, gbs, window_us, intervention_ns;
+    double local_ns, factor, hop_ns, mig, gbs, window_us, intervention_ns, intervention_line_ns;
     long outstanding;
     /* Physical ranges: a machine that no hardware could be is refused
      * here, with the key, rather than crashing or spinning later. */
@@ -218,6 +222,7 @@ static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
         get_double(mf, "memory", "node_bandwidth_gbs", &gbs, err) ||
         get_double(mf, "memory", "bandwidth_window_us", &window_us, err) ||
         get_double(mf, "memory", "intervention_ns", &intervention_ns, err) ||
+        get_double(mf, "memory", "intervention_line_ns", &intervention_line_ns, err) ||
         get_long(mf, "memory", "outstanding_misses", &outstanding, err))
         return -1;
     const char *pow2_keys[] = {"line_bytes", "l2_bytes", "l2_ways", "page_bytes",
@@ -265,6 +270,7 @@ static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
     mp->topo.remote_factor = factor;
     mp->topo.hop_ns = hop_ns;
     mp->topo.intervention_ns = intervention_ns;
+    mp->topo.intervention_line_ns = intervention_line_ns;
     mp->migrate_probability = mig;
     mp->node_bandwidth_gbs = gbs;
     mp->bandwidth_window_us = window_us;
