@@ -1047,6 +1047,60 @@ static void free_of_anothers_buffer_by_hand(void **state)
     assert_true(end_clock[3] == 1000.0);
 }
 
+static void empty_takes_after_anothers(int id, void *arg)
+{
+    (void)arg;
+    const char text[8] = "point";
+    if (id == 1) {
+        sim_post(free_box, text, sizeof text); /* taken by vCPU 0 */
+        sim_sleep_until(200000);
+        assert_null(sim_take_all(free_box)); /* the line from vCPU 0's cache */
+        sim_sleep_until(300000);
+        assert_null(sim_take_all(free_box)); /* shared in ours now: a hit */
+        return;
+    }
+    sim_sleep_until(100000);
+    sim_msg *m = sim_take_all(free_box);
+    assert_non_null(m);
+    sim_msg_free(m);
+}
+
+/* vCPU 0 takes what vCPU 1 posted, writing the box's header line; vCPU
+ * 1's first empty take after that reads the line from vCPU 0's cache (it
+ * is declared written by vCPU 0, then read); its second reads the copy
+ * it holds since, shared: a read alone, nothing declared, as a native
+ * empty take reads a shared line. Before, every empty take paid the
+ * transfer again (on the 128x128 room turning with two renderers and
+ * dynamic tiles, add_points predicted 0.19 M points/s, measured 2.4 M). */
+static void an_empty_take_reads_a_shared_line_once(void **state)
+{
+    (void)state;
+    sim_config c = config(2, 1, 1e6);
+    sim_memory_model logger = {NULL, logging_access, logging_written_by, NULL, node_of_zero, NULL};
+    c.memory = &logger;
+    ncalls = 0;
+    free_box = sim_mailbox_new();
+    sim_machine *m = sim_simulated_new(&c);
+    assert_non_null(m);
+    assert_int_equal(sim_run(m, empty_takes_after_anothers, NULL), 0);
+    sim_free(m);
+    sim_mailbox_free(free_box);
+    uint64_t box_line = 0;
+    int declared = 0, reads = 0;
+    for (int i = 0; i < ncalls; i++) {
+        if (calls[i].kind == 0 && calls[i].id == 0 && calls[i].write && !box_line &&
+            calls[i].va < SIM_ARENA_BASE(0) && calls[i].va >= SIM_ARENA_BASE(0) - (1ull << 30))
+            box_line = calls[i].va; /* vCPU 0's take wrote it */
+        if (box_line && calls[i].id == 1 && calls[i].va == box_line) {
+            declared += calls[i].kind == 1;
+            reads += calls[i].kind == 0 && !calls[i].write;
+        }
+    }
+    assert_true(box_line != 0);
+    assert_int_equal(reads, 2);    /* both empty takes read the line */
+    assert_int_equal(declared, 1); /* only the first took it from vCPU 0 */
+}
+
 /* Natively, as simulated: a buffer vCPU 0 sent goes back to vCPU 0 when
  * vCPU 1 frees it, and vCPU 0's next message of its size reuses it, so
  * the two threads never free each other's malloc chunks (whose cost,
@@ -1363,6 +1417,7 @@ int main(void)
         cmocka_unit_test(heap_orders_by_clock_then_id),
         cmocka_unit_test(allocations_take_colours),
         cmocka_unit_test(free_of_anothers_buffer_by_hand),
+        cmocka_unit_test(an_empty_take_reads_a_shared_line_once),
         cmocka_unit_test(buffers_go_back_to_their_sender),
         cmocka_unit_test(lookups_see_map_changes),
         cmocka_unit_test(lookups_remembered_answer_as_the_map),

@@ -211,15 +211,15 @@ static void patch_file_in_the_hash(void **state)
     rcsim_exec(&o, NULL, 60, args);
     expect(&o, 0, NULL, NULL);
     assert_null(strstr(o.out, "already in"));
-    /* and the machine file: one cost changes, the run is another */
+    /* and the machine file: a copy under another name, with the same
+     * values, is the same run (a run's identity is its values, not its
+     * files' names); one cost changes, the run is another */
     char *m = machine_with("hashm.ini", "pixel_clear = 4", "pixel_clear = 4 ");
     char mset[PATH_MAX + 16];
     snprintf(mset, sizeof mset, "machine=%s", m);
     const char *margs[] = {"run", c, "--db", db, "--set", set, "--set", mset, NULL};
     rcsim_exec(&o, NULL, 60, margs);
     expect(&o, 0, NULL, NULL);
-    assert_null(strstr(o.out, "already in"));
-    rcsim_exec(&o, NULL, 60, margs);
     assert_non_null(strstr(o.out, "already in"));
     free(m);
     m = machine_with("hashm.ini", "pixel_clear = 4", "pixel_clear = 5");

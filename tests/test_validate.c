@@ -439,6 +439,21 @@ static void validate_end_to_end(void **state)
     assert_non_null(strstr(o.err, "--repeats"));
 }
 
+/* Removes from text every line that starts with prefix. */
+static void without_lines(char *text, const char *prefix)
+{
+    char *out = text;
+    for (const char *line = text; *line;) {
+        size_t n = strcspn(line, "\n") + (line[strcspn(line, "\n")] == '\n');
+        if (strncmp(line, prefix, strlen(prefix)) != 0) {
+            memmove(out, line, n);
+            out += n;
+        }
+        line += n;
+    }
+    *out = '\0';
+}
+
 /* validate measures in rounds (every case once a round), fits the costs
  * to the calibration cases of those rounds into a file of its own beside
  * the database (the named machine left as it was, its [costs] values
@@ -462,10 +477,16 @@ static void validate_fits_its_own_rounds(void **state)
     rcsim_exec(&o, NULL, 300, args);
     if (o.code != 0)
         fail_msg("exit %d: %s%s", o.code, o.out, o.err);
-    /* the named machine is untouched; the fit differs from it in [costs] values only */
+    /* the named machine is untouched; the fit differs from it in [costs]
+     * values and in the hand-off between cores, measured in the rounds */
     char *named_after = read_all(machine), *fit = read_all(fitted);
     assert_non_null(fit);
     assert_string_equal(named_before, named_after);
+    int two_cores = sysconf(_SC_NPROCESSORS_ONLN) >= 2 && strstr(named_after, "\nintervention_ns");
+    assert_true(!two_cores || (strstr(fit, "intervention_line_ns = ") &&
+                                   strstr(fit, "; the median over validate's rounds of one line")));
+    without_lines(named_after, "intervention");
+    without_lines(fit, "intervention");
     const char *costs_a = strstr(named_after, "[costs]"), *costs_b = strstr(fit, "[costs]");
     assert_non_null(costs_b);
     assert_memory_equal(named_after, fit, (size_t)(costs_a - named_after));
@@ -498,13 +519,24 @@ static void validate_fits_its_own_rounds(void **state)
     }
     assert_int_equal(sqlite3_step(st), SQLITE_DONE);
     sqlite3_finalize(st);
-    /* the simulated runs ran on the fit; the native ones name no machine */
-    char like[2 * PATH_MAX];
+    /* the simulated runs ran on the fit (its values are in their
+     * identity); the native ones have no machine */
+    const char *pc = strstr(fit, "\npixel_clear = ");
+    assert_non_null(pc);
+    pc += strlen("\npixel_clear = ");
+    char like[256];
     snprintf(like, sizeof like, "SELECT count(*) FROM runs WHERE mode = 'simulated' AND "
-                                "instr(config_text, '# machine: %s') > 0", fitted);
+                                "instr(config_text, char(10) || 'pixel_clear = %.*s' || char(10)) > 0",
+             (int)strcspn(pc, " \t;\n"), pc);
     assert_int_equal(dbq_long(h, like), 2);
+    assert_int_equal(dbq_long(h, "SELECT count(*) FROM runs WHERE mode = 'simulated' AND "
+                                 "instr(config_text, char(10) || '# machine' || char(10)) > 0"),
+                     2);
     assert_int_equal(dbq_long(h, "SELECT count(*) FROM runs WHERE mode = 'native' AND "
-                                 "instr(config_text, '# machine:') > 0"), 0);
+                                 "instr(config_text, '# machine') > 0"), 0);
+    /* the hand-off of each of the three rounds is kept */
+    if (two_cores)
+        assert_int_equal(dbq_long(h, "SELECT count(*) FROM validation_rounds"), 3);
     /* every row says which rcsim on which host: the version the runs
      * record, the cores this host has */
     char host_like[256];

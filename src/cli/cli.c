@@ -1,6 +1,8 @@
 /* cli.c - the commands' argument parser and their value checks. */
 #include "cli.h"
 
+#include <assert.h>
+
 #include <errno.h>
 #include <limits.h>
 #include <stdio.h>
@@ -41,6 +43,7 @@ int cli_parse(const char *cmd, int argc, char **argv, const cli_opt *opts, const
               int nwords)
 {
     const cli_command *c = cli_command_named(cmd);
+    assert(argc >= 0 && (nwords == 0 || words));
     int nword = 0;
     for (int i = 0; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -57,6 +60,8 @@ int cli_parse(const char *cmd, int argc, char **argv, const cli_opt *opts, const
             i++;
         } else if (o && v && o->kind == CLI_LIST) {
             cli_list *l = o->out;
+            /* a list has room for every argument: it never fills */
+            assert(l->items && l->n < argc);
             l->items[l->n++] = argv[++i];
         } else if (a[0] != '-' && nword < nwords) {
             words[nword++] = a;
@@ -83,6 +88,7 @@ int cli_long(const char *flag, const char *value, long lo, long hi, long *out, r
     if (end == value || *end || errno == ERANGE)
         return rc_fail(err, "%s '%s': not an integer (allowed: integer %ld..%ld)", flag, value,
                        lo, hi);
+    assert(lo <= hi);
     if (v < lo || v > hi)
         return rc_fail(err, "%s %ld: out of range (allowed: integer %ld..%ld)", flag, v, lo, hi);
     *out = v;

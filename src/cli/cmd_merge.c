@@ -39,8 +39,8 @@ int cmd_merge(int argc, char **argv)
     free(words);
     if (parsed)
         return cli_exit(parsed);
-    if (argc < 2) {
-        fprintf(stderr, "rcsim merge: an output and at least one shard are required\n");
+    if (argc < 1) {
+        fprintf(stderr, "rcsim merge: an output database is required\n");
         cli_usage(stderr, cli_command_named("merge"));
         return 2;
     }

@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "calibrate.h"
 #include "counts.h"
 #include "results_db.h"
 #include "sweep.h"
@@ -150,11 +151,28 @@ int cmd_validate(int argc, char **argv)
         snprintf(rep, sizeof rep, "repetition=%ld", k);
         if (sweep_step(config, db_path, 1, rep, &status, &swept))
             goto out;
+        /* the hand-off between the cores, in the same round */
+        int bad = db_open(db_path, &db, &err) || val_round_handoff(db, (int)k, &err);
+        db_close(db);
+        db = NULL;
+        if (bad)
+            goto out;
     }
+    double line_ns = 0, bulk_ns = 0;
+    if (db_open(db_path, &db, &err))
+        goto out;
+    int nhand = val_handoff_medians(db, (int)repeats, &line_ns, &bulk_ns);
+    db_close(db);
+    db = NULL;
+    if (nhand)
+        printf("validate: between the cores, over %d rounds: a line alone %.1f ns, a line of "
+               "64 KB %.2f ns (medians)\n",
+               nhand, line_ns, bulk_ns);
     char fitted[CFG_PATH_MAX + 64], mset[CFG_PATH_MAX + 80];
     if (fitted_path(db_path, cases[0].machine_path, fitted, sizeof fitted, &err) ||
         db_open(db_path, &db, &err) ||
-        val_fit_machine(db, cases, n, (int)repeats, scenes, fitted, stdout, &err))
+        val_fit_machine(db, cases, n, (int)repeats, scenes, line_ns, bulk_ns, fitted, stdout,
+                        &err))
         goto out;
     db_close(db);
     db = NULL;

@@ -96,8 +96,9 @@ const cli_command cli_commands[] = {
      "every run an experiment config lists (its cross product), recorded as the experiment's "
      "plan; runs already done are skipped",
      sweep_opts, "rcsim sweep configs/experiments/fig4.ini --jobs 2", cmd_sweep},
-    {"merge", "OUT.db SHARD.db...", "shard databases merged into OUT, runs deduplicated by config "
-                                    "hash",
+    {"merge", "OUT.db [SHARD.db...]", "shard databases merged into OUT, runs deduplicated by "
+                                      "config hash; with no shard, OUT is brought up to this "
+                                      "rcsim's schema and run identities",
      no_opts, "rcsim merge results/results.db results/shards/paper/*.db", cmd_merge},
     {"calibrate", "[--out FILE] [--config FILE]",
      "this host measured and fitted into a machine config", calibrate_opts, "rcsim calibrate",

@@ -6,6 +6,7 @@
 #include "grow.h"
 
 #include <ini.h>
+#include <assert.h>
 #include <errno.h>
 #include <float.h>
 #include <limits.h>
@@ -138,21 +139,13 @@ static void set_dir(cfg_file *cf, const char *path)
         strcpy(cf->dir, "./");
 }
 
-int cfg_load(const char *path, cfg_file *cf, rc_err *err)
+/* Parses text (len bytes) into cf, whose path is set; messages name it. */
+static int parse(const char *path, const char *text, size_t len, cfg_file *cf, rc_err *err)
 {
-    memset(cf, 0, sizeof *cf);
-    if (strlen(path) >= sizeof cf->path)
-        return rc_fail(err, "%.60s...: path too long (at most %d characters)", path,
-                       CFG_PATH_MAX - 1);
-    set_dir(cf, path);
-    char *text = NULL;
-    size_t len = 0;
-    if (read_text(path, &text, &len, err))
-        return -1;
+    assert(strcmp(cf->path, path) == 0 && cf->count == 0);
     cfg_reader r = {.text = text, .len = len, .cf = cf, .err = err};
     int rc = ini_parse_stream(read_line, &r, handle, &r);
     int empty = cf->count == 0;
-    free(text);
     if (r.failed) {
         cfg_free(cf);
         return -1;
@@ -172,6 +165,70 @@ int cfg_load(const char *path, cfg_file *cf, rc_err *err)
         return rc_fail(err, "%s: empty: no settings in the file", path);
     }
     return 0;
+}
+
+int cfg_load(const char *path, cfg_file *cf, rc_err *err)
+{
+    memset(cf, 0, sizeof *cf);
+    if (strlen(path) >= sizeof cf->path)
+        return rc_fail(err, "%.60s...: path too long (at most %d characters)", path,
+                       CFG_PATH_MAX - 1);
+    set_dir(cf, path);
+    char *text = NULL;
+    size_t len = 0;
+    if (read_text(path, &text, &len, err))
+        return -1;
+    int rc = parse(path, text, len, cf, err);
+    free(text);
+    return rc;
+}
+
+int cfg_load_text(const char *name, const char *text, cfg_file *cf, rc_err *err)
+{
+    memset(cf, 0, sizeof *cf);
+    if (strlen(name) >= sizeof cf->path)
+        return rc_fail(err, "%.60s...: name too long (at most %d characters)", name,
+                       CFG_PATH_MAX - 1);
+    set_dir(cf, name);
+    return parse(name, text, strlen(text), cf, err);
+}
+
+static int by_section_and_key(const void *a, const void *b)
+{
+    const cfg_entry *x = *(const cfg_entry *const *)a, *y = *(const cfg_entry *const *)b;
+    int c = strcmp(x->section, y->section);
+    return c ? c : strcmp(x->key, y->key);
+}
+
+char *cfg_canonical(const cfg_file *cf)
+{
+    const cfg_entry **order = malloc(((size_t)cf->count + 1) * sizeof *order);
+    size_t cap = 64;
+    for (int i = 0; i < cf->count; i++)
+        cap += strlen(cf->entries[i].section) + strlen(cf->entries[i].key) +
+               strlen(cf->entries[i].value) + 8;
+    char *out = malloc(cap);
+    if (!order || !out) {
+        free(order);
+        free(out);
+        return NULL;
+    }
+    for (int i = 0; i < cf->count; i++)
+        order[i] = &cf->entries[i];
+    qsort(order, (size_t)cf->count, sizeof *order, by_section_and_key);
+    size_t len = 0;
+    out[0] = '\0';
+    for (int i = 0; i < cf->count; i++) {
+        const cfg_entry *e = order[i];
+        /* duplicates were refused when the file was read */
+        assert(i == 0 || by_section_and_key(&order[i - 1], &order[i]) < 0);
+        if (i == 0 || strcmp(order[i - 1]->section, e->section) != 0)
+            len += (size_t)snprintf(out + len, cap - len, "[%s]\n", e->section);
+        len += (size_t)snprintf(out + len, cap - len, "%s = %s\n", e->key, e->value);
+        assert(len < cap);
+    }
+    free(order);
+    return out;
 }
 
 void cfg_free(cfg_file *cf)

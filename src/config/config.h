@@ -40,7 +40,14 @@ typedef struct {
 /* Reads and parses path. Rejects a missing, empty or binary file, syntax
  * errors, over-long lines and duplicate keys. */
 int cfg_load(const char *path, cfg_file *cf, rc_err *err);
+/* As cfg_load, for text held in memory; messages name it as name. */
+int cfg_load_text(const char *name, const char *text, cfg_file *cf, rc_err *err);
 void cfg_free(cfg_file *cf);
+/* The file's values as canonical text: "[section]" and "key = value"
+ * lines, sections and keys sorted, no comments. Two files that differ
+ * only in comments, blank lines or order give the same text. Caller
+ * frees; NULL when memory runs out. */
+char *cfg_canonical(const cfg_file *cf);
 
 /* Adds or replaces an entry, as a --set on the command line does. */
 int cfg_set(cfg_file *cf, const char *section, const char *key, const char *value, rc_err *err);

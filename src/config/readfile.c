@@ -1,6 +1,8 @@
 /* readfile.c - see readfile.h. */
 #include "readfile.h"
 
+#include <assert.h>
+
 #include <errno.h>
 #include <fcntl.h>
 #include <stdio.h>
@@ -59,6 +61,9 @@ int read_file(const char *path, size_t max_bytes, const char *what, char **out, 
             break;
     }
     close(fd);
+    /* a file that grew while read is cut at its size then; one that shrank
+     * ends where it ended */
+    assert(n <= (size_t)st.st_size);
     buf[n] = '\0';
     *out = buf;
     *len = n;

@@ -29,6 +29,18 @@ typedef struct {
  * L3 sizes the C library reports (what calibrate reads). */
 void calibrate_host_description(char *out, size_t n);
 
+/* What this host's two cores pay to hand each other a line: alone (half a
+ * round trip, *line_ns) and in a 64 KB buffer read in one pass (a line's
+ * share, *bulk_line_ns). -1 with one core or where threads cannot be
+ * pinned. The hypervisor's placement of the cores moves these 3x to 4x
+ * from one hour to the next, so validate measures them in every round. */
+int calibrate_handoff(double *line_ns, double *bulk_line_ns);
+
+/* machine_text with [memory] key's value replaced by value (%.1f) and
+ * its comment by comment; NULL when the file has no such key. */
+char *calibrate_memory_text(const char *machine_text, const char *key, double value,
+                            const char *comment);
+
 /* Measures latency, L1 and L2 geometry and hit times, bandwidth, lock and message
  * costs of this host (a few seconds). */
 int calibrate_memory(host_memory *hm);

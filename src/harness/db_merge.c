@@ -10,7 +10,7 @@
  * Why the column lists come from the target's own schema: the copy then
  * follows the schema as it grows, and a shard written by an rcsim with a
  * different schema is refused instead of being copied column-shifted. */
-#include "results_db.h"
+#include "db_internal.h"
 #include "grow.h"
 
 #include <stdio.h>
@@ -75,6 +75,11 @@ static int same_schema(sqlite3 *db, const char *shard_path, rc_err *err)
             return rc_fail(err, "%s: table '%s' has other columns than this rcsim writes "
                                 "(written by another version?)", shard_path, tables[t]);
     }
+    /* a shard's hashes are compared with ours: they must be made alike */
+    if (!db_identity_current(db, "shard"))
+        return rc_fail(err, "%s: made by an older rcsim, whose run identities came from its "
+                            "files' text: re-key it first (rcsim merge %s, with no shard)",
+                       shard_path, shard_path);
     return 0;
 }
 

@@ -1,22 +1,16 @@
-/* results_db.c - the SQLite schema and the writes and reads on it.
- *
- * Why one transaction per run: a run killed or failed half way must leave
- * no rows, so a sweep can resume by config hash; SQLite's atomic commit
- * gives exactly that. */
-#include "results_db.h"
+/* results_db.c - the SQLite schema, and opening a results database: made
+ * and brought up to date for writing, or read only as it is. The rows a
+ * run writes are db_write.c's. */
+#include "db_internal.h"
 
-#include "machine.h"
+#include "record.h"
 
 #include <assert.h>
 #include <errno.h>
-#include <math.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/utsname.h>
-#include <time.h>
 #include <unistd.h>
 
 #ifndef RCSIM_VERSION
@@ -50,7 +44,7 @@ static const char *schema =
     " busy_seconds REAL, messages_sent INTEGER, lock_acquires INTEGER,"
     " bytes_read INTEGER, bytes_written INTEGER, l2_hits INTEGER, local_misses INTEGER,"
     " remote_misses_1hop INTEGER, remote_misses_2hops INTEGER, remote_misses_3hops INTEGER,"
-    " remote_misses_4hops INTEGER, migrations INTEGER, memory_cycles INTEGER,"
+    " remote_misses_4plus_hops INTEGER, migrations INTEGER, memory_cycles INTEGER,"
     " invalidations INTEGER, interventions INTEGER, bandwidth_stall_cycles INTEGER,"
     " involuntary_switches INTEGER, cpu_share REAL, PRIMARY KEY (run_id, vcpu));"
     /* what the latest sweep of each experiment ran: its points' hashes,
@@ -60,7 +54,7 @@ static const char *schema =
     " run TEXT NOT NULL, PRIMARY KEY (experiment, point));"
     "CREATE VIEW IF NOT EXISTS run_memory AS SELECT run_id, sum(l2_hits) AS l2_hits,"
     " sum(local_misses) AS local_misses, sum(remote_misses_1hop + remote_misses_2hops"
-    " + remote_misses_3hops + remote_misses_4hops) AS remote_misses,"
+    " + remote_misses_3hops + remote_misses_4plus_hops) AS remote_misses,"
     " sum(invalidations) AS invalidations, sum(interventions) AS interventions,"
     " sum(migrations) AS migrations, sum(bandwidth_stall_cycles) AS bandwidth_stall_cycles,"
     " sum(memory_cycles) AS memory_cycles FROM vcpus GROUP BY run_id;"
@@ -84,7 +78,7 @@ static const char *db_why(sqlite3 *db, char *buf, size_t n)
     return buf;
 }
 
-static int fail_db(sqlite3 *db, rc_err *err, const char *what)
+int db_fail(sqlite3 *db, rc_err *err, const char *what)
 {
     char why[512];
     const char *file = db ? sqlite3_db_filename(db, "main") : NULL;
@@ -116,28 +110,187 @@ static const char *const added_columns[][3] = {{"runs", "path_start", "REAL"},
                                                {"vcpus", "involuntary_switches", "INTEGER"},
                                                {"vcpus", "cpu_share", "REAL"}};
 
-static int add_new_columns(sqlite3 *db)
+/* Columns renamed after the first schema, old name then new: the
+ * vcpus column of 4 hops counts 4 or more (up to 6 at 512 CPUs). The
+ * view over it follows (SQLite rewrites a view on a rename). */
+static const char *const renamed_columns[][3] = {
+    {"vcpus", "remote_misses_4hops", "remote_misses_4plus_hops"}};
+
+/* The first column of the first row of sql as an int; -1 without one. */
+static int query_int(sqlite3 *db, char *sql)
 {
-    for (size_t i = 0; i < sizeof added_columns / sizeof added_columns[0]; i++) {
-        char *q = sqlite3_mprintf("SELECT count(*) FROM pragma_table_info('%q') WHERE name = '%q'",
-                                  added_columns[i][0], added_columns[i][1]);
-        sqlite3_stmt *st = NULL;
-        int rc = q ? sqlite3_prepare_v2(db, q, -1, &st, NULL) : SQLITE_NOMEM;
-        sqlite3_free(q);
-        int have = rc == SQLITE_OK && sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_int(st, 0) : -1;
-        int fin = sqlite3_finalize(st);
+    sqlite3_stmt *st = NULL;
+    int v = sql && sqlite3_prepare_v2(db, sql, -1, &st, NULL) == SQLITE_OK &&
+                    sqlite3_step(st) == SQLITE_ROW
+                ? sqlite3_column_int(st, 0)
+                : -1;
+    sqlite3_finalize(st);
+    sqlite3_free(sql);
+    return v;
+}
+
+/* Renames (rename = 1) the columns of cols[0..n) that have their old
+ * name, or adds those not there yet: each row is table, old name or
+ * column, new name or type. */
+static int alter_columns(sqlite3 *db, const char *const (*cols)[3], size_t n, int rename)
+{
+    for (size_t i = 0; i < n; i++) {
+        int have = query_int(db, sqlite3_mprintf("SELECT count(*) FROM pragma_table_info('%q') "
+                                                 "WHERE name = '%q'",
+                                                 cols[i][0], cols[i][1]));
         if (have < 0)
-            return rc != SQLITE_OK ? rc : fin != SQLITE_OK ? fin : SQLITE_ERROR;
-        if (have)
+            return sqlite3_errcode(db) != SQLITE_OK ? sqlite3_errcode(db) : SQLITE_ERROR;
+        if ((have > 0) != rename)
             continue;
-        char *alter = sqlite3_mprintf("ALTER TABLE %s ADD COLUMN %s %s", added_columns[i][0],
-                                      added_columns[i][1], added_columns[i][2]);
-        rc = alter ? sqlite3_exec(db, alter, NULL, NULL, NULL) : SQLITE_NOMEM;
+        char *alter = sqlite3_mprintf(rename ? "ALTER TABLE %s RENAME COLUMN %s TO %s"
+                                             : "ALTER TABLE %s ADD COLUMN %s %s",
+                                      cols[i][0], cols[i][1], cols[i][2]);
+        int rc = alter ? sqlite3_exec(db, alter, NULL, NULL, NULL) : SQLITE_NOMEM;
         sqlite3_free(alter);
         if (rc != SQLITE_OK)
             return rc;
     }
     return SQLITE_OK;
+}
+
+/* A run's identity (its config hash) is made from the values of its keys
+ * and files since identity version 2 (run_config_text); before, from the
+ * files' text, comments and all. The version is the database's
+ * user_version. A database an older rcsim made has 0: its runs are
+ * re-keyed from the text each stored (run_config_rekey) on its first
+ * open for writing, its plans with them; a run the new identity makes a
+ * twin of a newer one is dropped, as a sweep would have skipped it. One
+ * whose text cannot be re-keyed is refused before anything is written
+ * (db_check_target). Regression tests: test_db old_database_is_rekeyed,
+ * old_database_that_cannot_be_rekeyed_is_refused. */
+#define DB_IDENTITY_VERSION 2
+
+static int user_version(sqlite3 *db, const char *schema_name)
+{
+    return query_int(db, sqlite3_mprintf("PRAGMA %s.user_version", schema_name));
+}
+
+int db_identity_current(sqlite3 *db, const char *schema_name)
+{
+    return user_version(db, schema_name) >= DB_IDENTITY_VERSION ||
+           query_int(db, sqlite3_mprintf("SELECT count(*) FROM %s.runs", schema_name)) == 0;
+}
+
+/* The first run of an old database whose identity cannot be re-keyed
+ * (0: every one can), with its id in *id. */
+static int rekey_blocked(sqlite3 *db, long *id)
+{
+    sqlite3_stmt *st = NULL;
+    int blocked = 0;
+    if (sqlite3_prepare_v2(db, "SELECT id, config_text FROM runs ORDER BY id", -1, &st, NULL) !=
+        SQLITE_OK)
+        return -1;
+    while (!blocked && sqlite3_step(st) == SQLITE_ROW) {
+        const char *text = (const char *)sqlite3_column_text(st, 1);
+        char *now = text ? run_config_rekey(text) : NULL;
+        if (!now) {
+            blocked = 1;
+            *id = (long)sqlite3_column_int64(st, 0);
+        }
+        free(now);
+    }
+    sqlite3_finalize(st);
+    return blocked;
+}
+
+/* Deletes run id and its rows. */
+static int drop_run(sqlite3 *db, sqlite3_int64 id)
+{
+    static const char *const tables[] = {"components", "frames", "vcpus", "runs"};
+    int rc = SQLITE_OK;
+    for (int i = 0; i < 4 && rc == SQLITE_OK; i++) {
+        char *q = sqlite3_mprintf("DELETE FROM %s WHERE %s = %lld", tables[i],
+                                  i == 3 ? "id" : "run_id", (long long)id);
+        rc = q ? sqlite3_exec(db, q, NULL, NULL, NULL) : SQLITE_NOMEM;
+        sqlite3_free(q);
+    }
+    return rc;
+}
+
+/* Every run's text and hash made anew, newest first; the plans' hashes
+ * follow their runs', and an experiment's plan with a point that has no
+ * run is dropped (its next sweep records it again). */
+static int rekey_runs(sqlite3 *db)
+{
+    sqlite3_stmt *sel = NULL, *upd = NULL, *taken = NULL;
+    int rc = sqlite3_exec(db, "CREATE TEMP TABLE rekeyed (old TEXT PRIMARY KEY, new TEXT)", NULL,
+                          NULL, NULL);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_prepare_v2(db, "SELECT id, config_text, config_hash FROM runs ORDER BY id DESC",
+                                -1, &sel, NULL);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_prepare_v2(db, "UPDATE runs SET config_text = ?1, config_hash = ?2 WHERE id = ?3",
+                                -1, &upd, NULL);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_prepare_v2(db, "SELECT 1 FROM runs WHERE config_hash = ?1 AND id > ?2", -1,
+                                &taken, NULL);
+    while (rc == SQLITE_OK && sqlite3_step(sel) == SQLITE_ROW) {
+        sqlite3_int64 id = sqlite3_column_int64(sel, 0);
+        const char *text = (const char *)sqlite3_column_text(sel, 1);
+        char *now = text ? run_config_rekey(text) : NULL;
+        if (!now) {
+            rc = SQLITE_CONSTRAINT; /* db_check_target refused it before */
+            break;
+        }
+        char hash[20];
+        record_hash_hex(now, hash);
+        char *q = sqlite3_mprintf("INSERT OR REPLACE INTO temp.rekeyed VALUES (%Q, %Q)",
+                                  (const char *)sqlite3_column_text(sel, 2), hash);
+        rc = q ? sqlite3_exec(db, q, NULL, NULL, NULL) : SQLITE_NOMEM;
+        sqlite3_free(q);
+        sqlite3_reset(taken);
+        sqlite3_bind_text(taken, 1, hash, -1, SQLITE_TRANSIENT);
+        sqlite3_bind_int64(taken, 2, id);
+        int twin = sqlite3_step(taken) == SQLITE_ROW;
+        if (rc == SQLITE_OK && twin) {
+            rc = drop_run(db, id);
+        } else if (rc == SQLITE_OK) {
+            sqlite3_reset(upd);
+            sqlite3_bind_text(upd, 1, now, -1, SQLITE_TRANSIENT);
+            sqlite3_bind_text(upd, 2, hash, -1, SQLITE_TRANSIENT);
+            sqlite3_bind_int64(upd, 3, id);
+            rc = sqlite3_step(upd) == SQLITE_DONE ? SQLITE_OK : sqlite3_errcode(db);
+        }
+        free(now);
+    }
+    sqlite3_finalize(sel);
+    sqlite3_finalize(upd);
+    sqlite3_finalize(taken);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_exec(db,
+                          "DELETE FROM plans WHERE experiment IN (SELECT experiment FROM plans "
+                          "WHERE config_hash NOT IN (SELECT old FROM temp.rekeyed));"
+                          "UPDATE plans SET config_hash = (SELECT new FROM temp.rekeyed WHERE "
+                          "old = plans.config_hash);",
+                          NULL, NULL, NULL);
+    sqlite3_exec(db, "DROP TABLE IF EXISTS temp.rekeyed", NULL, NULL, NULL);
+    return rc;
+}
+
+/* Brings a database's identities to DB_IDENTITY_VERSION, in one
+ * transaction. */
+static int update_identity(sqlite3 *db)
+{
+    if (user_version(db, "main") >= DB_IDENTITY_VERSION)
+        return SQLITE_OK;
+    int rc = sqlite3_exec(db, "BEGIN IMMEDIATE", NULL, NULL, NULL);
+    if (rc != SQLITE_OK)
+        return rc;
+    rc = rekey_runs(db);
+    char *set = sqlite3_mprintf("PRAGMA user_version = %d", DB_IDENTITY_VERSION);
+    if (rc == SQLITE_OK)
+        rc = set ? sqlite3_exec(db, set, NULL, NULL, NULL) : SQLITE_NOMEM;
+    sqlite3_free(set);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_exec(db, "COMMIT", NULL, NULL, NULL);
+    if (rc != SQLITE_OK)
+        sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
+    return rc;
 }
 
 /* A rollback journal and the schema. A reader of a WAL database makes
@@ -158,7 +311,13 @@ static int set_up(sqlite3 *db)
         if (rc == SQLITE_OK)
             rc = sqlite3_exec(db, schema, NULL, NULL, NULL);
         if (rc == SQLITE_OK)
-            rc = add_new_columns(db);
+            rc = alter_columns(db, renamed_columns,
+                               sizeof renamed_columns / sizeof renamed_columns[0], 1);
+        if (rc == SQLITE_OK)
+            rc = alter_columns(db, added_columns, sizeof added_columns / sizeof added_columns[0],
+                               0);
+        if (rc == SQLITE_OK)
+            rc = update_identity(db);
         if (rc == SQLITE_OK)
             return 0;
         if (rc != SQLITE_BUSY && rc != SQLITE_LOCKED)
@@ -342,6 +501,15 @@ int db_check_target(const char *path, rc_err *err)
         rc_fail(err, "%s: an SQLite database, but not rcsim's (%s); nothing was written", path,
                 why);
         rc = -2;
+    } else if (tables > 0 && !db_identity_current(db, "main")) {
+        long id = 0;
+        if (rekey_blocked(db, &id) != 0) {
+            rc_fail(err, "%s: made by an older rcsim, whose run identities came from its files' "
+                         "text, and run %ld's cannot be made again from the text it stored; "
+                         "nothing was written: give a new --db (or delete that run)",
+                    path, id);
+            rc = -2;
+        }
     }
     sqlite3_close(db);
     return rc;
@@ -409,297 +577,3 @@ int db_open_readonly(const char *path, sqlite3 **db, rc_err *err)
 void db_close(sqlite3 *db) { sqlite3_close(db); }
 
 const char *db_rcsim_version(void) { return RCSIM_VERSION; }
-
-int db_has_run(sqlite3 *db, const char *hash_hex, rc_err *err)
-{
-    sqlite3_stmt *st;
-    if (sqlite3_prepare_v2(db, "SELECT 1 FROM runs WHERE config_hash = ? AND status = 'done'",
-                           -1, &st, NULL) != SQLITE_OK)
-        return fail_db(db, err, "query");
-    sqlite3_bind_text(st, 1, hash_hex, -1, SQLITE_STATIC);
-    int rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    if (rc != SQLITE_ROW && rc != SQLITE_DONE)
-        return fail_db(db, err, "query");
-    return rc == SQLITE_ROW;
-}
-
-static void host_name(char *out, size_t n)
-{
-    struct utsname u;
-    if (uname(&u) == 0)
-        snprintf(out, n, "%s %s %s, %ld cores", u.nodename, u.sysname, u.machine,
-                 sysconf(_SC_NPROCESSORS_ONLN));
-    else
-        snprintf(out, n, "unknown");
-}
-
-/* Binds one value per '?' from a list of typed values. */
-typedef struct {
-    char type; /* 'i' integer, 'd' double, 't' text */
-    long long i;
-    double d;
-    const char *t;
-} db_value;
-
-/* A test-only fault: with RCSIM_TEST_DIE_AFTER_ROWS=N in the environment
- * the process kills itself right after the N-th row it writes, between
- * two inserts of one run (test_db, killed_runs_leave_no_rows: the
- * transaction must leave none of them). */
-static void die_for_test(void)
-{
-    static long rows, limit = -1;
-    if (limit < 0) {
-        const char *v = getenv("RCSIM_TEST_DIE_AFTER_ROWS");
-        limit = v ? atol(v) : 0;
-    }
-    if (limit > 0 && ++rows == limit)
-        raise(SIGKILL);
-}
-
-static int exec_row(sqlite3 *db, const char *sql, const db_value *v, int n, rc_err *err)
-{
-    sqlite3_stmt *st;
-    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
-        return fail_db(db, err, "prepare");
-    for (int k = 0; k < n; k++) {
-        if (v[k].type == 'i')
-            sqlite3_bind_int64(st, k + 1, v[k].i);
-        else if (v[k].type == 'd')
-            /* NaN and infinity never reach the database: NULL instead */
-            isfinite(v[k].d) ? sqlite3_bind_double(st, k + 1, v[k].d) : sqlite3_bind_null(st, k + 1);
-        else
-            sqlite3_bind_text(st, k + 1, v[k].t, -1, SQLITE_TRANSIENT);
-    }
-    int rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    die_for_test();
-    return rc == SQLITE_DONE ? 0 : fail_db(db, err, "write");
-}
-
-#define I(x) {'i', (long long)(x), 0, NULL}
-#define D(x) {'d', 0, (double)(x), NULL}
-#define T(x) {'t', 0, 0, (x)}
-
-/* The runs row: the run keys that are columns (the table in run_config.c),
- * then what the run measured and where it came from. */
-static int write_run(sqlite3 *db, const run_config *rc, const scene *s, const run_result *r,
-                     int native, const char *config_text, const char *hash_hex, rc_err *err)
-{
-    char host[256], when[32];
-    host_name(host, sizeof host);
-    time_t now = time(NULL);
-    struct tm tm;
-    gmtime_r(&now, &tm);
-    strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", &tm);
-    enum { OWN_COLUMNS = 28, MAX_RUN_COLUMNS = RUN_KEY_COLUMNS_MAX + OWN_COLUMNS };
-    db_value run[MAX_RUN_COLUMNS];
-    char sql[2048] = "INSERT INTO runs (";
-    run_key_value keys[RUN_KEY_COLUMNS_MAX];
-    int nkeys = run_key_columns(rc, keys), n = 0;
-    for (int k = 0; k < nkeys; k++) {
-        snprintf(sql + strlen(sql), sizeof sql - strlen(sql), "%s, ", keys[k].name);
-        run[n++] = keys[k].text      ? (db_value)T(keys[k].text)
-                   : keys[k].is_real ? (db_value)D(keys[k].real)
-                                     : (db_value)I(keys[k].integer);
-    }
-    const db_value own[OWN_COLUMNS] = {
-        T(rc->experiment), T(s->name), T(rc->scene_path), T(rc->machine_name),
-        T(native ? "native" : "simulated"), T(hash_hex), D(r->elapsed), D(r->host_seconds),
-        D(r->samples_per_s), D(r->points_per_s), D(r->display_fps), D(r->load_imbalance),
-        I(r->frames_shown), I(r->traced), I(r->held), I(r->in_flight), I(r->evicted[EV_AGE]),
-        I(r->evicted[EV_BEHIND]), I(r->evicted[EV_OFFSCREEN]), I(r->evicted[EV_OCCLUDED]),
-        I(r->evicted[EV_REPLACED]), I(r->evicted[EV_CAPACITY]), T("done"), T(config_text),
-        T(RCSIM_VERSION), T(host), T(when), D(r->longest_tile_wait)};
-    snprintf(sql + strlen(sql), sizeof sql - strlen(sql),
-             "experiment, scene, scene_path, machine, mode, config_hash, virtual_seconds,"
-             " host_seconds, samples_per_s, points_per_s, display_fps, load_imbalance,"
-             " frames_shown, points_traced, points_held, points_in_flight, evicted_age,"
-             " evicted_behind, evicted_offscreen, evicted_occluded, evicted_replaced,"
-             " evicted_capacity, status, config_text, rcsim_version, host, created_at,"
-             " longest_tile_wait) VALUES (");
-    for (int k = 0; k < OWN_COLUMNS; k++)
-        run[n++] = own[k];
-    for (int k = 0; k < n; k++)
-        snprintf(sql + strlen(sql), sizeof sql - strlen(sql), k ? ",?" : "?");
-    snprintf(sql + strlen(sql), sizeof sql - strlen(sql), ")");
-    if (exec_row(db, sql, run, n, err))
-        return -1;
-    return 0;
-}
-
-/* One row a vCPU: the engine's columns, then the memory model's
- * statistics by their names. */
-static int write_vcpus(sqlite3 *db, long id, const run_result *r, rc_err *err)
-{
-    enum { SIM_COLUMNS = 11, MAX_COLUMNS = SIM_COLUMNS + MACHINE_STAT_MAX };
-    int nstats = r->nmachine_stats;
-    assert(nstats <= MACHINE_STAT_MAX);
-    char sql[1024] = "INSERT INTO vcpus (run_id, vcpu, role, busy_seconds, messages_sent,"
-                     " lock_acquires, bytes_read, bytes_written, memory_cycles, involuntary_switches,"
-                     " cpu_share";
-    for (int i = 0; i < nstats; i++)
-        snprintf(sql + strlen(sql), sizeof sql - strlen(sql), ", %s", machine_stat_name(i));
-    snprintf(sql + strlen(sql), sizeof sql - strlen(sql), ") VALUES (?");
-    for (int i = 1; i < SIM_COLUMNS + nstats; i++)
-        snprintf(sql + strlen(sql), sizeof sql - strlen(sql), ",?");
-    snprintf(sql + strlen(sql), sizeof sql - strlen(sql), ")");
-    for (int v = 0; v < r->nvcpus; v++) {
-        const sim_vcpu_stats *st = &r->vcpu[v];
-        db_value row[MAX_COLUMNS] = {I(id), I(v), T(v == r->nvcpus - 1 ? "display" : "renderer"),
-                                     D(st->busy_seconds), I(st->messages_sent),
-                                     I(st->lock_acquires), I(st->bytes_read),
-                                     I(st->bytes_written), I(st->memory_cycles),
-                                     I(st->involuntary_switches), D(st->cpu_share)};
-        for (int i = 0; i < nstats; i++)
-            row[SIM_COLUMNS + i] = (db_value)I(r->machine_stats[(size_t)v * (size_t)nstats + (size_t)i]);
-        if (exec_row(db, sql, row, SIM_COLUMNS + nstats, err))
-            return -1;
-    }
-    return 0;
-}
-
-static int write_rows(sqlite3 *db, const run_config *rc, const scene *s, const run_result *r,
-                      int native, const char *config_text, const char *hash_hex, long *id,
-                      rc_err *err)
-{
-    if (write_run(db, rc, s, r, native, config_text, hash_hex, err))
-        return -1;
-    *id = (long)sqlite3_last_insert_rowid(db);
-    for (int c = 0; c < C_COUNT; c++) {
-        const db_value row[] = {I(*id), T(component_names[c]), I(r->events[c]), D(r->seconds[c]),
-                                D(r->rate[c])};
-        if (exec_row(db, "INSERT INTO components VALUES (?,?,?,?,?)", row, 5, err))
-            return -1;
-    }
-    for (int f = 0; f < r->nframes; f++) {
-        const db_value row[] = {I(*id), I(f), D(r->frames[f].time), D(r->frames[f].rmse),
-                                D(r->frames[f].psnr)};
-        if (exec_row(db, "INSERT INTO frames VALUES (?,?,?,?,?)", row, 5, err))
-            return -1;
-    }
-    return write_vcpus(db, *id, r, err);
-}
-
-long db_write_run(sqlite3 *db, const run_config *rc, const scene *s, const run_result *r,
-                  int native, const char *config_text, const char *hash_hex, rc_err *err)
-{
-    if (sqlite3_exec(db, "BEGIN IMMEDIATE", NULL, NULL, NULL) != SQLITE_OK)
-        return fail_db(db, err, "begin");
-    /* Another process may have written the same run (the same config
-     * twice in a parallel sweep, two sweeps at once) since we looked:
-     * inside the transaction that is known for sure, and it is a skip. */
-    int present = db_has_run(db, hash_hex, err);
-    if (present != 0) {
-        sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
-        return present == 1 ? 0 : -1;
-    }
-    long id = -1;
-    if (write_rows(db, rc, s, r, native, config_text, hash_hex, &id, err) ||
-        sqlite3_exec(db, "COMMIT", NULL, NULL, NULL) != SQLITE_OK) {
-        if (!err->msg[0])
-            fail_db(db, err, "commit");
-        sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
-        return -1;
-    }
-    return id;
-}
-
-/* A --where is the user's SQL, and a recursive CTE in it can run for
- * ever or fill memory: the report stops after REPORT_MAX_STEPS of
- * SQLite's virtual machine (about 10 s on the 2-core development host; a
- * report of 100,000 runs takes about 10^7) and past REPORT_MAX_HEAP.
- * Regression test: test_hostile3 runaway_where_is_stopped. */
-#define REPORT_MAX_STEPS 400000000LL
-#define REPORT_STEPS_A_CALL 1000
-#define REPORT_MAX_HEAP (512LL << 20)
-
-static int report_budget(void *left) { return --*(long long *)left < 0; }
-
-int db_report(sqlite3 *db, const char *where_sql, FILE *out, rc_err *err)
-{
-    long long left = REPORT_MAX_STEPS / REPORT_STEPS_A_CALL;
-    sqlite3_progress_handler(db, REPORT_STEPS_A_CALL, report_budget, &left);
-    sqlite3_hard_heap_limit64(REPORT_MAX_HEAP);
-    char *sql = sqlite3_mprintf(
-        "SELECT id, experiment, scene, method, vcpus, width || 'x' || height, tile_size, scheduling,"
-        " placement, sync, mode, virtual_seconds, host_seconds, samples_per_s,"
-        " points_per_s, display_fps, load_imbalance FROM runs %s%s ORDER BY id",
-        where_sql ? "WHERE " : "", where_sql ? where_sql : "");
-    if (!sql)
-        return rc_fail(err, "report: out of memory");
-    sqlite3_stmt *st;
-    const char *tail = NULL;
-    int prc = sqlite3_prepare_v2(db, sql, -1, &st, &tail);
-    /* one statement only: what follows the first must be blank */
-    int extra = prc == SQLITE_OK && tail && tail[strspn(tail, " \t\r\n;")];
-    sqlite3_free(sql);
-    if (prc != SQLITE_OK)
-        return rc_fail(err, "report: --where: %s", sqlite3_errmsg(db));
-    if (extra) {
-        sqlite3_finalize(st);
-        return rc_fail(err, "report: --where: one condition, not more than one statement");
-    }
-    fprintf(out, "%5s %-11s %-7s %-12s %5s %-9s %4s %-8s %-11s %-7s %-9s %8s %8s %11s %11s %6s %6s\n",
-            "id", "experiment", "scene", "method", "vcpus", "size", "tile", "sched", "placement", "sync",
-            "mode", "virt_s", "host_s", "samples/s", "points/s", "fps", "imbal");
-    int rc;
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW)
-        fprintf(out,
-                "%5lld %-11s %-7s %-12s %5d %-9s %4d %-8s %-11s %-7s %-9s %8.3f %8.3f %11.4g "
-                "%11.4g %6.2f %6.3f\n",
-                (long long)sqlite3_column_int64(st, 0), sqlite3_column_text(st, 1),
-                sqlite3_column_text(st, 2), sqlite3_column_text(st, 3), sqlite3_column_int(st, 4),
-                sqlite3_column_text(st, 5), sqlite3_column_int(st, 6),
-                sqlite3_column_text(st, 7), sqlite3_column_text(st, 8),
-                sqlite3_column_text(st, 9), sqlite3_column_text(st, 10),
-                sqlite3_column_double(st, 11), sqlite3_column_double(st, 12),
-                sqlite3_column_double(st, 13), sqlite3_column_double(st, 14),
-                sqlite3_column_double(st, 15), sqlite3_column_double(st, 16));
-    int code = sqlite3_errcode(db);
-    sqlite3_finalize(st);
-    sqlite3_progress_handler(db, 0, NULL, NULL);
-    if (rc == SQLITE_INTERRUPT)
-        return rc_fail(err, "report: --where: stopped after %lld of SQLite's steps, the most a "
-                            "report may take (a recursive query without an end?)",
-                       REPORT_MAX_STEPS);
-    if (rc == SQLITE_NOMEM || code == SQLITE_NOMEM)
-        return rc_fail(err, "report: --where: stopped at %lld MiB of memory, the most a report "
-                            "may take (a recursive query without an end?)",
-                       REPORT_MAX_HEAP >> 20);
-    if (rc != SQLITE_DONE)
-        return rc_fail(err, "report: %s", sqlite3_errmsg(db));
-    return 0;
-}
-
-int db_set_plan(sqlite3 *db, const char *experiment, int n, const char (*hash)[20],
-                char *const *run, rc_err *err)
-{
-    if (sqlite3_exec(db, "BEGIN IMMEDIATE", NULL, NULL, NULL) != SQLITE_OK)
-        return fail_db(db, err, "cannot start the plan's transaction");
-    sqlite3_stmt *del = NULL, *ins = NULL;
-    int rc = sqlite3_prepare_v2(db, "DELETE FROM plans WHERE experiment = ?1", -1, &del, NULL);
-    if (rc == SQLITE_OK)
-        rc = sqlite3_prepare_v2(db, "INSERT INTO plans VALUES (?1, ?2, ?3, ?4)", -1, &ins, NULL);
-    if (rc == SQLITE_OK) {
-        sqlite3_bind_text(del, 1, experiment, -1, SQLITE_STATIC);
-        rc = sqlite3_step(del) == SQLITE_DONE ? SQLITE_OK : SQLITE_ERROR;
-    }
-    for (int i = 0; i < n && rc == SQLITE_OK; i++) {
-        sqlite3_reset(ins);
-        sqlite3_bind_text(ins, 1, experiment, -1, SQLITE_STATIC);
-        sqlite3_bind_int(ins, 2, i);
-        sqlite3_bind_text(ins, 3, hash[i], -1, SQLITE_STATIC);
-        sqlite3_bind_text(ins, 4, run[i], -1, SQLITE_STATIC);
-        int step = sqlite3_step(ins);
-        rc = step == SQLITE_DONE ? SQLITE_OK : SQLITE_ERROR;
-    }
-    sqlite3_finalize(del);
-    sqlite3_finalize(ins);
-    if (rc != SQLITE_OK || sqlite3_exec(db, "COMMIT", NULL, NULL, NULL) != SQLITE_OK) {
-        int r = fail_db(db, err, "cannot record the sweep's plan");
-        sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
-        return r;
-    }
-    return 0;
-}

@@ -54,7 +54,7 @@ int run_key_columns(const run_config *rc, run_key_value *out);
 #define RUN_MAX_INPUT_BYTES (64u << 20)
 
 /* A run key whose value is an estimate, with the range that rcsim
- * sensitivity varies and its source (the one table: run_config.c). */
+ * sensitivity varies and its source (the one table: run_keys.c). */
 typedef struct {
     const char *section, *key;
     double lo, hi;
@@ -112,10 +112,16 @@ typedef struct {
 
 /* The run's full effective configuration as text: every key with the value
  * it took (defaults included), then the scene and (simulated) machine
- * files as read.
- * Its hash identifies the run: a sweep skips hashes already done.
+ * files by their values (sorted, without comments: cfg_canonical) and a
+ * patch file by its size and content hash, none by its name. Its hash
+ * identifies the run: a sweep skips hashes already done.
  * Returns a malloc'ed string. */
 char *run_config_text(const run_config *rc, int native);
+/* The identity text of a run an older rcsim recorded, whose text held its
+ * scene and machine files as written (comments and all) and named them
+ * by path, made as run_config_text makes it now; NULL when it cannot be
+ * (a file it could not read then, or not such a text). Caller frees. */
+char *run_config_rekey(const char *old_text);
 uint64_t run_config_hash(const char *text);
 /* The keys of the identity text with their values, a line a section. */
 void run_config_print(const run_config *rc, FILE *f);

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "config.h"
+#include "grow.h"
 
 typedef struct {
     char key[160]; /* section.key for the file's lists, the user's spelling for --set */
@@ -50,10 +51,8 @@ static void add_axis(axis **axes, int *n, const char *key, const char *values, i
             (*axes)[i].nvalues = split_values(values, &(*axes)[i].values);
             return;
         }
-    axis *a = realloc(*axes, (size_t)(*n + 1) * sizeof *a);
-    if (!a)
-        abort();
-    *axes = a;
+    size_t room = (size_t)*n; /* at least: the array grows here alone */
+    axis *a = *axes = rc_or_abort(rc_grow(*axes, sizeof **axes, (size_t)*n + 1, &room, 4));
     snprintf(a[*n].key, sizeof a[*n].key, "%s", key);
     a[*n].nvalues = split_values(values, &a[*n].values);
     a[*n].from_file = from_file;

@@ -117,8 +117,7 @@ static int by_value(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-/* The median of v[0..n), n > 0 (v is sorted). */
-static double median_of(double *v, int n)
+double val_median(double *v, int n)
 {
     qsort(v, (size_t)n, sizeof *v, by_value);
     return n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
@@ -163,7 +162,7 @@ static int load_case(sqlite3 *db, const run_config *rc, int repeats, val_case *v
     }
     for (int c = 0; c < C_COUNT; c++)
         if (vc->nrate[c])
-            vc->median[c] = median_of(&rates[c * repeats], vc->nrate[c]);
+            vc->median[c] = val_median(&rates[c * repeats], vc->nrate[c]);
     free(rates);
     return 0;
 }
@@ -345,8 +344,92 @@ static int native_medians(sqlite3 *db, const run_config *rc, int repeats, run_re
     return 0;
 }
 
+/* The hand-off between the cores of each round, measured just after the
+ * round's native runs and kept, so that validate run again (every run
+ * there) fits the same file and finds its simulated runs done. */
+static const char *rounds_schema =
+    "CREATE TABLE IF NOT EXISTS validation_rounds (repetition INTEGER PRIMARY KEY,"
+    " line_ns REAL, bulk_line_ns REAL)";
+
+int val_round_handoff(sqlite3 *db, int round, rc_err *err)
+{
+    if (sqlite3_exec(db, rounds_schema, NULL, NULL, NULL) != SQLITE_OK)
+        return rc_fail(err, "validation: %s", sqlite3_errmsg(db));
+    char *q = sqlite3_mprintf("SELECT count(*) FROM validation_rounds WHERE repetition = %d",
+                              round);
+    sqlite3_stmt *st = NULL;
+    int have = q && sqlite3_prepare_v2(db, q, -1, &st, NULL) == SQLITE_OK &&
+               sqlite3_step(st) == SQLITE_ROW && sqlite3_column_int(st, 0) > 0;
+    sqlite3_finalize(st);
+    sqlite3_free(q);
+    double line, bulk;
+    if (have || calibrate_handoff(&line, &bulk) != 0)
+        return 0; /* kept, or one core */
+    q = sqlite3_mprintf("INSERT INTO validation_rounds VALUES (%d, %.17g, %.17g)", round, line,
+                        bulk);
+    int rc = q ? sqlite3_exec(db, q, NULL, NULL, NULL) : SQLITE_NOMEM;
+    sqlite3_free(q);
+    return rc == SQLITE_OK ? 0 : rc_fail(err, "validation: %s", sqlite3_errmsg(db));
+}
+
+int val_handoff_medians(sqlite3 *db, int repeats, double *line_ns, double *bulk_line_ns)
+{
+    *line_ns = *bulk_line_ns = 0;
+    double line[100], bulk[100];
+    int n = 0;
+    char *q = sqlite3_mprintf("SELECT line_ns, bulk_line_ns FROM validation_rounds WHERE "
+                              "repetition BETWEEN 1 AND %d",
+                              repeats);
+    sqlite3_stmt *st = NULL;
+    if (q && sqlite3_prepare_v2(db, q, -1, &st, NULL) == SQLITE_OK)
+        while (n < 100 && sqlite3_step(st) == SQLITE_ROW) {
+            line[n] = sqlite3_column_double(st, 0);
+            bulk[n++] = sqlite3_column_double(st, 1);
+        }
+    sqlite3_finalize(st);
+    sqlite3_free(q);
+    if (n) {
+        *line_ns = val_median(line, n);
+        *bulk_line_ns = val_median(bulk, n);
+    }
+    return n;
+}
+
+/* text with its two hand-off figures set from the rounds' medians, the
+ * stream's as a line's share times the misses the model overlaps; text
+ * itself where it has none (one core) or nothing was measured. */
+static char *with_handoff(char *text, double line_ns, double bulk_line_ns)
+{
+    cfg_file cf;
+    rc_err err;
+    if (!(line_ns > 0 && bulk_line_ns > 0) || cfg_load_text("machine", text, &cf, &err))
+        return text;
+    const cfg_entry *o = cfg_peek(&cf, "memory", "outstanding_misses");
+    double outstanding = o ? atof(o->value) : 0;
+    int has = cfg_peek(&cf, "memory", "intervention_ns") != NULL;
+    cfg_free(&cf);
+    if (!(outstanding >= 1) || !has)
+        return text;
+    char *a = calibrate_memory_text(
+        text, "intervention_ns",
+        machine_key_clamp("memory", "intervention_ns", bulk_line_ns * outstanding),
+        "the median over validate's rounds of a line of 64 KB the other core wrote, x "
+        "outstanding_misses");
+    char *b = a ? calibrate_memory_text(
+                      a, "intervention_line_ns",
+                      machine_key_clamp("memory", "intervention_line_ns", line_ns),
+                      "the median over validate's rounds of one line the other core wrote")
+                : NULL;
+    free(a);
+    if (!b)
+        return text;
+    free(text);
+    return b;
+}
+
 int val_fit_machine(sqlite3 *db, const run_config *cases, int n, int repeats, scene *scenes,
-                    const char *out_path, FILE *out, rc_err *err)
+                    double line_ns, double bulk_line_ns, const char *out_path, FILE *out,
+                    rc_err *err)
 {
     run_config cal[CALIB_MAX_CASES];
     run_result native[CALIB_MAX_CASES];
@@ -371,6 +454,7 @@ int val_fit_machine(sqlite3 *db, const run_config *cases, int n, int repeats, sc
     if (calibrate_costs_of(cases[0].machine_path, &cc, NULL, err) ||
         read_file(cases[0].machine_path, CFG_MAX_BYTES, "machine file", &text, &len, err))
         return -1;
+    text = with_handoff(text, line_ns, bulk_line_ns);
     char *start = calibrate_costs_text(text, &cc, op_names, OP_COUNT);
     free(text);
     int status = !start ? rc_fail(err, "%s: a cost of the table is not in its [costs]",

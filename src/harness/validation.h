@@ -19,6 +19,17 @@
 
 #include "run.h"
 
+/* The hand-off between the host's cores in round `round` of validate
+ * (calibrate_handoff), measured now unless the table validation_rounds
+ * has it already. 0, or -1 with err. */
+int val_round_handoff(sqlite3 *db, int round, rc_err *err);
+/* Their medians over rounds 1..repeats (0 without any); returns how many
+ * rounds there were. */
+int val_handoff_medians(sqlite3 *db, int repeats, double *line_ns, double *bulk_line_ns);
+
+/* The median of v[0..n), n > 0 (v is sorted in place). */
+double val_median(double *v, int n);
+
 /* 1 when rc is a calibration case of the experiment whose first run is
  * first: the first run itself, or the same run on another scene, with
  * another tile size or from another path_start. */
@@ -42,8 +53,13 @@ int val_table_write(sqlite3 *db, const run_config *cases, int n, int repeats, in
  * name, simulates the calibration cases on out_path (scenes[i] is
  * cases[i]'s scene; only the calibration cases' are used), fits
  * (calibrate_fit) and rewrites out_path: the machine file with its
- * [costs] replaced. Prints each pass's rates to out. 0, or -1 with err. */
+ * [costs] replaced, and, where line_ns and bulk_line_ns are measured
+ * (> 0), its hand-off between cores (intervention_line_ns, and
+ * intervention_ns from bulk_line_ns) set from the same rounds: the
+ * hypervisor moves that figure 3x to 4x in an hour, and calibrate's is
+ * from another time. Prints each pass's rates to out. 0, or -1 with err. */
 int val_fit_machine(sqlite3 *db, const run_config *cases, int n, int repeats, scene *scenes,
-                    const char *out_path, FILE *out, rc_err *err);
+                    double line_ns, double bulk_line_ns, const char *out_path, FILE *out,
+                    rc_err *err);
 
 #endif

@@ -1,5 +1,6 @@
 /* rcache.h - the render cache's data: points, tiles and what the four
- * methods share. The components themselves are in rc_tile.c.
+ * methods share. The components themselves are in rc_tile.c,
+ * rc_project.c and rc_display_tile.c.
  *
  * Everything a renderer does to another vCPU goes through sim.h: point
  * buffers to neighbour tiles and pixels to the display are mailbox posts,
@@ -78,13 +79,13 @@ extern const char *const evict_names[EV_COUNT + 1];
  * so the increment is AGE_TARGET * n / cap. Points "not visible in the
  * current frame" age faster: rc_params.age_hidden_factor times (the key
  * [render_cache] age_hidden_factor, 2, an estimate with its range in
- * run_config.c: Walter et al. give no factor). At 255 a point is
+ * run_keys.c: Walter et al. give no factor). At 255 a point is
  * evicted. Ages are whole numbers; the fraction is carried per tile. */
 #define AGE_TARGET 128
 
 /* A point of a cloud. The position and the four bytes of state come
  * first, 16 bytes together: projection loads them as one vector a point
- * and ages the point in the same pass (rc_tile.c); the colour, which
+ * and ages the point in the same pass (rc_project.c); the colour, which
  * only the display reads, comes after. */
 typedef struct {
     float pos[3];
@@ -154,7 +155,7 @@ typedef struct {
     uint64_t added, sent;
 } rc_tile;
 
-/* A vCPU's work space beside the cloud it works on (rc_tile.c). */
+/* A vCPU's work space beside the cloud it works on (rc_scratch.c). */
 typedef struct rc_scratch rc_scratch;
 
 typedef struct {
@@ -218,7 +219,8 @@ int rc_scratch_reserve(rc_shared *sh, int vcpus, int v, const rc_tile *t);
 /* Host bytes rc_scratch_reserve takes for a tile w x h holding cap points. */
 double rc_scratch_bytes(double w, double h, double cap);
 
-/* ---- the six components on one tile (rc_tile.c) ----
+/* ---- the six components on one tile (rc_tile.c, rc_project.c,
+ * rc_display_tile.c) ----
  * Each is a function of its own, never inlined, named "rc_" and its
  * component's name: a profiler then charges a component what its calls
  * cost, callees included (`rcsim validate --counts` reads Valgrind's

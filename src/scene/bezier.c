@@ -11,6 +11,8 @@
  * with a tiny damping), which equals Newton where J is well conditioned and
  * stays bounded where it is not. */
 #include "bezier.h"
+
+#include <assert.h>
 #include "grow.h"
 
 #include <stdlib.h>
@@ -31,6 +33,8 @@ static void bernstein(double t, double b[4], double db[4])
 
 void bezier_eval(const bezier_patch *bp, double u, double v, vec3 *s, vec3 *su, vec3 *sv)
 {
+    /* Newton may step up to half a leaf outside it, never far */
+    assert(u > -2 && u < 3 && v > -2 && v < 3);
     double bu[4], dbu[4], bv[4], dbv[4];
     bernstein(u, bu, dbu);
     bernstein(v, bv, dbv);

@@ -1,6 +1,8 @@
 /* camera.c - keyframe interpolation and primary ray directions. */
 #include "camera.h"
 
+#include <assert.h>
+
 static double smoothstep(double s) { return s * s * (3.0 - 2.0 * s); }
 
 static int keys_equal(const camera_key *a, const camera_key *b)
@@ -20,6 +22,8 @@ static int segment_of(const camera_path *p, double t, double *frac)
     while (i + 2 < p->nkeys && t >= p->keys[i + 1].time)
         i++;
     double span = p->keys[i + 1].time - p->keys[i].time;
+    /* the loader keeps key times increasing: t is inside a segment */
+    assert(span > 0 && t >= p->keys[i].time && t < p->keys[i + 1].time);
     *frac = smoothstep((t - p->keys[i].time) / span);
     return i;
 }
@@ -34,6 +38,8 @@ camera camera_look(vec3 pos, vec3 look, vec3 up_hint, double fov, double near, i
         c.right = v_norm(v_cross(c.fwd, fabs(c.fwd.x) < 0.9 ? v3(1, 0, 0) : v3(0, 1, 0)));
     c.up = v_cross(c.right, c.fwd);
     c.tan_half = tan(fov * M_PI / 360.0);
+    /* an orthonormal frame, whatever the keys: right and up unit length */
+    assert(fabs(v_len(c.right) - 1) < 1e-9 && fabs(v_dot(c.right, c.fwd)) < 1e-9);
     c.near = near;
     c.width = w;
     c.height = h;
@@ -78,6 +84,7 @@ int camera_moving(const camera_path *p, double t)
 
 vec3 camera_dir(const camera *c, double px, double py)
 {
+    assert(c->width > 0 && c->height > 0);
     double aspect = (double)c->width / (double)c->height;
     double sx = (2.0 * px / c->width - 1.0) * c->tan_half * aspect;
     double sy = (1.0 - 2.0 * py / c->height) * c->tan_half;

@@ -1,6 +1,8 @@
 /* image.c - float images and PNG output through libpng. */
 #include "image.h"
 
+#include <assert.h>
+
 #include <errno.h>
 #include <math.h>
 #include <png.h>
@@ -101,6 +103,7 @@ static double clamp01(double c) { return c > 0 ? (c < 1 ? c : 1) : 0; }
 
 double image_rmse(const float *a, const vec3 *ref, size_t npix)
 {
+    assert(npix == 0 || (a && ref));
     double sum = 0;
     for (size_t i = 0; i < npix; i++) {
         double d0 = clamp01(a[3 * i]) - clamp01(ref[i].x);
@@ -115,5 +118,7 @@ double rmse_to_psnr(double rmse)
 {
     if (!(rmse > 1e-5))
         return 100.0;
-    return 20.0 * log10(1.0 / rmse);
+    double psnr = 20.0 * log10(1.0 / rmse);
+    assert(isfinite(psnr)); /* no NaN or infinity reaches a frame's row */
+    return psnr;
 }

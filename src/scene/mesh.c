@@ -1,6 +1,8 @@
 /* mesh.c - triangle mesh building blocks for generated scenes. */
 #include "mesh.h"
 
+#include <assert.h>
+
 #include "grow.h"
 #include "hash.h"
 
@@ -34,6 +36,8 @@ unsigned mesh_vertex(mesh *m, vec3 p)
 
 void mesh_tri(mesh *m, unsigned a, unsigned b, unsigned c, int mat)
 {
+    /* a triangle of vertices already made (or of none, once memory ran out) */
+    assert(m->failed || (a < m->nverts && b < m->nverts && c < m->nverts));
     size_t cap = m->cap_tris;
     unsigned *grown = m->failed ? NULL
                                 : rc_grow(m->tris, 3 * sizeof(unsigned), m->ntris + 1,

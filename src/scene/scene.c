@@ -10,6 +10,7 @@
 
 #include "bezier_geom.h"
 #include "config.h"
+#include "grow.h"
 #include "patch_io.h"
 #include "room.h"
 #include "scene_keys.h"
@@ -98,7 +99,8 @@ static int load_bezier(cfg_file *cf, scene *s, double scale, rc_err *err)
 
 static int add_light(scene *s, vec3 pos, vec3 color, rc_err *err)
 {
-    point_light *l = realloc(s->lights, (size_t)(s->nlights + 1) * sizeof *l);
+    size_t room = (size_t)s->nlights; /* at least: the array grows here alone */
+    point_light *l = rc_grow(s->lights, sizeof *l, (size_t)s->nlights + 1, &room, 4);
     if (!l)
         return rc_fail(err, "out of memory for lights");
     s->lights = l;
