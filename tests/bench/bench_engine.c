@@ -13,11 +13,19 @@
  *   Target <= 1.3.
  * quantum_*: every metric's relative error in quantum sync against exact,
  *   at several quanta, beside the host seconds each took (8 renderers,
- *   128x128, 2 s of the path: still, then turning). */
+ *   128x128, 2 s of the path: still, then turning).
+ * engine_speedup_N_threads: host seconds of a simulated run on 1 host
+ *   thread over the same run on N (N = 2, 4, 8, ... up to the host's
+ *   cores), 255 renderers on origin3800-256 (the teapot at 256x256, 8x8
+ *   tiles, 0.05 s), exact sync and quantum sync at 10^5 cycles; the
+ *   median of 7 pairs, each pair's two runs in turns (which goes first
+ *   alternates). Target: 1.8 at N = 2. The two runs' results must be the
+ *   same, bit for bit. */
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "bench.h"
 #include "run.h"
@@ -153,6 +161,45 @@ int main(void)
     printf("bench: sim_host_seconds_31 %.3f s (median of the pairs' means)\n",
            bench_median(h31, PAIRS));
     printf("bench: sim_host_seconds_511 %.3f s (median)\n", bench_median(h511, PAIRS));
+
+    /* the engine on host cores: the same run on 1 and on N host threads */
+    char m256[PATH_MAX], m256set[PATH_MAX + 16];
+    if (!realpath("configs/machines/origin3800-256.ini", m256))
+        return 1;
+    snprintf(m256set, sizeof m256set, "machine=%s", m256);
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    const char *syncs[][2] = {{"sync=exact", "quantum=1"}, {"sync=quantum", "quantum=100000"}};
+    const char *sync_suffix[] = {"", "_quantum_1e5"};
+    for (int q = 0; q < 2; q++)
+        for (long nt = 2; nt <= cores; nt *= 2) {
+            enum { SPEEDUP_PAIRS = 7 };
+            double sp[SPEEDUP_PAIRS];
+            char threads[32];
+            snprintf(threads, sizeof threads, "host_threads=%ld", nt);
+            char *one_t[] = {"vcpus=255", "width=256", "height=256", "tile_size=8",
+                             "duration=0.05", m256set, (char *)syncs[q][0], (char *)syncs[q][1],
+                             "host_threads=1"};
+            char *n_t[] = {"vcpus=255", "width=256", "height=256", "tile_size=8",
+                           "duration=0.05", m256set, (char *)syncs[q][0], (char *)syncs[q][1],
+                           threads};
+            for (int i = 0; i < SPEEDUP_PAIRS; i++) {
+                run_result a, b;
+                int first_one = i % 2 == 0;
+                if (run(&s, 0, first_one ? one_t : n_t, 9, first_one ? &a : &b) ||
+                    run(&s, 0, first_one ? n_t : one_t, 9, first_one ? &b : &a))
+                    return 1;
+                if (a.samples_per_s != b.samples_per_s || a.points_per_s != b.points_per_s)
+                    fprintf(stderr, "bench: %ld host threads changed a result\n", nt);
+                sp[i] = a.host_seconds / b.host_seconds;
+                run_result_free(&a);
+                run_result_free(&b);
+            }
+            double msp = bench_median(sp, SPEEDUP_PAIRS);
+            printf("bench: engine_speedup_%ld_threads%s %.3f x (%smedian of %d pairs, %.3f to "
+                   "%.3f)\n",
+                   nt, sync_suffix[q], msp, nt == 2 && q == 0 ? "target >= 1.8; " : "",
+                   SPEEDUP_PAIRS, sp[0], sp[SPEEDUP_PAIRS - 1]);
+        }
 
     /* exact against quantum */
     char *base[] = {"vcpus=8", "duration=2.0", "sync=exact", "quantum=1"};
