@@ -405,7 +405,7 @@ const mem_stats *mem_model_stats(const mem_model *m, int vcpu) { return &m->st[v
 /* sized by its names: a count that disagrees with memory.h fails to compile */
 const char *const mem_stat_names[] = {
     "l2_hits", "local_misses", "remote_misses_1hop", "remote_misses_2hops",
-    "remote_misses_3hops", "remote_misses_4plus_hops", "migrations", "invalidations",
+    "remote_misses_3hops", "remote_misses_4hops", "migrations", "invalidations",
     "interventions", "bandwidth_stall_cycles", NULL};
 
 void mem_model_stat_values(const mem_model *m, int vcpu, uint64_t out[MEM_STAT_COUNT])

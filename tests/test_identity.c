@@ -1,9 +1,8 @@
 /* test_identity.c - a run's identity from its values: a comment or a
  * reordering in any input file leaves its hash alone, a changed value
  * moves it; a database an older rcsim made, whose hashes came from its
- * files' text, is re-keyed on its first open for writing (and its
- * renamed column renamed), or refused where its texts cannot be
- * re-keyed. */
+ * files' text, is re-keyed on its first open for writing, or refused
+ * where its texts cannot be re-keyed. */
 #include <stdarg.h>
 #include <stddef.h>
 #include <setjmp.h>
@@ -204,7 +203,6 @@ static void old_database_is_rekeyed(void **state)
         " events_per_s_per_proc FROM components WHERE run_id = 7;"
         "INSERT INTO plans VALUES ('exp', 0, 'aaaaaaaaaaaaaaaa', 'vcpus=1');"
         "INSERT INTO plans VALUES ('gone', 0, 'cccccccccccccccc', 'vcpus=2');"
-        "ALTER TABLE vcpus RENAME COLUMN remote_misses_4plus_hops TO remote_misses_4hops;"
         "PRAGMA user_version = 0;",
         old1, old2);
     exec_ok(raw, sql);
@@ -222,12 +220,6 @@ static void old_database_is_rekeyed(void **state)
     assert_int_equal(dbq_long(db, "SELECT id FROM runs"), 7);
     assert_int_equal(dbq_long(db, "SELECT count(*) FROM components WHERE run_id = 3"), 0);
     assert_int_equal(dbq_long(db, "PRAGMA user_version"), 2);
-    /* the column of 4 hops or more is named for what it holds, the view
-     * over it with it */
-    assert_int_equal(dbq_long(db, "SELECT count(*) FROM pragma_table_info('vcpus') WHERE name = "
-                                  "'remote_misses_4plus_hops'"),
-                     1);
-    assert_true(dbq_long(db, "SELECT count(*) FROM run_memory") >= 1);
     sqlite3_stmt *st;
     assert_int_equal(sqlite3_prepare_v2(db, "SELECT config_hash, config_text FROM runs", -1, &st,
                                         NULL),

@@ -87,9 +87,9 @@ double fq_remote_share(sqlite3 *db, long id)
 {
     return id < 0 ? NAN
                   : fq_q(db, "SELECT 1.0 * sum(remote_misses_1hop + remote_misses_2hops + "
-                          "remote_misses_3hops + remote_misses_4plus_hops) / sum(local_misses + "
+                          "remote_misses_3hops + remote_misses_4hops) / sum(local_misses + "
                           "remote_misses_1hop + remote_misses_2hops + remote_misses_3hops + "
-                          "remote_misses_4plus_hops) FROM vcpus WHERE run_id = %ld",
+                          "remote_misses_4hops) FROM vcpus WHERE run_id = %ld",
                       id);
 }
 

@@ -44,7 +44,7 @@ static const char *schema =
     " busy_seconds REAL, messages_sent INTEGER, lock_acquires INTEGER,"
     " bytes_read INTEGER, bytes_written INTEGER, l2_hits INTEGER, local_misses INTEGER,"
     " remote_misses_1hop INTEGER, remote_misses_2hops INTEGER, remote_misses_3hops INTEGER,"
-    " remote_misses_4plus_hops INTEGER, migrations INTEGER, memory_cycles INTEGER,"
+    " remote_misses_4hops INTEGER, migrations INTEGER, memory_cycles INTEGER,"
     " invalidations INTEGER, interventions INTEGER, bandwidth_stall_cycles INTEGER,"
     " involuntary_switches INTEGER, cpu_share REAL, PRIMARY KEY (run_id, vcpu));"
     /* what the latest sweep of each experiment ran: its points' hashes,
@@ -54,7 +54,7 @@ static const char *schema =
     " run TEXT NOT NULL, PRIMARY KEY (experiment, point));"
     "CREATE VIEW IF NOT EXISTS run_memory AS SELECT run_id, sum(l2_hits) AS l2_hits,"
     " sum(local_misses) AS local_misses, sum(remote_misses_1hop + remote_misses_2hops"
-    " + remote_misses_3hops + remote_misses_4plus_hops) AS remote_misses,"
+    " + remote_misses_3hops + remote_misses_4hops) AS remote_misses,"
     " sum(invalidations) AS invalidations, sum(interventions) AS interventions,"
     " sum(migrations) AS migrations, sum(bandwidth_stall_cycles) AS bandwidth_stall_cycles,"
     " sum(memory_cycles) AS memory_cycles FROM vcpus GROUP BY run_id;"
@@ -110,12 +110,6 @@ static const char *const added_columns[][3] = {{"runs", "path_start", "REAL"},
                                                {"vcpus", "involuntary_switches", "INTEGER"},
                                                {"vcpus", "cpu_share", "REAL"}};
 
-/* Columns renamed after the first schema, old name then new: the
- * vcpus column of 4 hops counts 4 or more (up to 6 at 512 CPUs). The
- * view over it follows (SQLite rewrites a view on a rename). */
-static const char *const renamed_columns[][3] = {
-    {"vcpus", "remote_misses_4hops", "remote_misses_4plus_hops"}};
-
 /* The first column of the first row of sql as an int; -1 without one. */
 static int query_int(sqlite3 *db, char *sql)
 {
@@ -129,10 +123,8 @@ static int query_int(sqlite3 *db, char *sql)
     return v;
 }
 
-/* Renames (rename = 1) the columns of cols[0..n) that have their old
- * name, or adds those not there yet: each row is table, old name or
- * column, new name or type. */
-static int alter_columns(sqlite3 *db, const char *const (*cols)[3], size_t n, int rename)
+/* Adds the columns of cols[0..n) (table, column, type) not there yet. */
+static int add_columns(sqlite3 *db, const char *const (*cols)[3], size_t n)
 {
     for (size_t i = 0; i < n; i++) {
         int have = query_int(db, sqlite3_mprintf("SELECT count(*) FROM pragma_table_info('%q') "
@@ -140,11 +132,10 @@ static int alter_columns(sqlite3 *db, const char *const (*cols)[3], size_t n, in
                                                  cols[i][0], cols[i][1]));
         if (have < 0)
             return sqlite3_errcode(db) != SQLITE_OK ? sqlite3_errcode(db) : SQLITE_ERROR;
-        if ((have > 0) != rename)
+        if (have > 0)
             continue;
-        char *alter = sqlite3_mprintf(rename ? "ALTER TABLE %s RENAME COLUMN %s TO %s"
-                                             : "ALTER TABLE %s ADD COLUMN %s %s",
-                                      cols[i][0], cols[i][1], cols[i][2]);
+        char *alter = sqlite3_mprintf("ALTER TABLE %s ADD COLUMN %s %s", cols[i][0], cols[i][1],
+                                      cols[i][2]);
         int rc = alter ? sqlite3_exec(db, alter, NULL, NULL, NULL) : SQLITE_NOMEM;
         sqlite3_free(alter);
         if (rc != SQLITE_OK)
@@ -311,11 +302,7 @@ static int set_up(sqlite3 *db)
         if (rc == SQLITE_OK)
             rc = sqlite3_exec(db, schema, NULL, NULL, NULL);
         if (rc == SQLITE_OK)
-            rc = alter_columns(db, renamed_columns,
-                               sizeof renamed_columns / sizeof renamed_columns[0], 1);
-        if (rc == SQLITE_OK)
-            rc = alter_columns(db, added_columns, sizeof added_columns / sizeof added_columns[0],
-                               0);
+            rc = add_columns(db, added_columns, sizeof added_columns / sizeof added_columns[0]);
         if (rc == SQLITE_OK)
             rc = update_identity(db);
         if (rc == SQLITE_OK)
