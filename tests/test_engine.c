@@ -1005,20 +1005,27 @@ static void post_take_free(int id, void *arg)
  * lock's 77: 1077 cycles by hand. A second take finds the box empty and
  * its line last written by vCPU 1 itself: a read, 1000 cycles, nothing
  * declared. The post wrote the buffer after the allocator's line. */
-static void free_of_anothers_buffer_by_hand(void **state)
+/* fn on two simulated vCPUs, free_box their mailbox, every memory access
+ * logged to calls[] (1000 cycles each), a lock lock_cycles. */
+static void run_logged(sim_vcpu_fn fn, uint64_t lock_cycles)
 {
-    (void)state;
     sim_config c = config(2, 1, 1e6);
-    c.lock_cycles = 77;
+    c.lock_cycles = lock_cycles;
     sim_memory_model logger = {NULL, logging_access, logging_written_by, NULL, node_of_zero, NULL};
     c.memory = &logger;
     ncalls = 0;
     free_box = sim_mailbox_new();
     sim_machine *m = sim_simulated_new(&c);
     assert_non_null(m);
-    assert_int_equal(sim_run(m, post_take_free, NULL), 0);
+    assert_int_equal(sim_run(m, fn, NULL), 0);
     sim_free(m);
     sim_mailbox_free(free_box);
+}
+
+static void free_of_anothers_buffer_by_hand(void **state)
+{
+    (void)state;
+    run_logged(post_take_free, 77);
     assert_int_equal(ncalls, 6);
     /* the post: vCPU 0 writes its buffer, past the allocator's line */
     assert_int_equal(calls[0].kind, 0);
@@ -1075,16 +1082,7 @@ static void empty_takes_after_anothers(int id, void *arg)
 static void an_empty_take_reads_a_shared_line_once(void **state)
 {
     (void)state;
-    sim_config c = config(2, 1, 1e6);
-    sim_memory_model logger = {NULL, logging_access, logging_written_by, NULL, node_of_zero, NULL};
-    c.memory = &logger;
-    ncalls = 0;
-    free_box = sim_mailbox_new();
-    sim_machine *m = sim_simulated_new(&c);
-    assert_non_null(m);
-    assert_int_equal(sim_run(m, empty_takes_after_anothers, NULL), 0);
-    sim_free(m);
-    sim_mailbox_free(free_box);
+    run_logged(empty_takes_after_anothers, 0);
     uint64_t box_line = 0;
     int declared = 0, reads = 0;
     for (int i = 0; i < ncalls; i++) {

@@ -14,7 +14,6 @@
 #include <unistd.h>
 
 #include "cli.h"
-#include "calibrate.h"
 #include "counts.h"
 #include "results_db.h"
 #include "sweep.h"

@@ -201,80 +201,77 @@ int calibrate_passes(const run_config *cases, scene *const *scenes, const run_re
     return status ? -1 : 0;
 }
 
-char *calibrate_memory_text(const char *machine_text, const char *key, double value,
-                            const char *comment)
+/* machine_text with the value of each key names[i] of its [section]
+ * replaced by values[i] (at most 31 characters), the key and its spacing
+ * as they were; after it the rest of the line as it was or, given a
+ * comment, "; comment". NULL unless every key was there, once. */
+static char *set_values(const char *machine_text, const char *section, const char *const *names,
+                        char (*values)[32], int n, const char *comment)
 {
-    size_t cap = strlen(machine_text) + strlen(comment) + 64, len = 0, k = strlen(key);
+    size_t cap = strlen(machine_text) + (size_t)n * (40 + (comment ? strlen(comment) : 0)) + 1;
+    size_t len = 0, header = strlen(section);
     char *out = malloc(cap);
     if (!out)
         return NULL;
-    int in_memory = 0, replaced = 0;
+    int in_section = 0, replaced = 0;
     for (const char *line = machine_text; *line;) {
         const char *end = strchr(line, '\n');
-        size_t n = end ? (size_t)(end - line + 1) : strlen(line);
+        size_t size = end ? (size_t)(end - line + 1) : strlen(line);
         const char *s = line + strspn(line, " \t");
         if (*s == '[')
-            in_memory = strncmp(s, "[memory]", 8) == 0;
-        if (in_memory && !replaced && strncmp(s, key, k) == 0 &&
-            s[k + strspn(s + k, " \t")] == '=') {
-            len += (size_t)snprintf(out + len, cap - len, "%s = %.1f ; %s\n", key, value, comment);
-            replaced = 1;
+            in_section = strncmp(s, section, header) == 0;
+        int which = -1;
+        for (int i = 0; in_section && i < n && which < 0; i++) {
+            size_t k = strlen(names[i]);
+            if (strncmp(s, names[i], k) == 0 && s[k + strspn(s + k, " \t")] == '=')
+                which = i;
+        }
+        if (which < 0) {
+            memcpy(out + len, line, size);
+            len += size;
         } else {
-            memcpy(out + len, line, n);
-            len += n;
+            const char *v = strchr(s, '=') + 1;
+            v += strspn(v, " \t");
+            len += (size_t)snprintf(out + len, cap - len, "%.*s%s", (int)(v - line), line,
+                                    values[which]);
+            if (comment) {
+                len += (size_t)snprintf(out + len, cap - len, " ; %s%s", comment, end ? "\n" : "");
+            } else { /* what followed the value (a comment) as it was */
+                const char *rest = v + strcspn(v, " \t;\n");
+                size_t tail = size - (size_t)(rest - line);
+                memcpy(out + len, rest, tail);
+                len += tail;
+            }
+            replaced++;
         }
         assert(len < cap);
-        line += n;
+        line += size;
     }
     out[len] = '\0';
-    if (!replaced) {
+    if (replaced != n) {
         free(out);
         return NULL;
     }
     return out;
 }
 
+char *calibrate_memory_text(const char *machine_text, const char *key, double value,
+                            const char *comment)
+{
+    char v[1][32];
+    snprintf(v[0], sizeof v[0], "%.1f", value);
+    return set_values(machine_text, "[memory]", &key, v, 1, comment);
+}
+
 char *calibrate_costs_text(const char *machine_text, const calib_costs *cc,
                            const char *const *names, int nops)
 {
-    size_t cap = strlen(machine_text) + (size_t)nops * 24 + 1, len = 0;
-    char *out = malloc(cap);
-    if (!out)
+    char (*v)[32] = malloc((size_t)(nops > 0 ? nops : 1) * sizeof *v);
+    if (!v)
         return NULL;
-    int in_costs = 0, replaced = 0;
-    for (const char *line = machine_text; *line;) {
-        const char *end = strchr(line, '\n');
-        size_t n = end ? (size_t)(end - line + 1) : strlen(line);
-        const char *s = line + strspn(line, " \t");
-        if (*s == '[')
-            in_costs = strncmp(s, "[costs]", 7) == 0;
-        int op = -1;
-        for (int i = 0; in_costs && i < nops && op < 0; i++) {
-            size_t k = strlen(names[i]);
-            if (strncmp(s, names[i], k) == 0 && s[k + strspn(s + k, " \t")] == '=')
-                op = i;
-        }
-        if (op < 0) {
-            memcpy(out + len, line, n);
-            len += n;
-        } else {
-            /* the value, then what followed it (a comment) as it was */
-            const char *v = strchr(s, '=') + 1;
-            v += strspn(v, " \t");
-            const char *rest = v + strcspn(v, " \t;\n");
-            len += (size_t)snprintf(out + len, cap - len, "%.*s%llu", (int)(v - line), line,
-                                    (unsigned long long)cc->cycles[op]);
-            size_t tail = n - (size_t)(rest - line);
-            memcpy(out + len, rest, tail);
-            len += tail;
-            replaced++;
-        }
-        line += n;
-    }
-    out[len] = '\0';
-    if (replaced != nops) {
-        free(out);
-        return NULL;
-    }
+    for (int i = 0; i < nops; i++)
+        snprintf(v[i], sizeof v[i], "%llu", (unsigned long long)cc->cycles[i]);
+    char *out = set_values(machine_text, "[costs]", names, v, nops, NULL);
+    free(v);
     return out;
 }

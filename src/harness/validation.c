@@ -117,7 +117,8 @@ static int by_value(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-double val_median(double *v, int n)
+/* The median of v[0..n), n > 0 (v is sorted in place). */
+static double val_median(double *v, int n)
 {
     qsort(v, (size_t)n, sizeof *v, by_value);
     return n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;

@@ -27,9 +27,6 @@ int val_round_handoff(sqlite3 *db, int round, rc_err *err);
  * rounds there were. */
 int val_handoff_medians(sqlite3 *db, int repeats, double *line_ns, double *bulk_line_ns);
 
-/* The median of v[0..n), n > 0 (v is sorted in place). */
-double val_median(double *v, int n);
-
 /* 1 when rc is a calibration case of the experiment whose first run is
  * first: the first run itself, or the same run on another scene, with
  * another tile size or from another path_start. */

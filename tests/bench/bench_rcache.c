@@ -73,7 +73,10 @@ __attribute__((noinline)) static uint64_t ref_loop(const rc_projector *pj, const
 /* The ideal loop: the points as three float arrays, the same rule, a
  * z-buffer of depths, and nothing else: no state bytes, no ageing, no
  * outcomes kept for points that leave, no record of which point won
- * (keeping it, who[p] = i, takes a third more here). */
+ * (keeping it, who[p] = i, takes a third more here). The rule is written
+ * out here as in ref_loop, not shared through an inline helper: with one,
+ * gcc made this loop 8% to 10% slower (177 against 190 to 196 M points/s)
+ * and the ratio would have flattered reprojection. */
 __attribute__((noinline)) static uint64_t ideal_loop(const rc_projector *pj, const float *restrict px,
                            const float *restrict py, const float *restrict pz, int n,
                            float *restrict depth, int x0, int y0, unsigned w, unsigned h)
