@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bezier_geom.h"
 #include "helpers.h"
 #include "rcache.h"
 #include "machine.h"
@@ -423,7 +424,7 @@ static void longest_tile_wait_by_hand(void **state)
 /* ---- the scene proxy's lines, by hand ---- */
 
 /* A memory model that only logs what it is asked. */
-enum { LOGGED = 80 };
+enum { LOGGED = 512 };
 static uint64_t logged_va[LOGGED];
 static uint64_t logged_bytes[LOGGED];
 static int logged_owner[LOGGED], logged_write[LOGGED];
@@ -470,149 +471,221 @@ static sim_config logged_12x12(const sim_memory_model *logger, rc_tile *t)
     return c;
 }
 
-static long touched_prim;
+/* ---- the scene proxy's traversal, by hand ---- */
 
-/* The proxy's first byte (where its addresses start), then one ray's path. */
-static void touch_path(int vcpu, void *arg)
+/* Four triangles in the planes x = 0, 2, 4 and 6, each over y, z in
+ * [-1, 1] and holding (c, 0, 0), given in the order x = 4, 0, 6, 2; their
+ * proxy attached. */
+static void four_planes(scene *s)
 {
-    (void)vcpu;
-    const scene *s = arg;
-    sim_access(s->proxy, 1, 0);
-    scene_proxy_touch(s, s->bezier_geom, touched_prim);
-}
-
-/* The proxy of scene_proxy.c: records first (6 lines of 64 bytes a
- * Bezier leaf), then the nodes of a binary tree over the leaves in index
- * order, root first, each level holding ceil(leaves / 2^(levels - k))
- * nodes. A ray that hits leaf p reads the node over p at every level from
- * the root down, then p's record; one that misses reads the root and the
- * first node below it. */
-static void proxy_lines_by_hand(void **state)
-{
-    (void)state;
-    scene *s = &teapot;
-    sim_memory_reset();
-    assert_int_equal(scene_proxy_attach(s), 0);
-    const uint64_t leaves = (uint64_t)s->bezier.nleaves;
-    int levels = 0;
-    while ((1ULL << levels) < leaves)
-        levels++;
-    assert_int_equal(s->proxy_levels, levels);
-    uint64_t start[SCENE_PROXY_MAX_LEVELS + 2], nodes = 0;
-    for (int k = 0; k <= levels; k++) {
-        start[k] = nodes;
-        nodes += (leaves + (1ULL << (levels - k)) - 1) >> (levels - k);
-    }
-    assert_true(nodes >= 2 * leaves - 1 && nodes <= 2 * leaves - 1 + (uint64_t)levels);
-    const long prims[] = {0, (long)leaves / 3, (long)leaves - 1, -1};
+    memset(s, 0, sizeof *s);
+    mesh_init(&s->tris);
+    static const double at[4] = {4, 0, 6, 2};
     for (int i = 0; i < 4; i++) {
-        sim_memory_model logger = {NULL, log_access, NULL, NULL, node_zero, NULL};
-        sim_config c = one_vcpu_logged(&logger);
-        nlogged = 0;
-        touched_prim = prims[i];
-        sim_machine *m = sim_simulated_new(&c);
-        assert_non_null(m);
-        assert_int_equal(sim_run(m, touch_path, s), 0);
-        sim_free(m);
-        const uint64_t base = logged_va[0], tree = base + leaves * 6 * 64;
-        if (prims[i] < 0) {
-            assert_int_equal(nlogged, 1 + 2);
-            assert_true(logged_va[1] == tree && logged_va[2] == tree + 64);
-            continue;
-        }
-        assert_int_equal(nlogged, 1 + levels + 1 + 1);
-        const uint64_t p = (uint64_t)prims[i];
-        for (int k = 0; k <= levels; k++) {
-            assert_true(logged_va[1 + k] == tree + (start[k] + (p >> (levels - k))) * 64);
-            assert_true(logged_bytes[1 + k] == 64);
-        }
-        assert_true(logged_va[levels + 2] == base + p * 6 * 64);
-        assert_true(logged_bytes[levels + 2] == 6 * 64);
+        unsigned a = mesh_vertex(&s->tris, v3(at[i], -1, -1));
+        unsigned b = mesh_vertex(&s->tris, v3(at[i], 1, -1));
+        unsigned c = mesh_vertex(&s->tris, v3(at[i], 0, 1));
+        mesh_tri(&s->tris, a, b, c, 0);
     }
-    scene_proxy_detach(s);
+    s->bezier_geom = 1, s->tri_geom = 0;
+    s->dev = rtcNewDevice(NULL); /* the proxy's tree is Embree's build */
+    assert_non_null(s->dev);
+    sim_memory_reset();
+    assert_int_equal(scene_proxy_attach(s), 0);
 }
 
-/* Three shadow rays traversed together: two stopped by leaves 5 and 4,
- * one that reached light 0. */
-static const long shadow_prims[3] = {5, 4, -1};
+static void free_planes(scene *s)
+{
+    scene_proxy_detach(s);
+    scene_proxy_free(s);
+    mesh_free(&s->tris);
+    rtcReleaseDevice(s->dev);
+}
 
-static void touch_shadows(int vcpu, void *arg)
+typedef struct {
+    const scene *s;
+    int shadows; /* 0: one closest-hit ray; else a packet of this many */
+    vec3 o, d[2];
+    double tnear, tfar[2];
+    long blocker[2];
+} proxy_rays;
+
+/* The proxy's first byte (where its addresses start), then the rays. */
+static void touch_rays(int vcpu, void *arg)
 {
     (void)vcpu;
-    const scene *s = arg;
-    static const int light[3] = {0, 0, 0};
-    const unsigned geom[3] = {s->bezier_geom, s->bezier_geom, s->bezier_geom};
-    sim_access(s->proxy, 1, 0);
-    scene_proxy_touch_shadows(s, light, geom, shadow_prims, 3);
+    const proxy_rays *pr = arg;
+    sim_access(pr->s->proxy, 1, 0);
+    if (!pr->shadows) {
+        scene_proxy_touch(pr->s, pr->o, pr->d[0], pr->tnear, pr->tfar[0]);
+        return;
+    }
+    const unsigned geom[2] = {0, 0};
+    scene_proxy_touch_shadows(pr->s, pr->o, pr->d, pr->tfar, geom, pr->blocker, pr->shadows);
 }
 
-/* The primitive nearest light 0 at p, as scene_proxy_attach finds it. */
-static long light_target_at(scene *s, vec3 p)
+/* The lines the rays read, as offsets from the proxy's start (the records:
+ * a triangle's line at 64 x its index; then the inner nodes' lines). */
+static int proxy_reads(const proxy_rays *pr, uint64_t *off)
 {
-    vec3 kept = s->lights[0].pos;
-    s->lights[0].pos = p;
-    sim_memory_reset();
-    assert_int_equal(scene_proxy_attach(s), 0);
-    long t = s->proxy_light_target[0];
-    scene_proxy_detach(s);
-    s->lights[0].pos = kept;
-    return t;
-}
-
-/* A packet of shadow rays reads each node on the union of its rays'
- * paths once, level by level from the root, then each record; a ray that
- * reached its light walks to the leaf nearest the light: for a light
- * above the lid, a leaf over the teapot's axis; for one far off to the
- * side, none (the two levels of a miss). */
-static void shadow_walks_by_hand(void **state)
-{
-    (void)state;
-    scene *s = &teapot;
-    long above = light_target_at(s, v3(0, 0, 10));
-    assert_true(above >= 0 && above < s->bezier.nleaves);
-    const bezier_leaf *lf = &s->bezier.leaves[above];
-    assert_true(lf->lo.x <= 0 && lf->hi.x >= 0 && lf->lo.y <= 0 && lf->hi.y >= 0);
-    assert_int_equal(light_target_at(s, v3(100, 100, 100)), -1);
-
-    sim_memory_reset();
-    assert_int_equal(scene_proxy_attach(s), 0);
-    const long target = s->proxy_light_target[0];
-    const long p[3] = {shadow_prims[0], shadow_prims[1], target};
-    const int L = s->proxy_levels;
     sim_memory_model logger = {NULL, log_access, NULL, NULL, node_zero, NULL};
     sim_config c = one_vcpu_logged(&logger);
     nlogged = 0;
     sim_machine *m = sim_simulated_new(&c);
     assert_non_null(m);
-    assert_int_equal(sim_run(m, touch_shadows, s), 0);
+    assert_int_equal(sim_run(m, touch_rays, (void *)pr), 0);
     sim_free(m);
-    const uint64_t base = logged_va[0], tree = base + s->proxy_record_bytes;
-    int at = 1;
-    for (int k = 0; k <= L; k++) {
-        uint64_t seen[3];
-        int ns = 0;
-        for (int i = 0; i < 3; i++) {
-            if (p[i] < 0 && k >= 2)
-                continue;
-            uint64_t node = p[i] < 0 ? 0 : (uint64_t)p[i] >> (L - k);
-            int dup = 0;
-            for (int j = 0; j < ns; j++)
-                dup |= seen[j] == node;
-            if (dup)
-                continue;
-            seen[ns++] = node;
-            assert_true(at < nlogged);
-            assert_true(logged_va[at] == tree + (s->proxy_level_start[k] + node) * 64);
-            assert_true(logged_bytes[at++] == 64);
+    for (int i = 1; i < nlogged; i++) {
+        assert_true(logged_bytes[i] == 64 && !logged_write[i]);
+        off[i - 1] = logged_va[i] - logged_va[0];
+    }
+    return nlogged - 1;
+}
+
+static void expect_reads(const proxy_rays *pr, const uint64_t *want, int n)
+{
+    uint64_t got[LOGGED];
+    int k = proxy_reads(pr, got);
+    for (int i = 0; i < k && i < n; i++)
+        if (got[i] != want[i])
+            fail_msg("read %d: offset %llu, want %llu", i, (unsigned long long)got[i],
+                     (unsigned long long)want[i]);
+    assert_int_equal(k, n);
+}
+
+/* The tree over the four planes, as the SAH builds it: the root (its
+ * line at 256, after the 4 records) over node A (320: triangles 1 and 3,
+ * x in [0, 2]) and node B (384: triangles 0 and 2, x in [4, 6]). */
+enum { REC = 64, ROOT = 256, NODE_A = 320, NODE_B = 384 };
+
+/* A closest-hit ray reads the root, then, nearer child first, each inner
+ * node and each triangle whose box it enters before its hit. */
+static void proxy_rays_by_hand(void **state)
+{
+    (void)state;
+    scene s;
+    four_planes(&s);
+    assert_true(s.proxy_nodes == 3 && s.proxy_depth == 2 && s.proxy_root == 0);
+    assert_true(s.proxy_record_bytes == 4 * 64);
+    /* along +x from x = -1, hitting x = 0 at t = 1: node B (entered at
+     * t = 5) and triangle 3 (t = 3) lie past the hit */
+    proxy_rays r = {.s = &s, .o = v3(-1, 0, 0), .d = {v3(1, 0, 0)}, .tfar = {1}};
+    expect_reads(&r, (const uint64_t[]){ROOT, NODE_A, 1 * REC}, 3);
+    /* the same ray missing: every box it crosses, in the order it meets them */
+    r.tfar[0] = INFINITY;
+    expect_reads(&r, (const uint64_t[]){ROOT, NODE_A, 1 * REC, 3 * REC, NODE_B, 0, 2 * REC}, 7);
+    /* from x = 7 along -x: node B first, and in it x = 6 before x = 4 */
+    r.o = v3(7, 0, 0), r.d[0] = v3(-1, 0, 0);
+    expect_reads(&r, (const uint64_t[]){ROOT, NODE_B, 2 * REC, 0, NODE_A, 3 * REC, 1 * REC}, 7);
+    /* beside every box: the root alone */
+    r.o = v3(-1, 5, 0), r.d[0] = v3(1, 0, 0);
+    expect_reads(&r, (const uint64_t[]){ROOT}, 1);
+    free_planes(&s);
+}
+
+/* The proxy's tree, as a hash of its children and boxes. */
+static uint64_t tree_hash(const scene *s)
+{
+    uint64_t h = 1469598103934665603ULL;
+    const unsigned char *p[2] = {(const void *)s->proxy_child, (const void *)s->proxy_box};
+    const size_t n[2] = {s->proxy_nodes * 2 * sizeof(int64_t), s->proxy_nodes * 12 * sizeof(float)};
+    for (int k = 0; k < 2; k++)
+        for (size_t i = 0; i < n[k]; i++)
+            h = (h ^ p[k][i]) * 1099511628211ULL;
+    return h;
+}
+
+/* Embree builds the proxy's tree on its own threads: the teapot's tree is
+ * the same, node for node, built on one thread as on the device's. */
+static void proxy_tree_whatever_embree_threads(void **state)
+{
+    (void)state;
+    scene *s = &teapot;
+    scene_proxy_free(s);
+    sim_memory_reset();
+    assert_int_equal(scene_proxy_attach(s), 0);
+    const uint64_t many = tree_hash(s), nodes = s->proxy_nodes;
+    scene_proxy_detach(s);
+    scene_proxy_free(s);
+    RTCDevice kept = s->dev;
+    s->dev = rtcNewDevice("threads=1");
+    assert_non_null(s->dev);
+    sim_memory_reset();
+    assert_int_equal(scene_proxy_attach(s), 0);
+    /* a binary tree with a primitive a leaf has one inner node fewer */
+    assert_true(s->proxy_nodes == nodes && nodes + 1 == (uint64_t)s->bezier.nleaves);
+    assert_true(tree_hash(s) == many);
+    scene_proxy_detach(s);
+    scene_proxy_free(s);
+    rtcReleaseDevice(s->dev);
+    s->dev = kept;
+}
+
+/* A Bezier leaf's record is the bezier_leaf that bezier_geom.c reads: a
+ * ray Embree finds hitting leaf p of the teapot reads p's 488 bytes at
+ * 488 x p, and every other read is a whole record or a node's line past
+ * the records. */
+static void bezier_record_is_the_leaf(void **state)
+{
+    (void)state;
+    scene *s = &teapot;
+    vec3 c = v_mul(v_add(s->lo, s->hi), 0.5);
+    proxy_rays r = {.s = s, .o = v_add(c, v3(0, -3 * (s->hi.y - s->lo.y), 0)), .d = {v3(0, 1, 0)}};
+    trace_context tc;
+    trace_context_init(&tc);
+    struct RTCRayHit rh = {0};
+    rh.ray.org_x = (float)r.o.x, rh.ray.org_y = (float)r.o.y, rh.ray.org_z = (float)r.o.z;
+    rh.ray.dir_y = 1, rh.ray.tfar = INFINITY, rh.ray.mask = ~0u;
+    rh.hit.geomID = rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(s->rtc, &tc.rtc, &rh);
+    assert_true(rh.hit.geomID == s->bezier_geom);
+    r.tfar[0] = rh.ray.tfar;
+    sim_memory_reset();
+    assert_int_equal(scene_proxy_attach(s), 0);
+    const uint64_t leaf = sizeof(bezier_leaf), records = s->proxy_record_bytes;
+    assert_true(leaf == 488 && records >= leaf * (uint64_t)s->bezier.nleaves &&
+                records < leaf * (uint64_t)s->bezier.nleaves + 64);
+    sim_memory_model logger = {NULL, log_access, NULL, NULL, node_zero, NULL};
+    sim_config cfg = one_vcpu_logged(&logger);
+    nlogged = 0;
+    sim_machine *m = sim_simulated_new(&cfg);
+    assert_non_null(m);
+    assert_int_equal(sim_run(m, touch_rays, &r), 0);
+    sim_free(m);
+    assert_true(nlogged > 2 && nlogged < LOGGED);
+    int hit_read = 0;
+    for (int i = 1; i < nlogged; i++) {
+        const uint64_t off = logged_va[i] - logged_va[0];
+        if (logged_bytes[i] == leaf) {
+            assert_true(off % leaf == 0 && off < records);
+            hit_read |= off == leaf * rh.hit.primID;
+        } else {
+            assert_true(logged_bytes[i] == 64 && off >= records && off % 64 == records % 64);
         }
     }
-    for (int i = 0; i < 3; i++)
-        if (p[i] >= 0 && !(i == 2 && (p[2] == p[0] || p[2] == p[1]))) {
-            assert_true(logged_va[at] == base + (uint64_t)p[i] * 6 * 64);
-            assert_true(logged_bytes[at++] == 6 * 64);
-        }
-    assert_int_equal(nlogged, at);
+    assert_true(hit_read);
     scene_proxy_detach(s);
+}
+
+/* Shadow rays: one stopped by triangle 1 (x = 0) reads nothing past it,
+ * not even triangle 3 beside it in node A. A packet of two, one stopped
+ * by triangle 0 (x = 4) and one reaching its light at x = 3 (t = 4), is
+ * traversed together: node A and its triangles once for both, node B and
+ * triangle 0 for the first alone, which ends there (triangle 2 unread). */
+static void shadow_rays_by_hand(void **state)
+{
+    (void)state;
+    scene s;
+    four_planes(&s);
+    proxy_rays r = {.s = &s, .shadows = 1, .o = v3(-1, 0, 0), .d = {v3(1, 0, 0), v3(1, 0, 0)},
+                    .tfar = {100, 4}, .blocker = {1, -1}};
+    expect_reads(&r, (const uint64_t[]){ROOT, NODE_A, 1 * REC}, 3);
+    r.shadows = 2, r.blocker[0] = 0;
+    expect_reads(&r, (const uint64_t[]){ROOT, NODE_A, 1 * REC, 3 * REC, NODE_B, 0}, 6);
+    /* the first unstopped: it reads triangle 2 as well */
+    r.blocker[0] = -1;
+    expect_reads(&r, (const uint64_t[]){ROOT, NODE_A, 1 * REC, 3 * REC, NODE_B, 0, 2 * REC}, 7);
+    free_planes(&s);
 }
 
 /* Frameless with a master (the default), by hand: 2 tracers, tasks of 4
@@ -792,8 +865,10 @@ int main(void)
      * many runs, which the plain pass does; the sanitizer passes run the
      * same code in the other cases (every method, placement, migration). */
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(proxy_lines_by_hand),
-        cmocka_unit_test(shadow_walks_by_hand),
+        cmocka_unit_test(proxy_rays_by_hand),
+        cmocka_unit_test(shadow_rays_by_hand),
+        cmocka_unit_test(proxy_tree_whatever_embree_threads),
+        cmocka_unit_test(bezier_record_is_the_leaf),
         cmocka_unit_test(frameless_master_by_hand),
         cmocka_unit_test(tile_changing_hands_by_hand),
         cmocka_unit_test(scratch_is_the_vcpus_own),

@@ -364,5 +364,6 @@ void scene_free(scene *s)
     bezier_free(&s->bezier);
     mesh_free(&s->tris);
     free(s->lights);
+    scene_proxy_free(s);
     memset(s, 0, sizeof *s);
 }

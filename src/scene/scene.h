@@ -29,8 +29,8 @@ typedef struct {
     vec3 pos, color;
 } point_light;
 
-/* The scene proxy's levels above its leaf nodes, at most (scene_proxy.c). */
-#define SCENE_PROXY_MAX_LEVELS 64
+/* The scene proxy's tree depth, at most (scene_proxy.c). */
+#define SCENE_PROXY_MAX_DEPTH 64
 
 typedef struct {
     char name[64];
@@ -65,11 +65,15 @@ typedef struct {
     unsigned char *proxy;
     uint64_t proxy_prims;           /* primitives: Bezier leaves, then triangles */
     uint64_t proxy_record_bytes;    /* where the BVH nodes start */
-    int proxy_levels; /* inner levels above the leaf nodes, at most the maximum */
-    /* first node of each level, root first; then the leaves */
-    uint64_t proxy_level_start[SCENE_PROXY_MAX_LEVELS + 2];
-    /* per light: the proxy index of the primitive nearest it, -1 none */
-    long *proxy_light_target;
+    /* The tree, host memory, built at the first attach and kept until
+     * scene_free: per inner node (depth first, its line the i-th after
+     * the records) two children, a node's index or -1 - a primitive, and
+     * their two boxes of 6 floats. */
+    int64_t *proxy_child;
+    float *proxy_box;
+    int64_t proxy_root; /* a node, or -1 - the one primitive */
+    uint64_t proxy_nodes;
+    int proxy_depth; /* inner nodes on the longest path */
 } scene;
 
 int scene_load(const char *path, scene *s, rc_err *err);
@@ -84,17 +88,20 @@ void scene_free(scene *s);
  * max); returns how many there are. */
 int scene_key_docs(key_doc *out, int max);
 
-/* Allocates the proxy through sim_alloc (call after sim_memory_reset) and
- * frees it; trace.c reports a ray's accesses to it. */
+/* Allocates the proxy through sim_alloc (call after sim_memory_reset),
+ * building its tree at the first call, and releases it; trace.c reports a
+ * ray's accesses to it. scene_proxy_free frees the tree (scene_free
+ * calls it). */
 int scene_proxy_attach(scene *s);
 void scene_proxy_detach(scene *s);
-/* The accesses of one ray that hit primitive prim of geometry geom (or
- * missed: prim < 0): the BVH nodes on the way down and the primitive. */
-void scene_proxy_touch(const scene *s, unsigned geom, long prim);
-/* The accesses of n shadow rays traversed together (one ray, or a
- * packet): ray k toward light[k] was stopped by primitive prim[k] of
- * geom[k], or reached its light (prim[k] < 0). */
-void scene_proxy_touch_shadows(const scene *s, const int *light, const unsigned *geom,
-                               const long *prim, int n);
+void scene_proxy_free(scene *s);
+/* The accesses of the ray o + t d, tnear < t < tfar (its hit, or
+ * INFINITY for a miss): the BVH's nodes and primitives it enters. */
+void scene_proxy_touch(const scene *s, vec3 o, vec3 d, double tnear, double tfar);
+/* The accesses of n shadow rays from o traversed together (one ray, or a
+ * packet): ray k along dir[k] to tfar[k], stopped by primitive prim[k]
+ * of geom[k], or reaching its light (prim[k] < 0). */
+void scene_proxy_touch_shadows(const scene *s, vec3 o, const vec3 *dir, const double *tfar,
+                               const unsigned *geom, const long *prim, int n);
 
 #endif

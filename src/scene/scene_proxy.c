@@ -2,30 +2,36 @@
  *
  * Embree's BVH and the scene's arrays are not allocated through sim_alloc,
  * and their layout is Embree's own, so the machine cannot watch them. The
- * proxy stands in deterministically for the data a ray touches on its way
- * to a hit: a binary BVH over the primitives in index order (which is
- * close to how a BVH groups nearby primitives), ceil(log2(primitives))
- * inner nodes from the root, then the leaf node, then the primitive's own
- * record. Parker et al. (1999) traverse such a hierarchy; the node and
- * record sizes are estimates:
- *   - a node is one 64-byte line (two child boxes of 24 bytes and their
- *     links; range 32 to 128 bytes: Embree's 4-wide nodes are 128),
- *   - a Bezier leaf's record is 6 lines (16 double control points and its
- *     box, 384 bytes), a triangle's 1 line (three vertices and an index).
- * The teapot's 31,145 leaves give 15 levels, the room's 846,563 triangles
- * 20. A ray that misses touches the top two levels. Coherent rays (a
- * tile's) share paths and hit in cache; incoherent ones (frameless's
- * random pixels) do not, which is the cost the seed names.
+ * proxy stands in deterministically for the data a ray touches: a binary
+ * BVH over the primitives' boxes, built once a scene, traversed by every
+ * ray Embree casts (primary, mirror and shadow, for every method) as a
+ * traversal visits it, so that a ray reads the boxes beside its path as
+ * well as the one it hits. Parker et al. (1999) traverse such a hierarchy.
  *
- * A shadow ray walks the path to what stopped it (Embree tells the
- * occluder through the context's filter, or the Bezier callback), or,
- * when it reached its light, to the primitive nearest that light: the
- * nearest hit of six axis rays from the light, found once at attach
- * (none: the top two levels, as a miss). The rays of one packet
- * (rtcOccluded8, the room's) are traversed together, a node once for
- * all its lanes (Embree's packet traversal): a packet reads each node on
- * the union of its lanes' paths once, and each record once. What a shadow ray also touches on its way, the boxes of
- * the objects it passes, an index-order tree does not know. */
+ * The tree: Embree's own SAH builder (rtcBuildBVH, binned, binary, one
+ * primitive a leaf) over the primitives' boxes, the same kind of build
+ * as the scene's, flattened depth first. An inner node is one line
+ * holding its two children's boxes; a child is a node or a primitive,
+ * whose record is read when its box is entered.
+ *
+ * A traversal: the root's line, then, nearer child first, every inner node
+ * whose box the ray enters before its end, and the record of every
+ * primitive whose box it enters. A ray's end is its hit (Embree found it:
+ * an ordered traversal shrinks to it early), a shadow ray's its light, or
+ * the occluder that stopped it, where the walk ends (an occlusion
+ * traversal stops at its first hit). The rays of one packet (rtcOccluded8,
+ * the room's) go together: a node is read once for all the lanes that
+ * reach it (Embree's packet traversal).
+ *
+ * Sizes, estimates (no source gives Embree's layout in the model's terms):
+ *   - an inner node is one 64-byte line (two child boxes of 24 bytes and
+ *     their links; range 32 to 128: Embree's 4-wide nodes are 128),
+ *   - a triangle's record is 1 line (three vertices and an index; range 1
+ *     to 2: Embree packs four triangles in 176 bytes).
+ * A Bezier leaf's record is no estimate: Embree calls bezier_geom.c with
+ * the leaf, which reads its bezier_leaf (the control points, box and
+ * bounds: sizeof(bezier_leaf) bytes, 488 on x86-64), from an array laid
+ * out as the records are. */
 #include "scene.h"
 
 #include <assert.h>
@@ -36,7 +42,15 @@
 #include "sim.h"
 
 #define PROXY_LINE 64
-#define LEAF_LINES 6 /* a Bezier leaf: 16 double control points + box */
+#define PROXY_NONE INT64_MAX /* an inner node's missing second child */
+
+/* The Bezier leaves' records: the array bezier_leaf_intersect reads, laid
+ * out as it is (sizeof(bezier_leaf) bytes a leaf), to a whole line. */
+static uint64_t leaf_bytes(const scene *s)
+{
+    uint64_t b = (uint64_t)s->bezier.nleaves * sizeof(bezier_leaf);
+    return (b + PROXY_LINE - 1) / PROXY_LINE * PROXY_LINE;
+}
 
 /* The proxy's index of primitive prim of geometry geom, -1 for none. */
 static long proxy_index(const scene *s, unsigned geom, long prim)
@@ -47,38 +61,139 @@ static long proxy_index(const scene *s, unsigned geom, long prim)
     return bez ? prim : (long)s->bezier.nleaves + prim;
 }
 
-/* The primitive nearest p among the first hits of the six axis rays. */
-static long nearest_primitive(const scene *s, vec3 p)
+/* Primitive p's box, widened outward to floats. */
+static void prim_box(const scene *s, uint64_t p, float *b)
 {
-    static const float axis[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0},
-                                     {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-    long best = -1;
-    float best_t = INFINITY;
-    for (int a = 0; a < 6; a++) {
-        trace_context tc;
-        trace_context_init(&tc);
-        struct RTCRayHit rh = {0};
-        rh.ray.org_x = (float)p.x, rh.ray.org_y = (float)p.y, rh.ray.org_z = (float)p.z;
-        rh.ray.dir_x = axis[a][0], rh.ray.dir_y = axis[a][1], rh.ray.dir_z = axis[a][2];
-        rh.ray.tfar = INFINITY;
-        rh.ray.mask = 0xFFFFFFFFu;
-        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-        rtcIntersect1(s->rtc, &tc.rtc, &rh);
-        if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID && rh.ray.tfar < best_t)
-            best_t = rh.ray.tfar, best = proxy_index(s, rh.hit.geomID, (long)rh.hit.primID);
+    if (p < (uint64_t)s->bezier.nleaves) {
+        const bezier_leaf *lf = &s->bezier.leaves[p];
+        const double lo[3] = {lf->lo.x, lf->lo.y, lf->lo.z}, hi[3] = {lf->hi.x, lf->hi.y, lf->hi.z};
+        for (int a = 0; a < 3; a++) {
+            b[a] = nextafterf((float)lo[a], -INFINITY);
+            b[3 + a] = nextafterf((float)hi[a], INFINITY);
+        }
+        return;
     }
-    return best;
+    const unsigned *t = &s->tris.tris[3 * (p - (uint64_t)s->bezier.nleaves)];
+    for (int a = 0; a < 3; a++) {
+        float v0 = s->tris.verts[3 * t[0] + a], v1 = s->tris.verts[3 * t[1] + a],
+              v2 = s->tris.verts[3 * t[2] + a];
+        b[a] = fminf(v0, fminf(v1, v2));
+        b[3 + a] = fmaxf(v0, fmaxf(v1, v2));
+    }
 }
 
-static int light_targets(scene *s)
+/* Embree's builder's nodes while it builds (rtcBuildBVH's callbacks). */
+typedef struct build_node {
+    int leaf;
+    uint32_t prim;               /* a leaf's primitive */
+    struct build_node *child[2]; /* an inner node's; child[1] NULL for one */
+    float box[2][6];
+} build_node;
+
+static void *make_node(RTCThreadLocalAllocator a, unsigned n, void *user)
 {
-    s->proxy_light_target = malloc((size_t)(s->nlights > 0 ? s->nlights : 1) * sizeof(long));
-    if (!s->proxy_light_target)
+    (void)user;
+    assert(n <= 2);
+    build_node *b = rtcThreadLocalAlloc(a, sizeof *b, 16);
+    b->leaf = 0, b->child[0] = b->child[1] = NULL;
+    return b;
+}
+
+static void set_children(void *node, void **child, unsigned n, void *user)
+{
+    (void)user;
+    for (unsigned i = 0; i < n; i++)
+        ((build_node *)node)->child[i] = child[i];
+}
+
+static void set_bounds(void *node, const struct RTCBounds **b, unsigned n, void *user)
+{
+    (void)user;
+    build_node *d = node;
+    for (unsigned i = 0; i < n; i++) {
+        const float c[6] = {b[i]->lower_x, b[i]->lower_y, b[i]->lower_z,
+                            b[i]->upper_x, b[i]->upper_y, b[i]->upper_z};
+        for (int k = 0; k < 6; k++)
+            d->box[i][k] = c[k];
+    }
+}
+
+static void *make_leaf(RTCThreadLocalAllocator a, const struct RTCBuildPrimitive *p, size_t n,
+                       void *user)
+{
+    (void)user;
+    assert(n == 1);
+    build_node *b = rtcThreadLocalAlloc(a, sizeof *b, 16);
+    b->leaf = 1, b->prim = p[0].primID;
+    return b;
+}
+
+/* A built tree flattened depth first, near child first as built: inner
+ * node i's line is the i-th, its children are node indices (>= 0) or
+ * primitives (-1 - p). */
+typedef struct {
+    scene *s;
+    uint64_t n;
+    int depth;
+} flat;
+
+static int64_t flatten(flat *f, const build_node *b, int depth)
+{
+    if (b->leaf)
+        return -1 - (int64_t)b->prim;
+    const uint64_t i = f->n++;
+    if (depth + 1 > f->depth)
+        f->depth = depth + 1;
+    for (int c = 0; c < 2; c++) {
+        int64_t k = b->child[c] ? flatten(f, b->child[c], depth + 1) : PROXY_NONE;
+        f->s->proxy_child[2 * i + c] = k;
+        for (int a = 0; a < 6; a++)
+            f->s->proxy_box[12 * i + 6 * c + a] = b->child[c] ? b->box[c][a] : 0;
+    }
+    return (int64_t)i;
+}
+
+/* The tree over the primitives' boxes, by Embree's SAH builder
+ * (RTC_BUILD_QUALITY_MEDIUM, binary, a primitive a leaf). */
+static int build_tree(scene *s, uint64_t prims)
+{
+    struct RTCBuildPrimitive *bp = aligned_alloc(32, (size_t)prims * sizeof *bp);
+    s->proxy_child = malloc((size_t)prims * 2 * sizeof(int64_t));
+    s->proxy_box = malloc((size_t)prims * 12 * sizeof(float));
+    RTCBVH bvh = rtcNewBVH(s->dev);
+    if (!bp || !s->proxy_child || !s->proxy_box || !bvh) {
+        free(bp);
+        if (bvh)
+            rtcReleaseBVH(bvh);
         return -1;
-    for (int i = 0; i < s->nlights; i++)
-        s->proxy_light_target[i] = nearest_primitive(s, s->lights[i].pos);
-    return 0;
+    }
+    for (uint64_t p = 0; p < prims; p++) {
+        float b[6];
+        prim_box(s, p, b);
+        bp[p] = (struct RTCBuildPrimitive){b[0], b[1], b[2], 0, b[3], b[4], b[5], (unsigned)p};
+    }
+    struct RTCBuildArguments a = rtcDefaultBuildArguments();
+    a.buildQuality = RTC_BUILD_QUALITY_MEDIUM;
+    a.maxBranchingFactor = 2;
+    a.maxDepth = SCENE_PROXY_MAX_DEPTH;
+    a.minLeafSize = a.maxLeafSize = 1;
+    a.bvh = bvh;
+    a.primitives = bp;
+    a.primitiveCount = a.primitiveArrayCapacity = (size_t)prims;
+    a.createNode = make_node, a.setNodeChildren = set_children;
+    a.setNodeBounds = set_bounds, a.createLeaf = make_leaf;
+    const build_node *root = rtcBuildBVH(&a);
+    free(bp);
+    int rc = -1;
+    if (root && rtcGetDeviceError(s->dev) == RTC_ERROR_NONE) {
+        flat f = {s, 0, 0};
+        s->proxy_root = flatten(&f, root, 0);
+        s->proxy_nodes = f.n;
+        s->proxy_depth = f.depth;
+        rc = 0;
+    }
+    rtcReleaseBVH(bvh);
+    return rc;
 }
 
 int scene_proxy_attach(scene *s)
@@ -86,28 +201,17 @@ int scene_proxy_attach(scene *s)
     uint64_t prims = (uint64_t)s->bezier.nleaves + s->tris.ntris;
     if (prims == 0)
         return 0;
-    uint64_t records = (uint64_t)s->bezier.nleaves * LEAF_LINES + s->tris.ntris;
-    int levels = 0;
-    while (levels < SCENE_PROXY_MAX_LEVELS && (1ULL << levels) < prims)
-        levels++;
-    /* level k (k = 0 the root, k = levels the leaf nodes) holds the nodes
-     * above ceil(prims / 2^(levels - k)) primitives */
-    uint64_t nodes = 0;
-    for (int k = 0; k <= levels; k++) {
-        s->proxy_level_start[k] = nodes;
-        nodes += (prims + (1ULL << (levels - k)) - 1) >> (levels - k);
-    }
-    if (light_targets(s))
-        return -1;
-    s->proxy = sim_alloc((size_t)((records + nodes) * PROXY_LINE), -1);
-    if (!s->proxy) {
-        free(s->proxy_light_target);
-        s->proxy_light_target = NULL;
+    assert(prims <= UINT32_MAX);
+    uint64_t records = leaf_bytes(s) + s->tris.ntris * PROXY_LINE;
+    if (!s->proxy_box && build_tree(s, prims)) {
+        scene_proxy_free(s);
         return -1;
     }
+    s->proxy = sim_alloc((size_t)(records + s->proxy_nodes * PROXY_LINE), -1);
+    if (!s->proxy)
+        return -1;
     s->proxy_prims = prims;
-    s->proxy_record_bytes = records * PROXY_LINE;
-    s->proxy_levels = levels;
+    s->proxy_record_bytes = records;
     return 0;
 }
 
@@ -115,76 +219,179 @@ void scene_proxy_detach(scene *s)
 {
     sim_release(s->proxy);
     s->proxy = NULL;
-    free(s->proxy_light_target);
-    s->proxy_light_target = NULL;
 }
 
-/* Adds x to the n distinct values of set unless there; returns n. */
-static int add_distinct(uint64_t *set, int n, uint64_t x)
+void scene_proxy_free(scene *s)
 {
-    for (int j = 0; j < n; j++)
-        if (set[j] == x)
-            return n;
-    set[n] = x;
-    return n + 1;
+    free(s->proxy_child), free(s->proxy_box);
+    s->proxy_child = NULL;
+    s->proxy_box = NULL;
 }
 
-/* The rays toward proxy primitives p[0..n) (-1: a miss), traversed
- * together: each node on their paths once, then each record once. A miss
- * reads the root and the first node below it. */
-static void walk(const scene *s, const long *p, int n)
+/* Up to TRACE_PACKET rays traversed together. */
+typedef struct {
+    int n;
+    float o[TRACE_PACKET][3], inv[TRACE_PACKET][3];
+    float tnear[TRACE_PACKET], tfar[TRACE_PACKET];
+    int64_t stop[TRACE_PACKET]; /* the primitive whose record ends the ray, -1 none */
+    unsigned live;              /* lanes not yet stopped */
+} rays;
+
+static inline float min2(float a, float b) { return a < b ? a : b; }
+static inline float max2(float a, float b) { return a > b ? a : b; }
+
+/* The lanes of mask whose ray enters box b before its end; *first is the
+ * first such lane's entry distance. No NaN arises: a zero direction's
+ * inverse is finite (set_lane). */
+static unsigned box_hits(const rays *r, const float *b, unsigned mask, float *first)
 {
-    assert(n >= 1 && n <= TRACE_PACKET);
+    unsigned hit = 0;
+    *first = INFINITY;
+    for (int i = 0; i < r->n; i++) {
+        if (!(mask >> i & 1))
+            continue;
+        float t0 = r->tnear[i], t1 = r->tfar[i];
+        for (int a = 0; a < 3; a++) {
+            float u = (b[a] - r->o[i][a]) * r->inv[i][a];
+            float v = (b[3 + a] - r->o[i][a]) * r->inv[i][a];
+            t0 = max2(t0, min2(u, v));
+            t1 = min2(t1, max2(u, v));
+        }
+        if (t0 <= t1) {
+            if (!hit)
+                *first = t0;
+            hit |= 1u << i;
+        }
+    }
+    return hit;
+}
+
+/* The lines a traversal reads, in order, given to the model in batches:
+ * a batch's lines hinted first, so the model's look-ups overlap on the
+ * host. */
+enum { BATCH = 64 };
+typedef struct {
+    const unsigned char *line[BATCH];
+    size_t bytes[BATCH];
+    int n;
+} reads;
+
+static void flush(reads *rd)
+{
+    for (int j = 0; j < rd->n; j++)
+        sim_prefetch(rd->line[j]);
+    for (int j = 0; j < rd->n; j++)
+        sim_access(rd->line[j], rd->bytes[j], 0);
+    rd->n = 0;
+}
+
+static void read_line(reads *rd, const unsigned char *p, size_t bytes)
+{
+    if (rd->n == BATCH)
+        flush(rd);
+    rd->line[rd->n] = p, rd->bytes[rd->n++] = bytes;
+}
+
+static void read_record(const scene *s, reads *rd, uint64_t p)
+{
+    const uint64_t nb = (uint64_t)s->bezier.nleaves;
+    const int bez = p < nb;
+    read_line(rd, s->proxy + (bez ? p * sizeof(bezier_leaf) : leaf_bytes(s) + (p - nb) * PROXY_LINE),
+              bez ? sizeof(bezier_leaf) : PROXY_LINE);
+}
+
+/* Child c (a node index, or -1 - a primitive) was entered by the lanes of
+ * m: a primitive's record is read (and the rays it stops end), a node is
+ * pushed. */
+static void enter(const scene *s, rays *r, reads *rd, int64_t c, unsigned m, uint64_t *stack,
+                  int *top)
+{
+    if (c >= 0) {
+        assert(*top < SCENE_PROXY_MAX_DEPTH + 2);
+        stack[(*top)++] = (uint64_t)m << 56 | (uint64_t)c;
+        return;
+    }
+    const int64_t p = -1 - c;
+    read_record(s, rd, (uint64_t)p);
+    for (int i = 0; i < r->n; i++)
+        if ((m >> i & 1) && r->stop[i] == p)
+            r->live &= ~(1u << i);
+}
+
+static void traverse(const scene *s, rays *r)
+{
     const unsigned char *tree = s->proxy + s->proxy_record_bytes;
-    const int L = s->proxy_levels;
-    /* The lines are known before the first is touched: hinted all first,
-     * the model's look-ups of them overlap on the host. */
-    const unsigned char *line[(SCENE_PROXY_MAX_LEVELS + 2) * TRACE_PACKET];
-    size_t bytes[(SCENE_PROXY_MAX_LEVELS + 2) * TRACE_PACKET];
-    int nl = 0;
-    for (int k = 0; k <= L; k++) {
-        uint64_t node[TRACE_PACKET];
-        int nn = 0;
-        for (int i = 0; i < n; i++)
-            if (p[i] >= 0 || k < 2)
-                nn = add_distinct(node, nn, p[i] >= 0 ? (uint64_t)p[i] >> (L - k) : 0);
-        for (int j = 0; j < nn; j++, nl++)
-            line[nl] = tree + (s->proxy_level_start[k] + node[j]) * PROXY_LINE, bytes[nl] = PROXY_LINE;
+    reads rd = {.n = 0};
+    if (s->proxy_root < 0) { /* one primitive: its box is the scene's */
+        read_record(s, &rd, (uint64_t)(-1 - s->proxy_root));
+        flush(&rd);
+        return;
     }
-    uint64_t rec[TRACE_PACKET];
-    int nr = 0;
-    for (int i = 0; i < n; i++)
-        if (p[i] >= 0)
-            nr = add_distinct(rec, nr, (uint64_t)p[i]);
-    for (int j = 0; j < nr; j++, nl++) {
-        int bez = rec[j] < (uint64_t)s->bezier.nleaves;
-        line[nl] = s->proxy + (bez ? rec[j] * LEAF_LINES
-                                   : (uint64_t)s->bezier.nleaves * (LEAF_LINES - 1) + rec[j]) *
-                                  PROXY_LINE;
-        bytes[nl] = (bez ? LEAF_LINES : 1) * PROXY_LINE;
+    /* a node: lanes (8 bits), index (56) */
+    uint64_t stack[SCENE_PROXY_MAX_DEPTH + 2];
+    int top = 0;
+    stack[top++] = (uint64_t)r->live << 56 | (uint64_t)s->proxy_root;
+    while (top > 0) {
+        const uint64_t e = stack[--top];
+        const uint64_t i = e & ((1ULL << 56) - 1);
+        const unsigned mask = (unsigned)(e >> 56) & r->live;
+        if (!mask)
+            continue;
+        read_line(&rd, tree + i * PROXY_LINE, PROXY_LINE);
+        const int64_t *ch = &s->proxy_child[2 * i];
+        float ta, tb = INFINITY;
+        unsigned ma = box_hits(r, &s->proxy_box[12 * i], mask, &ta), mb = 0;
+        if (ch[1] != PROXY_NONE)
+            mb = box_hits(r, &s->proxy_box[12 * i + 6], mask, &tb);
+        /* the nearer child first: pushed last, or entered first */
+        const int b_first = tb < ta;
+        const int64_t near = ch[b_first], far = ch[!b_first];
+        const unsigned mn = b_first ? mb : ma, mf = b_first ? ma : mb;
+        if (far >= 0 && mf)
+            enter(s, r, &rd, far, mf, stack, &top);
+        if (mn)
+            enter(s, r, &rd, near, mn, stack, &top);
+        if (far < 0 && (mf & r->live))
+            enter(s, r, &rd, far, mf & r->live, stack, &top);
     }
-    for (int j = 0; j < nl; j++)
-        sim_prefetch(line[j]);
-    for (int j = 0; j < nl; j++)
-        sim_access(line[j], bytes[j], 0);
+    flush(&rd);
 }
 
-void scene_proxy_touch(const scene *s, unsigned geom, long prim)
+static void set_lane(rays *r, int i, vec3 o, vec3 d, double tnear, double tfar, int64_t stop)
 {
-    if (s->proxy) {
-        long p = proxy_index(s, geom, prim);
-        walk(s, &p, 1);
+    const double od[3] = {o.x, o.y, o.z}, dd[3] = {d.x, d.y, d.z};
+    for (int a = 0; a < 3; a++) {
+        r->o[i][a] = (float)od[a];
+        /* a zero component: a slab it never leaves, or never enters */
+        r->inv[i][a] = dd[a] != 0 ? (float)(1.0 / dd[a]) : copysignf(1e30f, (float)dd[a]);
     }
+    r->tnear[i] = (float)tnear;
+    /* a little past the end, so that the box of what it hit is entered;
+     * relative, as a scene's scale must change nothing */
+    r->tfar[i] = tfar < 1e30 ? (float)(tfar * (1 + 1e-4)) : INFINITY;
+    r->stop[i] = stop;
+    r->live |= 1u << i;
 }
 
-void scene_proxy_touch_shadows(const scene *s, const int *light, const unsigned *geom,
-                               const long *prim, int n)
+void scene_proxy_touch(const scene *s, vec3 o, vec3 d, double tnear, double tfar)
 {
     if (!s->proxy)
         return;
-    assert(n <= TRACE_PACKET);
-    long p[TRACE_PACKET];
-    for (int k = 0; k < n; k++)
-        p[k] = prim[k] >= 0 ? proxy_index(s, geom[k], prim[k]) : s->proxy_light_target[light[k]];
-    walk(s, p, n);
+    rays r = {.n = 1, .live = 0};
+    set_lane(&r, 0, o, d, tnear, tfar, -1);
+    traverse(s, &r);
+}
+
+void scene_proxy_touch_shadows(const scene *s, vec3 o, const vec3 *dir, const double *tfar,
+                               const unsigned *geom, const long *prim, int n)
+{
+    if (!s->proxy)
+        return;
+    assert(n >= 1 && n <= TRACE_PACKET);
+    rays r = {.n = n, .live = 0};
+    for (int k = 0; k < n; k++) {
+        long p = proxy_index(s, geom[k], prim[k]);
+        set_lane(&r, k, o, dir[k], 0.0, tfar[k], p);
+    }
+    traverse(s, &r);
 }

@@ -166,8 +166,8 @@ static void shadow_test(const scene *s, vec3 o, long from_leaf, shadow_batch *b,
     trace_occlusion(s, o, from_leaf, b->n, b->dir, b->tfar, &b->got, c);
     const int together = s->bezier.nleaves ? 1 : b->n;
     for (int k = 0; k < b->n; k += together)
-        scene_proxy_touch_shadows(s, &b->light[k], &b->got.blocker_geom[k], &b->got.blocker[k],
-                                  together);
+        scene_proxy_touch_shadows(s, o, &b->dir[k], &b->tfar[k], &b->got.blocker_geom[k],
+                                  &b->got.blocker[k], together);
 }
 
 static vec3 shade(const scene *s, const material *m, vec3 p, vec3 n, vec3 d, long leaf,
@@ -231,7 +231,7 @@ static vec3 trace_from(const scene *s, vec3 o, vec3 d, double tnear, long from_l
     rtcIntersect1(s->rtc, &tc.rtc, &rh);
     *hit = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
     count_leaves(c, &tc, *hit && s->bezier.nleaves && rh.hit.geomID == s->bezier_geom);
-    scene_proxy_touch(s, rh.hit.geomID, *hit ? (long)rh.hit.primID : -1);
+    scene_proxy_touch(s, o, d, tnear, *hit ? (double)rh.ray.tfar : INFINITY);
     if (!*hit) {
         *t_hit = INFINITY;
         return s->background;
