@@ -74,7 +74,7 @@ static void machines_no_hardware_could_be(void **state)
 static void recording_is_bounded(void **state)
 {
     (void)state;
-    char *m = machine_with("dp.ini", "display_pixel = 6", "display_pixel = 0");
+    char *m = machine_with("dp.ini", "display_pixel = 6 [4, 9]", "display_pixel = 0");
     char *c = base_config("frames.ini", m,
                           "[display]\nfps = 9999\nframe_interval = 1e-9\n");
     char set1[] = "size=512", set2[] = "duration=2";
@@ -105,12 +105,12 @@ static void time_always_advances(void **state)
         char *at = strstr(text, zero_keys[i]);
         assert_non_null(at);
         char *eq = strchr(at, '=');
-        /* "= 0" over the value, keeping the line's length */
-        for (char *p = eq + 2; *p && *p != ' ' && *p != '\n' && *p != ';'; p++)
+        /* "= 0" over the value and its range, keeping the line's length */
+        for (char *p = eq + 2; *p && *p != '\n' && *p != ';'; p++)
             *p = p == eq + 2 ? '0' : ' ';
     }
-    char *m = variant("zero.ini", text, "l2_hit_cycles = 11", "l2_hit_cycles = 1");
-    char *m0 = variant("zero0.ini", text, "l2_hit_cycles = 11", "l2_hit_cycles = 0");
+    char *m = variant("zero.ini", text, "l2_hit_cycles = 11 [10, 12]", "l2_hit_cycles = 1");
+    char *m0 = variant("zero0.ini", text, "l2_hit_cycles = 11 [10, 12]", "l2_hit_cycles = 0");
     run_refused(kept(base_config("z0.ini", m0, NULL)), NULL, "l2_hit_cycles", "1..1000");
     char *c = base_config("z.ini", m, NULL);
     char *db = tmp_path("zero.db");

@@ -279,7 +279,7 @@ static void sensitivity_checks_every_variant_first(void **state)
     (void)state;
     char *dir = fresh_dir("sens");
     char *m = machine_with("sens_machine.ini", "cpus_per_node = 4        ;",
-                           "cpus_per_node = 4        ; estimate, range 4 8:");
+                           "cpus_per_node = 4 [4, 8] ;");
     char *c = base_config("sens.ini", m, "[display]\nframe_interval = 10\n");
     char db[PATH_MAX];
     snprintf(db, sizeof db, "%s/s.db", dir);

@@ -87,8 +87,16 @@ static void comments_and_order_change_no_hash(void **state)
     char *text = read_all("configs/machines/origin3800-32.ini");
     char *at = strstr(text, "\nl2_hit_cycles = ");
     assert_non_null(at);
-    at[strlen("\nl2_hit_cycles = ")] = '9'; /* another hit time */
+    /* a range is the sensitivity's, not the run's: another one changes
+     * no hash */
+    char *range = strstr(at, "[10, 12]");
+    assert_non_null(range);
+    memcpy(range, "[ 9, 13]", 8);
     snprintf(machine, sizeof machine, "%s", write_text("machine2.ini", text));
+    hash_of(scene_file, machine, "", h);
+    assert_string_equal(h, base);
+    at[strlen("\nl2_hit_cycles = 1")] = '2'; /* another hit time, 12 */
+    write_text("machine2.ini", text);
     free(text);
     hash_of(scene_file, machine, "", h);
     assert_string_not_equal(h, base);

@@ -19,6 +19,7 @@
 
 #include "dbq.h"
 #include "helpers.h"
+#include "run.h"
 #include "sensitivity.h"
 
 static char machine32[PATH_MAX], teapot[PATH_MAX];
@@ -64,31 +65,56 @@ static void shipped_ranges(void **state)
     }
 }
 
-/* A variant is the file with one value replaced, nothing else. */
+/* origin3800-32.ini with the line of `key = ` replaced by line, as m.ini;
+ * *lineno is that line's number. */
+static const char *machine_line(const char *key, const char *line, int *lineno)
+{
+    char *text = read_all("configs/machines/origin3800-32.ini");
+    assert_non_null(text);
+    char head[80];
+    snprintf(head, sizeof head, "\n%s = ", key);
+    char *at = strstr(text, head);
+    assert_non_null(at);
+    at++;
+    *lineno = 1;
+    for (const char *p = text; p < at; p++)
+        *lineno += *p == '\n';
+    const char *end = strchr(at, '\n');
+    size_t room = strlen(text) + strlen(line) + 1;
+    char *out = malloc(room);
+    assert_non_null(out);
+    snprintf(out, room, "%.*s%s%s", (int)(at - text), text, line, end);
+    const char *path = write_text("m.ini", out);
+    free(out);
+    free(text);
+    return path;
+}
+
+/* A range is a value of the file ("VALUE [LOW, HIGH]"), read where the
+ * loader reads the value; a variant is the file with that value replaced
+ * and its range gone, nothing else. */
 static void variant_changes_one_value(void **state)
 {
     (void)state;
-    const char *path = write_text("m.ini", "[machine]\nname = m\n[memory]\n"
-                                           "local_ns = 300   ; estimate, range 250 350: why\n"
-                                           "hop_ns=50;range 25 100\n\n[costs]\nztest = 8 ; range 5 12\n");
+    int line;
+    const char *path = machine_line("local_ns", "local_ns = 300\t[250 , 350.5]   ; estimate: why",
+                                    &line);
     sens_machine m;
     rc_err err;
     if (sens_machine_read(path, &m, &err))
         fail_msg("%s", err.msg);
-    assert_int_equal(m.nparams, 3);
-    assert_int_equal(m.params[1].line, 5);
-    assert_int_equal(m.params[2].line, 8);
-    char *v = sens_variant_text(&m, sens_find(&m, "local_ns"), 250);
-    assert_string_equal(v, "[machine]\nname = m\n[memory]\n"
-                           "local_ns = 250   ; estimate, range 250 350: why\n"
-                           "hop_ns=50;range 25 100\n\n[costs]\nztest = 8 ; range 5 12\n");
+    const sens_param *p = sens_find(&m, "local_ns");
+    assert_non_null(p);
+    assert_true(p->line == line && p->base == 300 && p->low == 250 && p->high == 350.5);
+    assert_string_equal(p->section, "memory");
+    /* the params come in file order */
+    for (int i = 1; i < m.nparams; i++)
+        assert_true(m.params[i - 1].line < m.params[i].line);
+    char *v = sens_variant_text(&m, p, 250);
+    char *want = read_all(machine_line("local_ns", "local_ns = 250   ; estimate: why", &line));
+    assert_string_equal(v, want);
     free(v);
-    v = sens_variant_text(&m, sens_find(&m, "hop_ns"), 100);
-    assert_non_null(strstr(v, "\nhop_ns=100;range 25 100\n"));
-    free(v);
-    v = sens_variant_text(&m, sens_find(&m, "ztest"), 12);
-    assert_non_null(strstr(v, "\nztest = 12 ; range 5 12\n"));
-    free(v);
+    free(want);
     sens_machine_free(&m);
 }
 
@@ -96,31 +122,49 @@ static void bad_ranges_name_line_and_key(void **state)
 {
     (void)state;
     struct {
-        const char *text, *said;
+        const char *key, *line, *said;
     } cases[] = {
-        {"[memory]\nlocal_ns = 400 ; estimate, range 250 350\n", "m.ini:2: local_ns: the range 250 350 does not hold the value 400"},
-        {"[memory]\n\nlocal_ns = 300 ; range 250\n", "m.ini:3: local_ns: 'range' needs two numbers"},
-        {"[memory]\nhop_ns = 50 ; range 25 nope\n", "m.ini:2: hop_ns: 'range' needs two numbers"},
-        {"[memory]\nlocal_ns = fast ; range 250 350\n", "m.ini:2: local_ns: a ranged value must be a number"},
-        {"[memory]\nwarp = 1 ; range 0 2\n", "m.ini:2: warp: a range on a key machine files do not have"},
-        {"[memory]\nl2_ways = 2 ; range 1.5 4\n", "m.ini:2: l2_ways: the range 1.5 4 leaves what the key allows"},
-        {"[costs]\nztest = 8 ; range -1 12\n", "m.ini:2: ztest: the range -1 12 leaves what the key allows"},
+        {"local_ns", "local_ns = 400 [250, 350] ; estimate", "[memory] local_ns = '400': the range [250, 350] does not hold the value 400"},
+        {"local_ns", "local_ns = 300 [250] ; estimate", "local_ns = '300 [250]': a range is written after the value as [LOW, HIGH], two numbers"},
+        {"hop_ns", "hop_ns = 50 [25, nope]", "hop_ns = '50 [25, nope]': a range is written"},
+        {"hop_ns", "hop_ns = 50 [25, 100] 7", "hop_ns = '50 [25, 100] 7': a range is written"},
+        {"local_ns", "local_ns = fast [250, 350]", "[memory] local_ns = 'fast': not a finite number"},
+        {"l2_ways", "l2_ways = 2 [1.5, 4]", "[memory] l2_ways = '2': the range [1.5, 4] leaves what the key allows (whole numbers, 1 to 64)"},
+        {"ztest", "ztest = 8 [-1, 12]", "[costs] ztest = '8': the range [-1, 12] leaves what the key allows"},
+        {"name", "name = origin [1, 2]", "[machine] name = 'origin': a range [LOW, HIGH] is only for"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-        const char *path = write_text("m.ini", cases[i].text);
+        int line;
+        const char *path = machine_line(cases[i].key, cases[i].line, &line);
         sens_machine m;
         rc_err err = {""};
         assert_int_equal(sens_machine_read(path, &m, &err), -1);
-        if (!strstr(err.msg, cases[i].said))
-            fail_msg("case %zu: said '%s', expected '%s'", i, err.msg, cases[i].said);
+        char where[64];
+        snprintf(where, sizeof where, "m.ini:%d: ", line);
+        if (!strstr(err.msg, cases[i].said) || !strstr(err.msg, where))
+            fail_msg("case %zu: said '%s', expected '%s%s'", i, err.msg, where, cases[i].said);
     }
-    /* prose that says "range" is not a range */
-    const char *path = write_text("m.ini", "[memory]\nlocal_ns = 300 ; within the key's range\n");
+    /* prose that says "range" is not a range, as a range in a comment was */
+    int line;
+    const char *path = machine_line("local_ns", "local_ns = 300 ; estimate, range 250 350", &line);
     sens_machine m;
     rc_err err;
-    assert_int_equal(sens_machine_read(path, &m, &err), 0);
-    assert_int_equal(m.nparams, 0);
+    if (sens_machine_read(path, &m, &err))
+        fail_msg("%s", err.msg);
+    assert_null(sens_find(&m, "local_ns"));
+    assert_non_null(sens_find(&m, "hop_ns"));
     sens_machine_free(&m);
+    /* a range on a run key is refused at its line as well */
+    char text[2 * PATH_MAX + 128];
+    snprintf(text, sizeof text,
+             "[run]\nscene = %s\nvcpus = 4 [1, 8]\nmachine = %s\nsize = 32\n"
+             "method = parallel_rc\nduration = 0.1\n",
+             teapot, machine32);
+    const char *exp = write_text("e.ini", text);
+    run_config rc;
+    assert_int_equal(run_config_load(exp, NULL, 0, &rc, &err), -1);
+    if (!strstr(err.msg, "e.ini:3: [run] vcpus = '4': a range [LOW, HIGH] is only for"))
+        fail_msg("said '%s'", err.msg);
 }
 
 /* Two parameters over a two-run experiment: 2 base runs and 2 x 2 x 2

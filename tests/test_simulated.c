@@ -225,7 +225,7 @@ static __attribute__((unused)) void paper_findings(void **state)
 static void display_that_falls_behind(void **state)
 {
     (void)state;
-    const char *slow = machine_variant("slowdisplay.ini", "display_pixel = 6", "display_pixel = 3000");
+    const char *slow = machine_variant("slowdisplay.ini", "display_pixel = 6 [4, 9]", "display_pixel = 3000");
     run_result r;
     char *p[] = {"vcpus=2", "width=96", "height=96", "duration=0.8", (char *)slow};
     run(&r, p, 5);

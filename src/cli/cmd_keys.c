@@ -33,8 +33,9 @@ static const key_group groups[] = {
     {"Machine keys", "configs/machines/",
      "A machine file describes the simulated machine: its CPUs and nodes, its caches and memory, "
      "and the cycles of every operation the render cache reports (`[costs]`). Every key is "
-     "required but `intervention_ns`. Each value's comment gives its source or, for an estimate, "
-     "its range (`; estimate, range LO HI: why`), which `rcsim sensitivity` varies.",
+     "required but `intervention_ns` and `intervention_line_ns`. Each value's comment gives its "
+     "source, or says it is an estimate; an estimate's range is written after its value, `VALUE "
+     "[LOW, HIGH]`, inside the key's limits, and is what `rcsim sensitivity` varies.",
      machine_key_docs},
 };
 
@@ -175,14 +176,48 @@ static void print_plain(FILE *f)
     }
 }
 
+/* The estimates of one machine file with their ranges, as its loader
+ * read and checked them. */
+static int print_ranges(FILE *f, const char *path)
+{
+    rc_err err;
+    run_machine *m = machine_load(path, &err);
+    if (!m) {
+        fprintf(stderr, "rcsim keys: %s\n", err.msg);
+        return 2;
+    }
+    fprintf(f, "%s: %d estimates with a range (what rcsim sensitivity varies):\n", path,
+            machine_range_count(m));
+    for (int i = 0; i < machine_range_count(m); i++) {
+        const machine_range *r = machine_range_at(m, i);
+        char name[80];
+        snprintf(name, sizeof name, "[%s] %s", r->section, r->key);
+        fprintf(f, "  %-36s %.10g, range %.10g to %.10g (line %d)\n", name, r->value, r->lo,
+                r->hi, r->line);
+    }
+    machine_free(m);
+    return 0;
+}
+
 int cmd_keys(int argc, char **argv)
 {
     int markdown = 0;
-    const cli_opt opts[] = {{"--markdown", CLI_SWITCH, &markdown}, {NULL, 0, NULL}};
+    const char *machine = NULL;
+    const cli_opt opts[] = {{"--markdown", CLI_SWITCH, &markdown},
+                            {"--machine", CLI_VALUE, &machine},
+                            {NULL, 0, NULL}};
     int parsed = cli_parse("keys", argc, argv, opts, NULL, 0);
     if (parsed)
         return cli_exit(parsed);
-    if (markdown)
+    if (machine && markdown) {
+        fprintf(stderr, "rcsim keys: --machine and --markdown: one at a time\n");
+        return 2;
+    }
+    if (machine) {
+        int st = print_ranges(stdout, machine);
+        if (st)
+            return st;
+    } else if (markdown)
         print_markdown(stdout);
     else
         print_plain(stdout);

@@ -69,8 +69,8 @@ static int pick_params(const sens_machine *m, const run_params *rp, const char *
             const sens_param *p = find_param(m, rp, t);
             if (!p || !isfinite(p->base)) {
                 if (!p)
-                    rc_fail(err, "--params: %s has no range in %s (the keys with one: see the "
-                                 "'range LOW HIGH' comments there) and is no run key with one "
+                    rc_fail(err, "--params: %s has no range in %s (the keys with one: 'rcsim keys "
+                                 "--machine FILE') and is no run key with one "
                                  "(rcsim help sensitivity)",
                             t, machine);
                 else
@@ -95,7 +95,7 @@ static int pick_params(const sens_machine *m, const run_params *rp, const char *
             return rc_fail(err, "--params '%s': the list is empty (name keys with a range in %s, "
                                 "separated by commas)",
                            list, machine);
-        return rc_fail(err, "%s: no value has a range ('range LOW HIGH' in its comment)", machine);
+        return rc_fail(err, "%s: no value has a range ('VALUE [LOW, HIGH]')", machine);
     }
     *out = ps;
     *n = k;

@@ -50,6 +50,7 @@ static const cli_option report_opts[] = {
 
 static const cli_option keys_opts[] = {
     {"--markdown", NULL, "as configs/README.md: a table of each kind of file"},
+    {"--machine", "FILE", "instead: that machine file's estimates, each with its range"},
     {NULL, NULL, NULL}};
 
 static const cli_option findings_opts[] = {
@@ -122,7 +123,7 @@ const cli_command cli_commands[] = {
      "the validate experiment natively in rounds, the costs fitted to them, every case simulated, "
      "and the table of errors",
      validate_opts, "rcsim validate --db results/results.db", cmd_validate},
-    {"keys", "[--markdown]",
+    {"keys", "[--markdown]\n--machine FILE",
      "every key an experiment, scene or machine file may set: section, type, default, limits, "
      "unit, and what it is with its source or estimate",
      keys_opts, "rcsim keys --markdown > configs/README.md", cmd_keys},

@@ -10,6 +10,7 @@
 #include <errno.h>
 #include <float.h>
 #include <limits.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -72,6 +73,44 @@ static cfg_entry *append(cfg_file *cf)
     return e;
 }
 
+/* A number at *s (spaces before it skipped), *s moved past it. */
+static int range_number(const char **s, double *out)
+{
+    char *end;
+    errno = 0;
+    *out = strtod(*s, &end);
+    if (end == *s || errno || !isfinite(*out))
+        return -1;
+    *s = end;
+    while (**s == ' ' || **s == '\t')
+        (*s)++;
+    return 0;
+}
+
+/* "VALUE [LOW, HIGH]": the range moved out of e's value; -1 when a '['
+ * after a blank opens something that is not a range. */
+static int split_range(cfg_entry *e)
+{
+    char *open = strstr(e->value, " [");
+    if (!open)
+        open = strstr(e->value, "\t[");
+    if (!open)
+        return 0;
+    const char *s = open + 2;
+    if (range_number(&s, &e->range_lo) || *s++ != ',' || range_number(&s, &e->range_hi) ||
+        *s++ != ']')
+        return -1;
+    while (*s == ' ' || *s == '\t')
+        s++;
+    if (*s)
+        return -1;
+    e->has_range = 1;
+    while (open > e->value && (open[-1] == ' ' || open[-1] == '\t'))
+        open--;
+    *open = '\0';
+    return 0;
+}
+
 static int handle(void *user, const char *section, const char *name, const char *value)
 {
     cfg_reader *r = user;
@@ -102,6 +141,13 @@ static int handle(void *user, const char *section, const char *name, const char 
     strcpy(e->key, name);
     strcpy(e->value, value);
     e->line = r->line;
+    if (split_range(e)) {
+        r->failed = 1;
+        rc_fail(r->err, "%s:%d: [%s] %s = '%s': a range is written after the value as "
+                "[LOW, HIGH], two numbers",
+                cf->path, r->line, section, name, value);
+        return 0;
+    }
     return 1;
 }
 
@@ -263,6 +309,10 @@ int cfg_set_named(cfg_file *cf, const char *section, const char *key, const char
     strcpy(e->value, value);
     e->line = 0;
     e->dotted = dotted;
+    e->has_range = e->range_used = 0;
+    if (split_range(e))
+        return rc_fail(err, "--set %s=%s: a range is written after the value as [LOW, HIGH], "
+                       "two numbers", key, value);
     return 0;
 }
 
@@ -533,10 +583,35 @@ const char *cfg_next_section(const cfg_file *cf, const char *prefix, int *cursor
     return NULL;
 }
 
+const char *cfg_past_value(const char *v)
+{
+    const char *end = v + strcspn(v, " \t;\n");
+    const char *after = end + strspn(end, " \t");
+    if (*after == '[') {
+        const char *close = after + strcspn(after, "]\n");
+        if (*close == ']')
+            return close + 1;
+    }
+    return end;
+}
+
+int cfg_range(cfg_file *cf, const char *sec, const char *key, double *lo, double *hi)
+{
+    cfg_entry *e = (cfg_entry *)cfg_peek(cf, sec, key);
+    if (!e || !e->has_range)
+        return 0;
+    e->range_used = 1;
+    *lo = e->range_lo, *hi = e->range_hi;
+    return 1;
+}
+
 int cfg_check_unused(const cfg_file *cf, rc_err *err)
 {
     for (int i = 0; i < cf->count; i++) {
         const cfg_entry *e = &cf->entries[i];
+        if (e->used && e->has_range && !e->range_used)
+            return cfg_bad(cf, e, err, "a range [LOW, HIGH] is only for an estimate of a "
+                                       "machine file, and this key takes none");
         if (e->used)
             continue;
         int known = 0;

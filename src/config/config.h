@@ -25,6 +25,10 @@ typedef struct {
     int line;
     int used;   /* set when a lookup consumed the entry */
     int dotted; /* given as --set section.key (messages say it so) */
+    /* "VALUE [LOW, HIGH]": an estimate's range, kept apart from the value
+     * (which holds VALUE alone, and so does the canonical text) */
+    int has_range, range_used;
+    double range_lo, range_hi;
 } cfg_entry;
 
 typedef struct {
@@ -77,6 +81,18 @@ int cfg_choice(cfg_file *cf, const char *sec, const char *key, int required, int
 int cfg_path(cfg_file *cf, const char *sec, const char *key, int required, char *out,
              int outsz, rc_err *err);
 
+/* The range written after sec/key's value ("VALUE [LOW, HIGH]"): 1 with
+ * *lo and *hi set, 0 when the value has none or the key is not set. Only
+ * a key whose loader asks for its range may have one (cfg_check_unused
+ * refuses the others). */
+int cfg_range(cfg_file *cf, const char *sec, const char *key, double *lo, double *hi);
+
+/* For writers of a file's text: from the first character of a value in
+ * a line, the first past the value and its range, if it has one. A value
+ * rewritten loses its range with it (a fitted or varied value is not the
+ * estimate the range was for). */
+const char *cfg_past_value(const char *v);
+
 /* The entry for sec/key without consuming it, or NULL. */
 const cfg_entry *cfg_peek(const cfg_file *cf, const char *sec, const char *key);
 
@@ -85,7 +101,8 @@ const cfg_entry *cfg_peek(const cfg_file *cf, const char *sec, const char *key);
  * name or NULL at the end. */
 const char *cfg_next_section(const cfg_file *cf, const char *prefix, int *cursor);
 
-/* Reports the first entry no lookup consumed: an unknown key or section. */
+/* Reports the first entry no lookup consumed (an unknown key or section),
+ * or a range on a key whose loader takes none. */
 int cfg_check_unused(const cfg_file *cf, rc_err *err);
 
 /* Formats "FILE:LINE: [sec] key = 'value': msg" into err, returns -1. */

@@ -237,7 +237,7 @@ static char *set_values(const char *machine_text, const char *section, const cha
             if (comment) {
                 len += (size_t)snprintf(out + len, cap - len, " ; %s%s", comment, end ? "\n" : "");
             } else { /* what followed the value (a comment) as it was */
-                const char *rest = v + strcspn(v, " \t;\n");
+                const char *rest = cfg_past_value(v);
                 size_t tail = size - (size_t)(rest - line);
                 memcpy(out + len, rest, tail);
                 len += tail;

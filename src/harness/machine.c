@@ -1,10 +1,11 @@
 /* machine.c - loading a machine file and wiring its memory model into a
  * run (see machine.h). The keys and their physical ranges are those of
- * the files in configs/machines/; each range's source is in those files' comments
- * and the README. */
+ * the files in configs/machines/; an estimate's range is a value of its
+ * file ("VALUE [LOW, HIGH]"), its source in the comment beside it. */
 #include "machine.h"
 
 #include <assert.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -19,6 +20,8 @@ struct run_machine {
     int cpus;
     sim_config sim; /* clock, op costs, flat memory costs */
     mem_params memory;
+    machine_range ranges[MACHINE_MAX_RANGES]; /* the estimates', in file order */
+    int nranges;
 };
 
 struct machine_run {
@@ -106,6 +109,10 @@ static const machine_key machine_keys[] = {
      "ns", "the first line of an access dirty in another CPU's cache on the same node"},
 };
 
+/* every key may carry a range */
+_Static_assert(sizeof machine_keys / sizeof machine_keys[0] + OP_COUNT <= MACHINE_MAX_RANGES,
+               "room for a range on every key");
+
 /* section.key's row, or NULL for a key machine files do not have. */
 static const machine_key *find_key(const char *section, const char *key)
 {
@@ -123,18 +130,47 @@ static const machine_key *key_of(const char *section, const char *key)
     return k;
 }
 
-static int get_long(cfg_file *mf, const char *sec, const char *key, long *out, rc_err *err)
+/* The range after section.key's value v, if it has one: it must hold v
+ * and lie inside what the key allows (lo to hi, whole numbers when
+ * whole), and is kept in m. */
+static int take_range(cfg_file *mf, run_machine *m, const char *sec, const char *key, double v,
+                      double lo, double hi, int whole, rc_err *err)
+{
+    double a, b;
+    if (!cfg_range(mf, sec, key, &a, &b))
+        return 0;
+    if (!(a <= v && v <= b))
+        return cfg_bad_key(mf, sec, key, err, "the range [%g, %g] does not hold the value %g", a,
+                           b, v);
+    if (a < lo || b > hi || (whole && (a != floor(a) || b != floor(b))))
+        return cfg_bad_key(mf, sec, key, err,
+                           "the range [%g, %g] leaves what the key allows (%s%g to %g)", a, b,
+                           whole ? "whole numbers, " : "", lo, hi);
+    assert(m->nranges < MACHINE_MAX_RANGES);
+    machine_range *r = &m->ranges[m->nranges++];
+    snprintf(r->section, sizeof r->section, "%s", sec);
+    snprintf(r->key, sizeof r->key, "%s", key);
+    r->line = cfg_peek(mf, sec, key)->line;
+    r->value = v, r->lo = a, r->hi = b;
+    return 0;
+}
+
+static int get_long(cfg_file *mf, run_machine *m, const char *sec, const char *key, long *out,
+                    rc_err *err)
 {
     const machine_key *k = key_of(sec, key);
     assert(k->integer);
-    return cfg_long(mf, sec, key, 1, 0, (long)k->lo, (long)k->hi, out, err);
+    return cfg_long(mf, sec, key, 1, 0, (long)k->lo, (long)k->hi, out, err) ||
+           take_range(mf, m, sec, key, (double)*out, k->lo, k->hi, 1, err);
 }
 
-static int get_double(cfg_file *mf, const char *sec, const char *key, double *out, rc_err *err)
+static int get_double(cfg_file *mf, run_machine *m, const char *sec, const char *key,
+                      double *out, rc_err *err)
 {
     const machine_key *k = key_of(sec, key);
     assert(!k->integer);
-    return cfg_double(mf, sec, key, !k->optional, 0, k->lo, k->hi, out, err);
+    return cfg_double(mf, sec, key, !k->optional, 0, k->lo, k->hi, out, err) ||
+           take_range(mf, m, sec, key, *out, k->lo, k->hi, 0, err);
 }
 
 int machine_key_range(const char *section, const char *key, double *lo, double *hi,
@@ -189,7 +225,8 @@ static int load_costs(cfg_file *mf, run_machine *m, rc_err *err)
 {
     for (int i = 0; i < OP_COUNT; i++) {
         long c;
-        if (cfg_long(mf, "costs", op_names[i], 1, 0, 0, COST_MAX, &c, err))
+        if (cfg_long(mf, "costs", op_names[i], 1, 0, 0, COST_MAX, &c, err) ||
+            take_range(mf, m, "costs", op_names[i], (double)c, 0, COST_MAX, 1, err))
             return -1;
         m->sim.op_cycles[i] = (uint64_t)c;
     }
@@ -203,27 +240,27 @@ static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
     long outstanding;
     /* Physical ranges: a machine that no hardware could be is refused
      * here, with the key, rather than crashing or spinning later. */
-    if (get_long(mf, "memory", "line_bytes", &lb, err) ||
-        get_long(mf, "memory", "line_cycles", &lc, err) ||
-        get_long(mf, "memory", "message_cycles", &mc, err) ||
-        get_long(mf, "memory", "lock_cycles", &kc, err) ||
-        get_long(mf, "memory", "l1_bytes", &l1, err) ||
-        get_long(mf, "memory", "l1_ways", &l1_ways, err) ||
-        get_long(mf, "memory", "l1_line_bytes", &l1_line, err) ||
-        get_long(mf, "memory", "l1_hit_cycles", &l1_hit, err) ||
-        get_long(mf, "memory", "l2_bytes", &l2, err) ||
-        get_long(mf, "memory", "l2_ways", &ways, err) ||
-        get_long(mf, "memory", "l2_hit_cycles", &hit, err) ||
-        get_long(mf, "memory", "page_bytes", &page, err) ||
-        get_double(mf, "memory", "local_ns", &local_ns, err) ||
-        get_double(mf, "memory", "remote_factor", &factor, err) ||
-        get_double(mf, "memory", "hop_ns", &hop_ns, err) ||
-        get_double(mf, "memory", "migration_probability", &mig, err) ||
-        get_double(mf, "memory", "node_bandwidth_gbs", &gbs, err) ||
-        get_double(mf, "memory", "bandwidth_window_us", &window_us, err) ||
-        get_double(mf, "memory", "intervention_ns", &intervention_ns, err) ||
-        get_double(mf, "memory", "intervention_line_ns", &intervention_line_ns, err) ||
-        get_long(mf, "memory", "outstanding_misses", &outstanding, err))
+    if (get_long(mf, m, "memory", "line_bytes", &lb, err) ||
+        get_long(mf, m, "memory", "line_cycles", &lc, err) ||
+        get_long(mf, m, "memory", "message_cycles", &mc, err) ||
+        get_long(mf, m, "memory", "lock_cycles", &kc, err) ||
+        get_long(mf, m, "memory", "l1_bytes", &l1, err) ||
+        get_long(mf, m, "memory", "l1_ways", &l1_ways, err) ||
+        get_long(mf, m, "memory", "l1_line_bytes", &l1_line, err) ||
+        get_long(mf, m, "memory", "l1_hit_cycles", &l1_hit, err) ||
+        get_long(mf, m, "memory", "l2_bytes", &l2, err) ||
+        get_long(mf, m, "memory", "l2_ways", &ways, err) ||
+        get_long(mf, m, "memory", "l2_hit_cycles", &hit, err) ||
+        get_long(mf, m, "memory", "page_bytes", &page, err) ||
+        get_double(mf, m, "memory", "local_ns", &local_ns, err) ||
+        get_double(mf, m, "memory", "remote_factor", &factor, err) ||
+        get_double(mf, m, "memory", "hop_ns", &hop_ns, err) ||
+        get_double(mf, m, "memory", "migration_probability", &mig, err) ||
+        get_double(mf, m, "memory", "node_bandwidth_gbs", &gbs, err) ||
+        get_double(mf, m, "memory", "bandwidth_window_us", &window_us, err) ||
+        get_double(mf, m, "memory", "intervention_ns", &intervention_ns, err) ||
+        get_double(mf, m, "memory", "intervention_line_ns", &intervention_line_ns, err) ||
+        get_long(mf, m, "memory", "outstanding_misses", &outstanding, err))
         return -1;
     const char *pow2_keys[] = {"line_bytes", "l2_bytes", "l2_ways", "page_bytes",
                                "l1_bytes", "l1_ways", "l1_line_bytes"};
@@ -280,15 +317,15 @@ static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
 
 static int load_topology(cfg_file *mf, run_machine *m, rc_err *err)
 {
-    const char *name;
+    const char *name = NULL;
     long cpus, nodes, per_node, per_router;
     double mhz;
     if (cfg_string(mf, "machine", "name", 1, NULL, &name, err) ||
-        get_long(mf, "machine", "cpus", &cpus, err) ||
-        get_long(mf, "machine", "nodes", &nodes, err) ||
-        get_long(mf, "machine", "cpus_per_node", &per_node, err) ||
-        get_long(mf, "machine", "nodes_per_router", &per_router, err) ||
-        get_double(mf, "machine", "clock_mhz", &mhz, err))
+        get_long(mf, m, "machine", "cpus", &cpus, err) ||
+        get_long(mf, m, "machine", "nodes", &nodes, err) ||
+        get_long(mf, m, "machine", "cpus_per_node", &per_node, err) ||
+        get_long(mf, m, "machine", "nodes_per_router", &per_router, err) ||
+        get_double(mf, m, "machine", "clock_mhz", &mhz, err))
         return -1;
     snprintf(m->name, sizeof m->name, "%s", name);
     m->cpus = (int)cpus;
@@ -299,6 +336,12 @@ static int load_topology(cfg_file *mf, run_machine *m, rc_err *err)
     m->memory.topo.nodes_per_router = (int)per_router;
     m->memory.topo.clock_hz = mhz * 1e6;
     return 0;
+}
+
+static int by_line(const void *a, const void *b)
+{
+    const machine_range *x = a, *y = b;
+    return (x->line > y->line) - (x->line < y->line);
 }
 
 run_machine *machine_load(const char *path, rc_err *err)
@@ -324,10 +367,19 @@ run_machine *machine_load(const char *path, rc_err *err)
         free(m);
         return NULL;
     }
+    qsort(m->ranges, (size_t)m->nranges, sizeof *m->ranges, by_line);
     return m;
 }
 
 void machine_free(run_machine *m) { free(m); }
+
+int machine_range_count(const run_machine *m) { return m->nranges; }
+
+const machine_range *machine_range_at(const run_machine *m, int i)
+{
+    assert(i >= 0 && i < m->nranges);
+    return &m->ranges[i];
+}
 
 const char *machine_name(const run_machine *m) { return m->name; }
 int machine_cpus(const run_machine *m) { return m->cpus; }

@@ -18,11 +18,25 @@ typedef struct run_machine run_machine;
  * tags, the kept frames, its own arrays): refused up front beyond this. */
 #define MACHINE_MAX_MODEL_BYTES 8e9
 
-/* Reads and checks a machine file: every key within its physical range
- * and the keys that combine (sets, pages against lines, CPUs against
- * nodes). NULL on error, with the file, line and key in err. */
+/* Reads and checks a machine file: every key within its physical range,
+ * each estimate's range (written "VALUE [LOW, HIGH]") holding its value
+ * inside that physical range, and the keys that combine (sets, pages
+ * against lines, CPUs against nodes). NULL on error, with the file, line
+ * and key in err. */
 run_machine *machine_load(const char *path, rc_err *err);
 void machine_free(run_machine *m);
+
+/* An estimate of a machine file and its range: what rcsim sensitivity
+ * varies, one at a time, to each end. */
+#define MACHINE_MAX_RANGES 64
+typedef struct {
+    char section[16];
+    char key[48];
+    int line; /* of the machine file */
+    double value, lo, hi;
+} machine_range;
+int machine_range_count(const run_machine *m);
+const machine_range *machine_range_at(const run_machine *m, int i);
 
 /* v brought within the range a machine file may give section.key (for
  * writers of machine files: calibrate). */

@@ -18,102 +18,30 @@
 #include "readfile.h"
 #include "sweep.h"
 
-/* "range LOW HIGH" in a comment: 1 with both numbers, 0 without the word,
- * -1 when the word is there but the numbers are not. */
-static int parse_range(const char *comment, double *lo, double *hi)
-{
-    const char *r = strstr(comment, "range ");
-    /* "range" followed by a number: prose that says "range" is not one */
-    if (!r || !(isdigit((unsigned char)r[6]) || r[6] == '-' || r[6] == '.'))
-        return 0;
-    char *end;
-    errno = 0;
-    *lo = strtod(r + 6, &end);
-    if (end == r + 6 || errno)
-        return -1;
-    const char *p = end;
-    *hi = strtod(p, &end);
-    if (end == p || errno || !isfinite(*lo) || !isfinite(*hi))
-        return -1;
-    return 1;
-}
-
-/* One line of the file: a [section] header updates section; a key with a
- * ranged comment becomes a parameter. */
-static int read_line(const char *path, int lineno, char *line, char *section, size_t seclen,
-                     sens_machine *m, int *cap, rc_err *err)
-{
-    char *s = line;
-    while (*s == ' ' || *s == '\t')
-        s++;
-    if (*s == '[') {
-        char *close = strchr(s, ']');
-        if (close)
-            snprintf(section, seclen, "%.*s", (int)(close - s - 1), s + 1);
-        return 0;
-    }
-    char *eq = strchr(s, '='), *semi = strchr(s, ';');
-    if (*s == ';' || *s == '#' || !eq || !semi || semi < eq)
-        return 0;
-    double lo = 0, hi = 0;
-    int has = parse_range(semi, &lo, &hi);
-    char key[64];
-    size_t klen = (size_t)(eq - s);
-    while (klen && (s[klen - 1] == ' ' || s[klen - 1] == '\t'))
-        klen--;
-    snprintf(key, sizeof key, "%.*s", (int)(klen < 63 ? klen : 63), s);
-    if (has == 0)
-        return 0;
-    if (has < 0)
-        return rc_fail(err, "%s:%d: %s: 'range' needs two numbers, LOW HIGH", path, lineno, key);
-    char *end;
-    double v = strtod(eq + 1, &end);
-    if (end == eq + 1 || !isfinite(v))
-        return rc_fail(err, "%s:%d: %s: a ranged value must be a number", path, lineno, key);
-    if (!(lo <= v && v <= hi))
-        return rc_fail(err, "%s:%d: %s: the range %g %g does not hold the value %g", path,
-                       lineno, key, lo, hi, v);
-    /* both ends must be values the machine file could hold */
-    double klo, khi;
-    int whole;
-    if (machine_key_range(section, key, &klo, &khi, &whole))
-        return rc_fail(err, "%s:%d: %s: a range on a key machine files do not have", path,
-                       lineno, key);
-    if (lo < klo || hi > khi || (whole && (lo != floor(lo) || hi != floor(hi))))
-        return rc_fail(err, "%s:%d: %s: the range %g %g leaves what the key allows (%s%g to "
-                            "%g)",
-                       path, lineno, key, lo, hi, whole ? "whole numbers, " : "", klo, khi);
-    RC_GROW_OR_ABORT(m->params, m->nparams, *cap, 16);
-    sens_param *p = &m->params[m->nparams++];
-    memset(p, 0, sizeof *p);
-    snprintf(p->section, sizeof p->section, "%s", section);
-    snprintf(p->key, sizeof p->key, "%s", key);
-    p->line = lineno;
-    p->base = v, p->low = lo, p->high = hi;
-    return 0;
-}
-
 int sens_machine_read(const char *path, sens_machine *m, rc_err *err)
 {
     memset(m, 0, sizeof *m);
     size_t len;
     if (read_file(path, CFG_MAX_BYTES, "machine file", &m->text, &len, err))
         return -1;
-    char *copy = rc_or_abort(strdup(m->text)), *save = NULL, section[32] = "";
-    int cap = 0, lineno = 0, status = 0;
-    /* strtok_r would skip empty lines and miscount: split by hand */
-    for (char *line = copy; line && !status; line = save) {
-        char *nl = strchr(line, '\n');
-        save = nl ? nl + 1 : NULL;
-        if (nl)
-            *nl = '\0';
-        lineno++;
-        status = read_line(path, lineno, line, section, sizeof section, m, &cap, err);
-    }
-    free(copy);
-    if (status)
+    /* the loader checks every range where it reads the value */
+    run_machine *rm = machine_load(path, err);
+    if (!rm) {
         sens_machine_free(m);
-    return status ? -1 : 0;
+        return -1;
+    }
+    m->nparams = machine_range_count(rm);
+    m->params = rc_or_abort(calloc((size_t)(m->nparams ? m->nparams : 1), sizeof *m->params));
+    for (int i = 0; i < m->nparams; i++) {
+        const machine_range *r = machine_range_at(rm, i);
+        sens_param *p = &m->params[i];
+        snprintf(p->section, sizeof p->section, "%s", r->section);
+        snprintf(p->key, sizeof p->key, "%s", r->key);
+        p->line = r->line;
+        p->base = r->value, p->low = r->lo, p->high = r->hi;
+    }
+    machine_free(rm);
+    return 0;
 }
 
 void sens_machine_free(sens_machine *m)
@@ -140,9 +68,7 @@ char *sens_variant_text(const sens_machine *m, const sens_param *p, double value
     const char *v = strchr(line, '=') + 1;
     while (*v == ' ' || *v == '\t')
         v++;
-    const char *vend = v;
-    while (*vend && *vend != ' ' && *vend != '\t' && *vend != ';' && *vend != '\n')
-        vend++;
+    const char *vend = cfg_past_value(v);
     char num[40];
     snprintf(num, sizeof num, "%.17g", value);
     size_t head = (size_t)(v - m->text), tail = strlen(vend);

@@ -3,9 +3,9 @@
  * them at an end of its range, and the sensitivity table that says which
  * run had which.
  *
- * A range is written once, in the machine file's comment beside the value
- * ("local_ns = 300 ; estimate, range 250 350: why"), where a reader of the
- * file sees it; this module reads it from there. */
+ * A range is written once, after its value in the machine file
+ * ("local_ns = 300 [250, 350] ; estimate: why"); machine_load parses and
+ * checks it, and this module takes the ranges from there. */
 #ifndef RC_SENSITIVITY_H
 #define RC_SENSITIVITY_H
 
@@ -26,9 +26,9 @@ typedef struct {
     int nparams;
 } sens_machine;
 
-/* Reads path and every key with a "range LOW HIGH" in its comment. A
- * range that does not hold its value, or a LOW above HIGH, is an error
- * naming the file, line and key. */
+/* Reads path and every estimate's range, a value of the file ("VALUE
+ * [LOW, HIGH]", checked by machine_load: a range that does not hold its
+ * value is an error naming the file, line and key). */
 int sens_machine_read(const char *path, sens_machine *m, rc_err *err);
 void sens_machine_free(sens_machine *m);
 
