@@ -3,6 +3,7 @@
  * run writes are db_write.c's. */
 #include "db_internal.h"
 
+#include "machine.h"
 #include "record.h"
 
 #include <assert.h>
@@ -17,7 +18,7 @@
 #define RCSIM_VERSION "unknown"
 #endif
 
-static const char *schema =
+static const char *const schema_head =
     "BEGIN IMMEDIATE;"
     "CREATE TABLE IF NOT EXISTS runs ("
     " id INTEGER PRIMARY KEY, experiment TEXT,"
@@ -38,15 +39,19 @@ static const char *schema =
     " PRIMARY KEY (run_id, component));"
     "CREATE TABLE IF NOT EXISTS frames ("
     " run_id INTEGER NOT NULL REFERENCES runs(id), frame INTEGER NOT NULL,"
-    " virtual_time REAL, rmse REAL, psnr REAL, PRIMARY KEY (run_id, frame));"
+    " virtual_time REAL, rmse REAL, psnr REAL, PRIMARY KEY (run_id, frame));";
+
+/* The vcpus table: the engine's columns, then the memory model's
+ * statistics under the names the model gives them (machine_stat_name),
+ * written nowhere else. */
+static const char *const vcpus_head =
     "CREATE TABLE IF NOT EXISTS vcpus ("
     " run_id INTEGER NOT NULL REFERENCES runs(id), vcpu INTEGER NOT NULL, role TEXT,"
     " busy_seconds REAL, messages_sent INTEGER, lock_acquires INTEGER,"
-    " bytes_read INTEGER, bytes_written INTEGER, l2_hits INTEGER, local_misses INTEGER,"
-    " remote_misses_1hop INTEGER, remote_misses_2hops INTEGER, remote_misses_3hops INTEGER,"
-    " remote_misses_4hops INTEGER, migrations INTEGER, memory_cycles INTEGER,"
-    " invalidations INTEGER, interventions INTEGER, bandwidth_stall_cycles INTEGER,"
-    " involuntary_switches INTEGER, cpu_share REAL, PRIMARY KEY (run_id, vcpu));"
+    " bytes_read INTEGER, bytes_written INTEGER, memory_cycles INTEGER,"
+    " involuntary_switches INTEGER, cpu_share REAL";
+
+static const char *const schema_tail =
     /* what the latest sweep of each experiment ran: its points' hashes,
      * which the findings read (and no other run of the experiment) */
     "CREATE TABLE IF NOT EXISTS plans ("
@@ -59,6 +64,25 @@ static const char *schema =
     " sum(migrations) AS migrations, sum(bandwidth_stall_cycles) AS bandwidth_stall_cycles,"
     " sum(memory_cycles) AS memory_cycles FROM vcpus GROUP BY run_id;"
     "COMMIT;";
+
+/* The whole schema, made once (sqlite3_mprintf's memory, kept). */
+static const char *schema(void)
+{
+    static char *text;
+    if (text)
+        return text;
+    char *cols = sqlite3_mprintf("%s", vcpus_head);
+    for (int i = 0; cols && i < machine_stat_count(); i++) {
+        char *more = sqlite3_mprintf("%s, %s INTEGER", cols, machine_stat_name(i));
+        sqlite3_free(cols);
+        cols = more;
+    }
+    text = cols ? sqlite3_mprintf("%s%s, PRIMARY KEY (run_id, vcpu));%s", schema_head, cols,
+                                  schema_tail)
+                : NULL;
+    sqlite3_free(cols);
+    return text;
+}
 
 /* SQLite's message, and the system's when there is one: "disk I/O error"
  * alone does not say that the disk is full. */
@@ -300,7 +324,7 @@ static int set_up(sqlite3 *db)
     for (int attempt = 0; attempt < 200; attempt++) {
         int rc = sqlite3_exec(db, "PRAGMA journal_mode=DELETE;", NULL, NULL, NULL);
         if (rc == SQLITE_OK)
-            rc = sqlite3_exec(db, schema, NULL, NULL, NULL);
+            rc = schema() ? sqlite3_exec(db, schema(), NULL, NULL, NULL) : SQLITE_NOMEM;
         if (rc == SQLITE_OK)
             rc = add_columns(db, added_columns, sizeof added_columns / sizeof added_columns[0]);
         if (rc == SQLITE_OK)
