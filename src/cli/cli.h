@@ -73,10 +73,24 @@ const char *cli_experiment_config(const char *file, char *buf, size_t n);
 int cmd_render(int argc, char **argv);
 int cmd_run(int argc, char **argv);
 int cmd_sweep(int argc, char **argv);
-/* cmd_sweep's work, recording the experiment's plan (db_set_plan) only
- * if plan: the runs of sensitivity's variants and of validate are not
- * the experiment's sweep, and the findings must not read them. */
-int sweep_command(int argc, char **argv, int plan);
+/* What cmd_sweep does, as sensitivity and validate ask for it: one
+ * config's runs through the harness's pool (sweep_pool.h), or, with emit,
+ * every config's pending runs printed as jobs. */
+typedef struct {
+    const char *const *configs; /* NULL-terminated; one unless emit */
+    char *const *sets;          /* --set KEY=VALUE, over the config's */
+    int nsets;
+    int native;
+    const char *db_path, *shard_dir;
+    const char *only; /* a config hash: that run alone, or NULL */
+    int jobs;         /* worker processes */
+    int emit;
+    /* record the experiment's plan: the runs of sensitivity's variants
+     * and of validate are not the experiment's sweep, and the findings
+     * must not read them */
+    int plan;
+} sweep_args;
+int sweep_config(const sweep_args *a);
 int cmd_report(int argc, char **argv);
 int cmd_merge(int argc, char **argv);
 int cmd_calibrate(int argc, char **argv);

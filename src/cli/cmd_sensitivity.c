@@ -156,29 +156,13 @@ static int nsets_for(int nsets, const variant *v) { return nsets + 1 + (v->p && 
 
 /* Runs (or emits) one sweep: CONFIG with the user's sets and v's machine. */
 static int sweep_variant(const char *config, char *const *sets, int nsets, const variant *v,
-                         const char *db, int emit, const char *shard_dir, const char *jobs)
+                         const char *db, int emit, const char *shard_dir, int jobs)
 {
     char mset[4200], kset[160];
     char **s = sets_for(sets, nsets, v, mset, sizeof mset, kset, sizeof kset);
-    char *argv[64 + 16];
-    int argc = 0;
-    argv[argc++] = (char *)config; /* as main passes it: after the command's name */
-    for (int i = 0; i < nsets_for(nsets, v) && argc < 64; i++) {
-        argv[argc++] = "--set";
-        argv[argc++] = s[i];
-    }
-    argv[argc++] = "--db";
-    argv[argc++] = (char *)db;
-    if (emit) {
-        argv[argc++] = "--emit-jobs";
-        argv[argc++] = "--shard-dir";
-        argv[argc++] = (char *)shard_dir;
-    } else if (jobs) {
-        argv[argc++] = "--jobs";
-        argv[argc++] = (char *)jobs;
-    }
-    argv[argc] = NULL;
-    int rc = sweep_command(argc, argv, 0);
+    const char *configs[] = {config, NULL};
+    sweep_args a = {configs, s, nsets_for(nsets, v), 0, db, shard_dir, NULL, jobs, emit, 0};
+    int rc = sweep_config(&a);
     free(s);
     return rc;
 }
@@ -291,7 +275,8 @@ typedef struct {
     const char *config;
     char *const *sets;
     int nsets;
-    const char *db_path, *jobs;
+    const char *db_path;
+    int jobs;
     const sens_machine *m;
     const char *machine, *vdir, *stem;
 } study;
@@ -424,7 +409,7 @@ int cmd_sensitivity(int argc, char **argv)
         cli_usage(stderr, cli_command_named("sensitivity"));
         goto out;
     }
-    long njobs;
+    long njobs = 1;
     if (jobs && cli_long("--jobs", jobs, 1, 64, &njobs, &err)) {
         fprintf(stderr, "rcsim sensitivity: %s\n", err.msg);
         goto out;
@@ -491,7 +476,7 @@ int cmd_sensitivity(int argc, char **argv)
         }
     status = 0;
     for (int i = 0; i < nv; i++) {
-        int rc = sweep_variant(config, sets, set.n, &vs[i], db_path, emit, shard_dir, jobs);
+        int rc = sweep_variant(config, sets, set.n, &vs[i], db_path, emit, shard_dir, (int)njobs);
         if (rc == 130 || rc == 2) {
             status = rc;
             goto out;
@@ -504,7 +489,7 @@ int cmd_sensitivity(int argc, char **argv)
             fprintf(stderr, "rcsim sensitivity: %s\n", err.msg);
         status |= t != 0;
         /* where a finding turns within a range, where exactly */
-        const study an = {config, sets, set.n, db_path, jobs, &m, machine, vdir, stem};
+        const study an = {config, sets, set.n, db_path, (int)njobs, &m, machine, vdir, stem};
         for (int k = 0; t == 0 && !status && k < np; k++) {
             int b = bisect_flips(&an, ps[k], &err);
             if (b < 0)

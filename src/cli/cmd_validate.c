@@ -20,23 +20,13 @@
 #include "validation.h"
 
 
-/* One sweep of config through cmd_sweep, natively or simulated, with one
- * --set (or none). */
+/* One sweep of config, natively or simulated, with one --set (or none). */
 static int sweep_mode(const char *config, const char *db, int native, const char *set)
 {
-    char *argv[8];
-    int argc = 0;
-    argv[argc++] = (char *)config;
-    argv[argc++] = "--db";
-    argv[argc++] = (char *)db;
-    if (native)
-        argv[argc++] = "--native";
-    if (set) {
-        argv[argc++] = "--set";
-        argv[argc++] = (char *)set;
-    }
-    argv[argc] = NULL;
-    return sweep_command(argc, argv, 0);
+    const char *configs[] = {config, NULL};
+    char *sets[] = {(char *)set, NULL};
+    sweep_args a = {configs, sets, set ? 1 : 0, native, db, NULL, NULL, 1, 0, 0};
+    return sweep_config(&a);
 }
 
 /* A sweep of the validation; 1 when it was interrupted or refused (its
