@@ -583,44 +583,6 @@ static void proxy_rays_by_hand(void **state)
     free_planes(&s);
 }
 
-/* The proxy's tree, as a hash of its children and boxes. */
-static uint64_t tree_hash(const scene *s)
-{
-    uint64_t h = 1469598103934665603ULL;
-    const unsigned char *p[2] = {(const void *)s->proxy_child, (const void *)s->proxy_box};
-    const size_t n[2] = {s->proxy_nodes * 2 * sizeof(int64_t), s->proxy_nodes * 12 * sizeof(float)};
-    for (int k = 0; k < 2; k++)
-        for (size_t i = 0; i < n[k]; i++)
-            h = (h ^ p[k][i]) * 1099511628211ULL;
-    return h;
-}
-
-/* Embree builds the proxy's tree on its own threads: the teapot's tree is
- * the same, node for node, built on one thread as on the device's. */
-static void proxy_tree_whatever_embree_threads(void **state)
-{
-    (void)state;
-    scene *s = &teapot;
-    scene_proxy_free(s);
-    sim_memory_reset();
-    assert_int_equal(scene_proxy_attach(s), 0);
-    const uint64_t many = tree_hash(s), nodes = s->proxy_nodes;
-    scene_proxy_detach(s);
-    scene_proxy_free(s);
-    RTCDevice kept = s->dev;
-    s->dev = rtcNewDevice("threads=1");
-    assert_non_null(s->dev);
-    sim_memory_reset();
-    assert_int_equal(scene_proxy_attach(s), 0);
-    /* a binary tree with a primitive a leaf has one inner node fewer */
-    assert_true(s->proxy_nodes == nodes && nodes + 1 == (uint64_t)s->bezier.nleaves);
-    assert_true(tree_hash(s) == many);
-    scene_proxy_detach(s);
-    scene_proxy_free(s);
-    rtcReleaseDevice(s->dev);
-    s->dev = kept;
-}
-
 /* A Bezier leaf's record is the bezier_leaf that bezier_geom.c reads: a
  * ray Embree finds hitting leaf p of the teapot reads p's 488 bytes at
  * 488 x p, and every other read is a whole record or a node's line past
@@ -867,7 +829,6 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(proxy_rays_by_hand),
         cmocka_unit_test(shadow_rays_by_hand),
-        cmocka_unit_test(proxy_tree_whatever_embree_threads),
         cmocka_unit_test(bezier_record_is_the_leaf),
         cmocka_unit_test(frameless_master_by_hand),
         cmocka_unit_test(tile_changing_hands_by_hand),

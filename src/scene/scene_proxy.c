@@ -154,17 +154,23 @@ static int64_t flatten(flat *f, const build_node *b, int depth)
 }
 
 /* The tree over the primitives' boxes, by Embree's SAH builder
- * (RTC_BUILD_QUALITY_MEDIUM, binary, a primitive a leaf). */
+ * (RTC_BUILD_QUALITY_MEDIUM, binary, a primitive a leaf), on a device of
+ * its own with one thread. */
 static int build_tree(scene *s, uint64_t prims)
 {
     struct RTCBuildPrimitive *bp = aligned_alloc(32, (size_t)prims * sizeof *bp);
     s->proxy_child = malloc((size_t)prims * 2 * sizeof(int64_t));
     s->proxy_box = malloc((size_t)prims * 12 * sizeof(float));
-    RTCBVH bvh = rtcNewBVH(s->dev);
+    /* on this thread alone: the tree is the same whatever the host's
+     * cores, and the callbacks' nodes are this thread's to read */
+    RTCDevice dev = rtcNewDevice("threads=1");
+    RTCBVH bvh = dev ? rtcNewBVH(dev) : NULL;
     if (!bp || !s->proxy_child || !s->proxy_box || !bvh) {
         free(bp);
         if (bvh)
             rtcReleaseBVH(bvh);
+        if (dev)
+            rtcReleaseDevice(dev);
         return -1;
     }
     for (uint64_t p = 0; p < prims; p++) {
@@ -185,7 +191,7 @@ static int build_tree(scene *s, uint64_t prims)
     const build_node *root = rtcBuildBVH(&a);
     free(bp);
     int rc = -1;
-    if (root && rtcGetDeviceError(s->dev) == RTC_ERROR_NONE) {
+    if (root && rtcGetDeviceError(dev) == RTC_ERROR_NONE) {
         flat f = {s, 0, 0};
         s->proxy_root = flatten(&f, root, 0);
         s->proxy_nodes = f.n;
@@ -193,6 +199,7 @@ static int build_tree(scene *s, uint64_t prims)
         rc = 0;
     }
     rtcReleaseBVH(bvh);
+    rtcReleaseDevice(dev);
     return rc;
 }
 
