@@ -178,7 +178,7 @@ test-tsan: deps
 	@$(MAKE) --no-print-directory -j$(NPROC) BUILD=build/tsan SAN=tsan build/tsan/rcsim \
 	  $(addprefix build/tsan/tests/,$(TSAN_TESTS))
 	@RCSIM=build/tsan/rcsim RCSIM_TSAN_PASS=1 \
-	  TSAN_OPTIONS=halt_on_error=1:exitcode=66:history_size=7:suppressions=$(CURDIR)/tests/tsan.supp \
+	  TSAN_OPTIONS=halt_on_error=1:exitcode=66:suppressions=$(CURDIR)/tests/tsan.supp \
 	  sh tests/run_tests.sh build/tsan/test-logs $(TEST_JOBS) \
 	  $(addprefix build/tsan/tests/,$(TSAN_TESTS))
 
