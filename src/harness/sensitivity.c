@@ -4,7 +4,6 @@
 
 #include <assert.h>
 
-#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>

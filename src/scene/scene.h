@@ -63,7 +63,6 @@ typedef struct {
     /* A stand-in for the scene's memory, so that the machine model sees
      * ray tracing's accesses (scene_proxy.c). NULL outside simulated runs. */
     unsigned char *proxy;
-    uint64_t proxy_prims;           /* primitives: Bezier leaves, then triangles */
     uint64_t proxy_record_bytes;    /* where the BVH nodes start */
     /* The tree, host memory, built at the first attach and kept until
      * scene_free: per inner node (depth first, its line the i-th after

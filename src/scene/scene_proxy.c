@@ -217,7 +217,6 @@ int scene_proxy_attach(scene *s)
     s->proxy = sim_alloc((size_t)(records + s->proxy_nodes * PROXY_LINE), -1);
     if (!s->proxy)
         return -1;
-    s->proxy_prims = prims;
     s->proxy_record_bytes = records;
     return 0;
 }
