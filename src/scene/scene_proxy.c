@@ -36,6 +36,7 @@
 
 #include <assert.h>
 #include <math.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 
 #include "bezier_geom.h"
@@ -82,7 +83,21 @@ static void prim_box(const scene *s, uint64_t p, float *b)
     }
 }
 
-/* Embree's builder's nodes while it builds (rtcBuildBVH's callbacks). */
+/* Embree's builder's nodes while it builds (rtcBuildBVH's callbacks).
+ * Embree may run the callbacks on a TBB worker even on a device of one
+ * thread, and hands the nodes back through TBB's synchronisation, which
+ * is not instrumented. Each callback ends with a release on `written`,
+ * and the caller acquires it before it reads a node: the hand-over is
+ * stated in this file, where ThreadSanitizer can see it. */
+typedef struct {
+    atomic_ulong written;
+} build_sync;
+
+static void build_written(void *user)
+{
+    atomic_fetch_add_explicit(&((build_sync *)user)->written, 1, memory_order_release);
+}
+
 typedef struct build_node {
     int leaf;
     uint32_t prim;               /* a leaf's primitive */
@@ -92,23 +107,22 @@ typedef struct build_node {
 
 static void *make_node(RTCThreadLocalAllocator a, unsigned n, void *user)
 {
-    (void)user;
     assert(n <= 2);
     build_node *b = rtcThreadLocalAlloc(a, sizeof *b, 16);
     b->leaf = 0, b->child[0] = b->child[1] = NULL;
+    build_written(user);
     return b;
 }
 
 static void set_children(void *node, void **child, unsigned n, void *user)
 {
-    (void)user;
     for (unsigned i = 0; i < n; i++)
         ((build_node *)node)->child[i] = child[i];
+    build_written(user);
 }
 
 static void set_bounds(void *node, const struct RTCBounds **b, unsigned n, void *user)
 {
-    (void)user;
     build_node *d = node;
     for (unsigned i = 0; i < n; i++) {
         const float c[6] = {b[i]->lower_x, b[i]->lower_y, b[i]->lower_z,
@@ -116,15 +130,16 @@ static void set_bounds(void *node, const struct RTCBounds **b, unsigned n, void 
         for (int k = 0; k < 6; k++)
             d->box[i][k] = c[k];
     }
+    build_written(user);
 }
 
 static void *make_leaf(RTCThreadLocalAllocator a, const struct RTCBuildPrimitive *p, size_t n,
                        void *user)
 {
-    (void)user;
     assert(n == 1);
     build_node *b = rtcThreadLocalAlloc(a, sizeof *b, 16);
     b->leaf = 1, b->prim = p[0].primID;
+    build_written(user);
     return b;
 }
 
@@ -161,8 +176,7 @@ static int build_tree(scene *s, uint64_t prims)
     struct RTCBuildPrimitive *bp = aligned_alloc(32, (size_t)prims * sizeof *bp);
     s->proxy_child = malloc((size_t)prims * 2 * sizeof(int64_t));
     s->proxy_box = malloc((size_t)prims * 12 * sizeof(float));
-    /* on this thread alone: the tree is the same whatever the host's
-     * cores, and the callbacks' nodes are this thread's to read */
+    /* one thread: the tree is the same whatever the host's cores */
     RTCDevice dev = rtcNewDevice("threads=1");
     RTCBVH bvh = dev ? rtcNewBVH(dev) : NULL;
     if (!bp || !s->proxy_child || !s->proxy_box || !bvh) {
@@ -188,10 +202,15 @@ static int build_tree(scene *s, uint64_t prims)
     a.primitiveCount = a.primitiveArrayCapacity = (size_t)prims;
     a.createNode = make_node, a.setNodeChildren = set_children;
     a.setNodeBounds = set_bounds, a.createLeaf = make_leaf;
+    build_sync sync = {0};
+    a.userPtr = &sync;
     const build_node *root = rtcBuildBVH(&a);
+    const unsigned long written = atomic_load_explicit(&sync.written, memory_order_acquire);
     free(bp);
     int rc = -1;
     if (root && rtcGetDeviceError(dev) == RTC_ERROR_NONE) {
+        assert(written >= prims); /* a leaf a primitive at least */
+        (void)written;
         flat f = {s, 0, 0};
         s->proxy_root = flatten(&f, root, 0);
         s->proxy_nodes = f.n;
