@@ -761,6 +761,48 @@ static void scratch_is_the_vcpus_own(void **state)
     rc_tile_free(&t);
 }
 
+/* ---- add_points only where points arrived ---- */
+
+static void take_twice(int vcpu, void *arg)
+{
+    (void)vcpu;
+    tile_job *j = arg;
+    rc_take_points(j->sh, j->t); /* an empty inbox: no call */
+    rc_point p[3];
+    memset(p, 0, sizeof p);
+    sim_post(j->t->inbox, p, sizeof p);
+    rc_take_points(j->sh, j->t); /* one message of three points */
+    rc_take_points(j->sh, j->t); /* empty again */
+}
+
+/* A visit mostly finds its inbox empty. The take is the visit's, not a
+ * call of add_points: of three takes, the one that found a message of 3
+ * points is add_points' only invocation, with 3 events, and its per-call
+ * op is charged once. (Timed natively, the empty takes' region would time
+ * its own clock reads: 173,000 a second against 750 messages.) */
+static void add_points_only_where_points_arrived(void **state)
+{
+    (void)state;
+    sim_memory_model logger = {NULL, log_access, NULL, NULL, node_zero, NULL};
+    rc_tile t;
+    sim_config c = logged_12x12(&logger, &t);
+    rc_shared sh;
+    memset(&sh, 0, sizeof sh);
+    tile_job job = {&sh, &t};
+    sim_machine *m = sim_simulated_new(&c);
+    assert_non_null(m);
+    assert_int_equal(sim_run(m, take_twice, &job), 0);
+    const sim_vcpu_stats *st = &sim_result_of(m)->per_vcpu[0];
+    assert_int_equal(st->invocations[C_ADD_POINTS], 1);
+    assert_int_equal(st->events[C_ADD_POINTS], 3);
+    assert_int_equal(st->region_ops[C_ADD_POINTS][OP_CALL + C_ADD_POINTS], 1);
+    assert_int_equal(st->region_ops[C_ADD_POINTS][OP_ADD_MESSAGE], 1);
+    assert_int_equal(st->region_ops[C_ADD_POINTS][OP_POINT_COPY], 3);
+    assert_int_equal(t.npoints, 3);
+    sim_free(m);
+    rc_tile_free(&t);
+}
+
 /* ---- a tile that changes hands ---- */
 
 typedef struct {
@@ -832,6 +874,7 @@ int main(void)
         cmocka_unit_test(bezier_record_is_the_leaf),
         cmocka_unit_test(frameless_master_by_hand),
         cmocka_unit_test(tile_changing_hands_by_hand),
+        cmocka_unit_test(add_points_only_where_points_arrived),
         cmocka_unit_test(scratch_is_the_vcpus_own),
         cmocka_unit_test(deterministic_for_any_host_threads),
         cmocka_unit_test(idle_components_have_rate_zero),

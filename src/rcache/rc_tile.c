@@ -158,11 +158,11 @@ void rc_clear_tile(rc_tile *t)
     sim_region_end(C_CLEAR_TILE, (uint64_t)n);
 }
 
-void rc_add_points(rc_shared *sh, rc_tile *t)
+void rc_add_points(rc_shared *sh, rc_tile *t, sim_msg *m)
 {
+    assert(m);
     rc_region_begin(C_ADD_POINTS);
     uint64_t added = 0, messages = 0;
-    sim_msg *m = sim_take_all(t->inbox);
     for (; m; messages++) {
         sim_msg *next = m->next;
         int n = (int)(m->bytes / sizeof(rc_point));
@@ -185,6 +185,13 @@ void rc_add_points(rc_shared *sh, rc_tile *t)
     sim_compute(OP_POINT_COPY, added);
     t->added += added;
     sim_region_end(C_ADD_POINTS, added);
+}
+
+void rc_take_points(rc_shared *sh, rc_tile *t)
+{
+    sim_msg *arrived = sim_take_all(t->inbox);
+    if (arrived)
+        rc_add_points(sh, t, arrived);
 }
 
 /* The nearest depth in each pixel's 3x3 window inside the tile, as a
@@ -379,7 +386,7 @@ void rc_visit_tile(rc_shared *sh, rc_tile *t, display_buffer *db)
     sim_prefetch(t->priority);
     sim_prefetch(t->points);
     rc_clear_tile(t);
-    rc_add_points(sh, t);
+    rc_take_points(sh, t);
     rc_project_points(sh, t, &c);
     if (!moving || sh->p.trace_during_motion) {
         rc_depth_test(sh, t);

@@ -227,7 +227,13 @@ double rc_scratch_bytes(double w, double h, double cap);
  * cache simulation so, see src/harness/counts.h). */
 #define RC_COMPONENT __attribute__((noinline))
 RC_COMPONENT void rc_clear_tile(rc_tile *t);
-RC_COMPONENT void rc_add_points(rc_shared *sh, rc_tile *t);
+/* The messages m (sim_take_all's list, not NULL) into t's cloud. The
+ * take is the caller's: a visit mostly finds the inbox empty (173,000
+ * takes a second to 750 messages, 128x128 teapot turning, 2 renderers),
+ * and a region around an empty take would time its own clock reads. */
+RC_COMPONENT void rc_add_points(rc_shared *sh, rc_tile *t, sim_msg *m);
+/* t's inbox taken, and add_points on what it held, if anything. */
+void rc_take_points(rc_shared *sh, rc_tile *t);
 RC_COMPONENT void rc_project_points(rc_shared *sh, rc_tile *t, const camera *c);
 RC_COMPONENT void rc_depth_test(rc_shared *sh, rc_tile *t);
 RC_COMPONENT void rc_trace_rays(rc_shared *sh, rc_tile *t, const camera *c);

@@ -68,7 +68,7 @@ void serial_front_end(method_run *mr)
         rc_current_camera(sh, &c);
         t->visits++;
         rc_clear_tile(t);
-        rc_add_points(sh, t);
+        rc_take_points(sh, t);
         rc_project_points(sh, t, &c);
         rc_depth_test(sh, t);
         rc_display_tile(sh, t, &db);
