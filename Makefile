@@ -293,7 +293,7 @@ experiments: $(BUILD)/rcsim
 # natively in 3 rounds (every case once a round), the costs fitted again
 # to the calibration cases of those rounds (results/validate/host-fitted.ini),
 # every case simulated on that fit, the validation table with its summary,
-# and plots/out/validate.png. About 4 minutes; run it on a quiet machine.
+# and plots/out/validate.png. About 20 minutes; run it on a quiet machine.
 validate: $(BUILD)/rcsim
 	$(BUILD)/rcsim calibrate
 	$(BUILD)/rcsim validate --db $(DB)

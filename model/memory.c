@@ -163,7 +163,10 @@ int mem_home(const mem_model *m, uint64_t vaddr, int owner)
  * An access that starts the moment the vCPU's last one ended, with no
  * work charged between (a tile's arrays cleared one after another),
  * continues its stream: its first line overlaps too, as an out-of-order
- * CPU issues the misses of independent accesses together. */
+ * CPU issues the misses of independent accesses together. On a CPU with
+ * a store buffer (store_buffer) a write of private memory overlaps its
+ * first line too: its stores retire into the buffer, and nothing waits
+ * for a line to arrive but the buffer's draining. */
 typedef struct {
     uint64_t first, rest;
     uint64_t wait; /* queueing, which no overlap hides */
@@ -337,6 +340,8 @@ static uint64_t access(void *state, int vcpu, const sim_mem_op *op)
      * so no L1 copy can go stale. */
     if (!op->locked && op->reader < 0 && (op->writer < 0 || op->writer == vcpu)) {
         through_l1(m, vcpu, here, op, &c);
+        if (op->write && m->p.store_buffer)
+            c.continues = 1; /* retired into the store buffer: no line waited for */
     } else {
         uint64_t shift = m->l2[vcpu].line_shift, end = op->vaddr + op->bytes - 1;
         uint64_t first = op->vaddr >> shift, last = end >> shift;

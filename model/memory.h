@@ -34,6 +34,12 @@ typedef struct {
     int outstanding_misses;      /* lines a CPU keeps in flight within one
                                   * contiguous access, hits and misses alike
                                   * (1: each pays in full) */
+    int store_buffer;            /* 1: a write of private memory waits for
+                                  * none of its lines, its first one too
+                                  * (an x86 core's store buffer); 0: it
+                                  * waits for its first line in full as a
+                                  * read does (the R10000's stores complete
+                                  * with their line in the cache) */
 } mem_params;
 
 /* The model's statistics of one vCPU (it keeps them; sim/ never sees them).

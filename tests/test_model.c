@@ -640,6 +640,32 @@ static void contiguous_lines_overlap(void **state)
     mem_model_free(m);
 }
 
+/* A store buffer (x86): a write of private memory waits for none of its
+ * lines. On the machine of contiguous_lines_overlap with store_buffer,
+ * 384 cold bytes written: its 3 misses (120) and 9 L2 hits (11) all
+ * overlap, (3 x 120 + 9 x 11 + 3) / 4 = 115; read, the first line pays in
+ * full as before: 120 + (2 x 120 + 9 x 11 + 3) / 4 = 205. Without the
+ * buffer (the R10000) the write pays as the read: 205. */
+static void stores_wait_for_no_line(void **state)
+{
+    (void)state;
+    for (int buffered = 0; buffered < 2; buffered++) {
+        mem_params p = origin16(PLACE_FIRST_TOUCH, 0);
+        p.outstanding_misses = 4;
+        p.store_buffer = buffered;
+        mem_model *m = mem_model_new(&p, 2);
+        sim_memory_model h = mem_model_hooks(m);
+        sim_mem_op w = {.vaddr = 1 << 20, .bytes = 3 * 128, .write = 1, .owner = -1,
+                        .home = -1, .writer = -1, .locked = 0, .reader = -1, .now = 0};
+        sim_mem_op r = w;
+        r.vaddr = 3 << 20, r.write = 0;
+        const uint64_t full = 120 + (2 * 120 + 9 * 11 + 3) / 4;
+        assert_int_equal(h.access(h.state, 0, &w), buffered ? (3 * 120 + 9 * 11 + 3) / 4 : full);
+        assert_int_equal(h.access(h.state, 1, &r), full);
+        mem_model_free(m);
+    }
+}
+
 /* Each region's misses, in a cache simulator's units (what `rcsim
  * validate --counts` sets beside Valgrind's): L1-line misses, and lines
  * the L2 did not serve. 384 bytes from a cold cache in region 2: 12 L1
@@ -765,6 +791,7 @@ int main(void)
         cmocka_unit_test(bandwidth_queueing),
         cmocka_unit_test(bandwidth_waits_by_node),
         cmocka_unit_test(contiguous_lines_overlap),
+        cmocka_unit_test(stores_wait_for_no_line),
         cmocka_unit_test(l2_eviction_empties_the_l1),
         cmocka_unit_test(misses_counted_by_region),
     };

@@ -34,7 +34,7 @@ struct sim_mailbox {
      * the other renderer of a tile that moved, and a native tile visit
      * takes from an empty inbox nearly every time (173,000 takes a
      * second to 767 messages on the 128x128 teapot turning with two
-     * renderers, dynamic tiles: 265 ns a take, add_points' whole time). */
+     * renderers, dynamic tiles: 265 ns a take with the lock). */
     _Atomic int queued;
     /* Simulated: the header line's address, and who wrote it last (a
      * post that a take has since taken, or a take that took something),

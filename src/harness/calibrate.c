@@ -95,6 +95,10 @@ int calibrate_write(const char *path, const host_memory *hm, const calib_costs *
     fprintf(f, "outstanding_misses = %.0f      ; latency / line time at the streaming rate "
                "(%.2f ns a line), within the key's range\n",
             outstanding, per_line_ns);
+    /* a store buffer: a store waits for less than half an L2 hit */
+    fprintf(f, "store_buffer = %d            ; a store to an L2 line adds %.2f ns to loads that do "
+               "not wait for it (an L2 hit: %.2f ns)\n",
+            hm->store_wait_ns < hm->l2_hit_ns / 2, hm->store_wait_ns, hm->l2_hit_ns);
     fprintf(f, "line_cycles = %.0f           ; memory not placed by the model: a local miss\n",
             clamped("line_cycles", cycles_of(hm->local_ns)));
     fprintf(f, "message_cycles = %.0f        ; malloc + copy + free of a 256-byte buffer\n",

@@ -18,6 +18,9 @@ typedef struct {
      * the other core has just written, read */
     double handoff_ns, cross_message_ns;
     double cross_bulk_line_ns; /* a line of 64 KB the other core wrote, read in one pass */
+    /* what a store to a line the L1 misses adds to a chase of loads that
+     * do not depend on it: near 0 with a store buffer, an L2 hit without */
+    double store_wait_ns;
 } host_memory;
 
 typedef struct {

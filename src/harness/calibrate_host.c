@@ -33,14 +33,19 @@ static double now_s(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-/* ns per dependent load through a random cycle over bytes of memory. */
-static double chase_ns(size_t bytes, long steps)
+/* ns per dependent load through a random cycle over bytes of memory;
+ * with store_bytes, each step also stores to a line of that much other
+ * memory, picked by the load (a store a step, never waited for by the
+ * next load unless the core waits for a store's line). */
+static double chase_ns(size_t bytes, long steps, size_t store_bytes)
 {
-    size_t n = bytes / sizeof(size_t);
+    size_t n = bytes / sizeof(size_t), lines = store_bytes / 64;
     size_t *next = malloc(n * sizeof *next), *order = malloc(n * sizeof *order);
-    if (!next || !order) {
+    size_t *st = lines ? calloc(lines, 64) : NULL;
+    if (!next || !order || (lines && !st)) {
         free(next);
         free(order);
+        free(st);
         return -1;
     }
     /* one cycle through all: the slots in a random order, each pointing
@@ -55,13 +60,21 @@ static double chase_ns(size_t bytes, long steps)
     size_t p = 0;
     for (long k = 0; k < steps / 4; k++) /* warm the caches and the TLB */
         p = next[p];
+    const size_t stride = 64 / sizeof(size_t);
     double t0 = now_s();
-    for (long k = 0; k < steps; k++)
-        p = next[p];
+    if (lines)
+        for (long k = 0; k < steps; k++) {
+            p = next[p];
+            st[(p * 7919 % lines) * stride] = p;
+        }
+    else
+        for (long k = 0; k < steps; k++)
+            p = next[p];
     double ns = (now_s() - t0) * 1e9 / (double)steps;
-    volatile size_t sink = p;
+    volatile size_t sink = p + (lines ? st[0] : 0);
     (void)sink;
     free(next);
+    free(st);
     return ns;
 }
 
@@ -263,10 +276,15 @@ int calibrate_memory(host_memory *hm)
     if (hm->l1_bytes < hm->l1_ways * hm->l1_line_bytes)
         hm->l1_ways = hm->l1_bytes / hm->l1_line_bytes;
     hm->page_bytes = pow2_below(sysconf(_SC_PAGESIZE) > 0 ? sysconf(_SC_PAGESIZE) : 4096);
-    hm->local_ns = chase_ns((size_t)8 << 20, 4000000);
-    hm->dram_ns = chase_ns((size_t)256 << 20, 4000000);
-    hm->l2_hit_ns = chase_ns((size_t)hm->l2_bytes / 2, 4000000);
-    hm->l1_hit_ns = chase_ns((size_t)hm->l1_bytes / 2, 4000000);
+    hm->local_ns = chase_ns((size_t)8 << 20, 4000000, 0);
+    hm->dram_ns = chase_ns((size_t)256 << 20, 4000000, 0);
+    hm->l2_hit_ns = chase_ns((size_t)hm->l2_bytes / 2, 4000000, 0);
+    hm->l1_hit_ns = chase_ns((size_t)hm->l1_bytes / 2, 4000000, 0);
+    /* a store a step to lines that miss the L1 (L2 hits): what it adds to
+     * a chase inside the L1 is what a store waits for its line */
+    hm->store_wait_ns =
+        chase_ns((size_t)hm->l1_bytes / 4, 4000000, (size_t)hm->l2_bytes / 2) -
+        chase_ns((size_t)hm->l1_bytes / 4, 4000000, 0);
     hm->bandwidth_gbs = read_gbs((size_t)256 << 20);
     hm->lock_ns = lock_ns();
     hm->message_ns = message_ns();

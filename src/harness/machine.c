@@ -99,6 +99,13 @@ static const machine_key machine_keys[] = {
      * what a host may measure */
     {"memory", "outstanding_misses", 1, 1, 64, 0,
      "misses", "misses one CPU keeps in flight"},
+    /* x86 cores retire stores into a store buffer and do not wait for
+     * their lines (Intel's and AMD's optimisation manuals); the R10000
+     * keeps a store in its address queue until it graduates, with its
+     * line in the cache (MIPS R10000 user's manual, ch. 1): 0, or left
+     * out, as the Origin files do */
+    {"memory", "store_buffer", 1, 0, 1, 1,
+     "", "1: a write waits for none of its lines (a store buffer); 0: for its first, as a read"},
     /* a line dirty in another CPU's cache on the same node; 0 (or left
      * out): as a local miss, which is what the Origin files assume */
     {"memory", "intervention_ns", 0, 0, 1e5, 1,
@@ -160,7 +167,7 @@ static int get_long(cfg_file *mf, run_machine *m, const char *sec, const char *k
 {
     const machine_key *k = key_of(sec, key);
     assert(k->integer);
-    return cfg_long(mf, sec, key, 1, 0, (long)k->lo, (long)k->hi, out, err) ||
+    return cfg_long(mf, sec, key, !k->optional, 0, (long)k->lo, (long)k->hi, out, err) ||
            take_range(mf, m, sec, key, (double)*out, k->lo, k->hi, 1, err);
 }
 
@@ -237,7 +244,7 @@ static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
 {
     long lb, lc, mc, kc, l2, ways, hit, page, l1, l1_ways, l1_line, l1_hit;
     double local_ns, factor, hop_ns, mig, gbs, window_us, intervention_ns, intervention_line_ns;
-    long outstanding;
+    long outstanding, store_buffer;
     /* Physical ranges: a machine that no hardware could be is refused
      * here, with the key, rather than crashing or spinning later. */
     if (get_long(mf, m, "memory", "line_bytes", &lb, err) ||
@@ -260,7 +267,8 @@ static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
         get_double(mf, m, "memory", "bandwidth_window_us", &window_us, err) ||
         get_double(mf, m, "memory", "intervention_ns", &intervention_ns, err) ||
         get_double(mf, m, "memory", "intervention_line_ns", &intervention_line_ns, err) ||
-        get_long(mf, m, "memory", "outstanding_misses", &outstanding, err))
+        get_long(mf, m, "memory", "outstanding_misses", &outstanding, err) ||
+        get_long(mf, m, "memory", "store_buffer", &store_buffer, err))
         return -1;
     const char *pow2_keys[] = {"line_bytes", "l2_bytes", "l2_ways", "page_bytes",
                                "l1_bytes", "l1_ways", "l1_line_bytes"};
@@ -312,6 +320,7 @@ static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
     mp->node_bandwidth_gbs = gbs;
     mp->bandwidth_window_us = window_us;
     mp->outstanding_misses = (int)outstanding;
+    mp->store_buffer = (int)store_buffer;
     return 0;
 }
 
