@@ -786,8 +786,7 @@ static void add_points_only_where_points_arrived(void **state)
     sim_memory_model logger = {NULL, log_access, NULL, NULL, node_zero, NULL};
     rc_tile t;
     sim_config c = logged_12x12(&logger, &t);
-    rc_shared sh;
-    memset(&sh, 0, sizeof sh);
+    rc_shared sh = {0};
     tile_job job = {&sh, &t};
     sim_machine *m = sim_simulated_new(&c);
     assert_non_null(m);
