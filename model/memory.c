@@ -338,10 +338,12 @@ static uint64_t access(void *state, int vcpu, const sim_mem_op *op)
     /* Shared, locked and other vCPUs' message lines are decided line by
      * line at the L2 (the coherence cases above) and never held in the L1,
      * so no L1 copy can go stale. */
+    /* the first line overlaps the rest when the access continues a
+     * stream, or when its stores retire into a store buffer */
+    int first_hidden = c.continues;
     if (!op->locked && op->reader < 0 && (op->writer < 0 || op->writer == vcpu)) {
         through_l1(m, vcpu, here, op, &c);
-        if (op->write && m->p.store_buffer)
-            c.continues = 1; /* retired into the store buffer: no line waited for */
+        first_hidden |= op->write && m->p.store_buffer;
     } else {
         uint64_t shift = m->l2[vcpu].line_shift, end = op->vaddr + op->bytes - 1;
         uint64_t first = op->vaddr >> shift, last = end >> shift;
@@ -350,8 +352,8 @@ static uint64_t access(void *state, int vcpu, const sim_mem_op *op)
         uint64_t l1_shift = m->l1[vcpu].line_shift;
         count_l1_misses(m, vcpu, op, (end >> l1_shift) - (op->vaddr >> l1_shift) + 1);
     }
-    uint64_t overlapped = c.continues ? c.first + c.rest : c.rest;
-    uint64_t cost = (c.continues ? 0 : c.first) + (overlapped + m->outstanding - 1) / m->outstanding +
+    uint64_t overlapped = first_hidden ? c.first + c.rest : c.rest;
+    uint64_t cost = (first_hidden ? 0 : c.first) + (overlapped + m->outstanding - 1) / m->outstanding +
                     c.wait;
     m->stream_end[vcpu] = op->now + cost;
     return cost;
