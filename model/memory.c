@@ -330,7 +330,8 @@ static void through_l1(mem_model *m, int vcpu, int here, const sim_mem_op *op, a
     }
 }
 
-static uint64_t access(void *state, int vcpu, const sim_mem_op *op)
+static uint64_t access(void *state, int vcpu, const sim_mem_op *op, uint64_t work_ahead,
+                       uint64_t *hidden)
 {
     mem_model *m = state;
     int here = topo_node_of_cpu(&m->p.topo, m->cpu[vcpu]);
@@ -353,8 +354,11 @@ static uint64_t access(void *state, int vcpu, const sim_mem_op *op)
         count_l1_misses(m, vcpu, op, (end >> l1_shift) - (op->vaddr >> l1_shift) + 1);
     }
     uint64_t overlapped = first_hidden ? c.first + c.rest : c.rest;
-    uint64_t cost = (first_hidden ? 0 : c.first) + (overlapped + m->outstanding - 1) / m->outstanding +
-                    c.wait;
+    uint64_t in_flight = (overlapped + m->outstanding - 1) / m->outstanding;
+    /* the work before the access runs while those lines are in flight */
+    *hidden = in_flight < work_ahead ? in_flight : work_ahead;
+    m->st[vcpu].hidden_cycles += *hidden;
+    uint64_t cost = (first_hidden ? 0 : c.first) + in_flight - *hidden + c.wait;
     m->stream_end[vcpu] = op->now + cost;
     return cost;
 }

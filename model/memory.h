@@ -43,12 +43,14 @@ typedef struct {
 } mem_params;
 
 /* The model's statistics of one vCPU (it keeps them; sim/ never sees them).
- * l1_hits is the model's own (the database's vcpus table has no column for
- * it); l2_hits counts the lines the L2 served, L1 misses and the accesses
+ * l1_hits and hidden_cycles (lines in flight hidden under the work before
+ * them) are the model's own (the database's vcpus table has no column for
+ * them); l2_hits counts the lines the L2 served, L1 misses and the accesses
  * that go past the L1 (shared, locked and other vCPUs' messages). */
 typedef struct {
     uint64_t l1_hits, l2_hits, local_misses, remote_misses[4], migrations;
     uint64_t invalidations, interventions, bandwidth_stall_cycles;
+    uint64_t hidden_cycles;
     /* per region (sim_mem_op.region), in the units a cache simulator
      * counts (`rcsim validate --counts` sets them beside Valgrind's): the
      * L1's line-sized misses (private data's L1 misses, and every L1-sized

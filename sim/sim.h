@@ -53,7 +53,13 @@ typedef struct {
  * by the vCPU it names, on the host thread running it at the time. */
 typedef struct {
     void *state;
-    uint64_t (*access)(void *state, int vcpu, const sim_mem_op *op);
+    /* work_ahead: cycles of work the vCPU has charged (sim_compute) in its
+     * region since its last access; an out-of-order CPU runs that work
+     * while lines are in flight, so the model may hide lines behind the
+     * first under it. *hidden (never more than work_ahead) is what it
+     * hid; the cycles returned are what is left to pay. */
+    uint64_t (*access)(void *state, int vcpu, const sim_mem_op *op, uint64_t work_ahead,
+                       uint64_t *hidden);
     /* vCPU `vcpu` learned (from a message) that `writer`, then on node
      * writer_node, wrote [vaddr, vaddr + bytes): its copies are stale */
     void (*written_by)(void *state, int vcpu, uint64_t vaddr, uint64_t bytes, int writer,

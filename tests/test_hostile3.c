@@ -426,7 +426,7 @@ static void arrays_too_large_are_refused_first(void **state)
      * the limit of a hostile case is 60) */
     char *many = sized_config("many.ini", machine_ini,
                               SAN_SMALL("method = parallel_rc\nvcpus = 1\nsize = 512\n",
-                                        "method = parallel_rc\nvcpus = 1\nsize = 256\n"),
+                                        "method = parallel_rc\nvcpus = 1\nsize = 128\n"),
                               "[display]\nframe_interval = 10\n");
     char *db = strdup(tmp_path("many.db"));
     unlink(db);

@@ -265,12 +265,22 @@ static mem_params origin16(int placement, int migration)
     return p;
 }
 
+/* One access through the hooks with no work before it to hide lines
+ * under. */
+static uint64_t through(sim_memory_model *h, int vcpu, const sim_mem_op *op)
+{
+    uint64_t hidden = 1;
+    uint64_t cycles = h->access(h->state, vcpu, op, 0, &hidden);
+    assert_int_equal(hidden, 0);
+    return cycles;
+}
+
 /* One access through the hooks, as sim/ would make it. */
 static uint64_t acc(sim_memory_model *h, int vcpu, uint64_t addr, int write, int home)
 {
     sim_mem_op op = {.vaddr = addr, .bytes = 8, .write = write, .owner = -1, .home = home,
                      .writer = -1, .locked = 0, .reader = -1, .now = 0};
-    return h->access(h->state, vcpu, &op);
+    return through(h, vcpu, &op);
 }
 
 /* The prefetch hint changes nothing: two models given the same accesses
@@ -350,7 +360,7 @@ static void remote_latency_through_the_model(void **state)
      * (11 each); one line in flight at a time (outstanding_misses = 1) */
     sim_mem_op three = {.vaddr = (4 << 20) + 64, .bytes = 256, .write = 0, .owner = -1, .home = 0,
                         .writer = -1, .locked = 0, .reader = -1, .now = 0};
-    assert_int_equal(h.access(h.state, 0, &three), 3 * 120 + (1 + 3 + 1) * 11);
+    assert_int_equal(through(&h, 0, &three), 3 * 120 + (1 + 3 + 1) * 11);
     const mem_stats *st = mem_model_stats(m, 0);
     assert_int_equal(st->l1_hits, 1);
     assert_int_equal(st->l2_hits, 5);
@@ -410,24 +420,24 @@ static void a_write_invalidates_a_sharer(void **state)
     sim_memory_model h = mem_model_hooks(m);
     sim_mem_op op = {.vaddr = 1 << 20, .bytes = 8, .write = 0, .owner = -1, .home = 3,
                      .writer = -1, .locked = 1, .reader = -1, .now = 0};
-    assert_int_equal(h.access(h.state, 0, &op), 180); /* 0 reads: from memory */
-    assert_int_equal(h.access(h.state, 4, &op), 180); /* 4 reads: both share it */
-    assert_int_equal(h.access(h.state, 0, &op), 11);
+    assert_int_equal(through(&h, 0, &op), 180); /* 0 reads: from memory */
+    assert_int_equal(through(&h, 4, &op), 180); /* 4 reads: both share it */
+    assert_int_equal(through(&h, 0, &op), 11);
     op.write = 1;
-    assert_int_equal(h.access(h.state, 0, &op), 180); /* made exclusive at the home */
+    assert_int_equal(through(&h, 0, &op), 180); /* made exclusive at the home */
     assert_int_equal(mem_model_stats(m, 0)->invalidations, 1);
-    assert_int_equal(h.access(h.state, 0, &op), 11);  /* owner writes again: a hit */
+    assert_int_equal(through(&h, 0, &op), 11);  /* owner writes again: a hit */
     assert_int_equal(mem_model_stats(m, 0)->invalidations, 1);
     op.write = 0;
-    assert_int_equal(h.access(h.state, 4, &op), 300); /* dirty in 0's cache */
+    assert_int_equal(through(&h, 4, &op), 300); /* dirty in 0's cache */
     assert_int_equal(mem_model_stats(m, 4)->interventions, 1);
-    assert_int_equal(h.access(h.state, 4, &op), 11);
-    assert_int_equal(h.access(h.state, 0, &op), 11);  /* 0 kept a clean copy */
+    assert_int_equal(through(&h, 4, &op), 11);
+    assert_int_equal(through(&h, 0, &op), 11);  /* 0 kept a clean copy */
     /* a message vCPU 0 wrote on node 0, read by 4: 180 to the home (node 0),
      * nothing more to the owner (same node), 60 back to node 1 */
     sim_mem_op msg = {.vaddr = 2 << 20, .bytes = 8, .write = 0, .owner = 0, .home = 0, .writer = 0,
                       .locked = 0, .reader = -1, .now = 0};
-    assert_int_equal(h.access(h.state, 4, &msg), 240);
+    assert_int_equal(through(&h, 4, &msg), 240);
     assert_int_equal(mem_model_stats(m, 4)->interventions, 2);
     mem_model_free(m);
 }
@@ -448,18 +458,18 @@ static void a_lone_line_pays_the_round_trip(void **state)
     sim_memory_model h = mem_model_hooks(m);
     sim_mem_op msg = {.vaddr = 1 << 20, .bytes = 48, .write = 0, .owner = 0, .home = 0,
                       .writer = 0, .locked = 0, .reader = -1, .now = 0};
-    assert_int_equal(h.access(h.state, 1, &msg), 200);
+    assert_int_equal(through(&h, 1, &msg), 200);
     msg.vaddr = 2 << 20, msg.bytes = 512, msg.now = 1000;
-    assert_int_equal(h.access(h.state, 1, &msg), 235);
+    assert_int_equal(through(&h, 1, &msg), 235);
     msg.vaddr = 3 << 20, msg.now = 1235;
-    assert_int_equal(h.access(h.state, 1, &msg), 40);
+    assert_int_equal(through(&h, 1, &msg), 40);
     assert_int_equal(mem_model_stats(m, 1)->interventions, 17);
     /* without the lone-line figure, the first line streams like the rest */
     p.topo.intervention_line_ns = 0;
     mem_model *flat = mem_model_new(&p, 2);
     h = mem_model_hooks(flat);
     msg.vaddr = 1 << 20, msg.bytes = 48, msg.now = 0;
-    assert_int_equal(h.access(h.state, 1, &msg), 20);
+    assert_int_equal(through(&h, 1, &msg), 20);
     mem_model_free(flat);
     mem_model_free(m);
 }
@@ -476,16 +486,16 @@ static void shared_array_written_by_another(void **state)
     sim_memory_model h = mem_model_hooks(m);
     sim_mem_op rd = {.vaddr = 3 << 20, .bytes = 8, .write = 0, .owner = -1, .home = -1,
                      .writer = -1, .locked = 0, .reader = 1, .now = 0};
-    assert_int_equal(h.access(h.state, 1, &rd), 120);
-    assert_int_equal(h.access(h.state, 1, &rd), 11);
+    assert_int_equal(through(&h, 1, &rd), 120);
+    assert_int_equal(through(&h, 1, &rd), 11);
     sim_mem_op wr = rd;
     wr.write = 1;
-    assert_int_equal(h.access(h.state, 4, &wr), 180);
+    assert_int_equal(through(&h, 4, &wr), 180);
     assert_int_equal(mem_model_stats(m, 4)->invalidations, 1);
     h.written_by(h.state, 1, 3 << 20, 8, 4, 1);
-    assert_int_equal(h.access(h.state, 1, &rd), 240);
+    assert_int_equal(through(&h, 1, &rd), 240);
     assert_int_equal(mem_model_stats(m, 1)->interventions, 1);
-    assert_int_equal(h.access(h.state, 1, &rd), 11);
+    assert_int_equal(through(&h, 1, &rd), 11);
     mem_model_free(m);
 }
 
@@ -504,16 +514,16 @@ static void shared_array_written_from_the_owner(void **state)
     sim_memory_model h = mem_model_hooks(m);
     sim_mem_op wr = {.vaddr = 3 << 20, .bytes = 8, .write = 1, .owner = -1, .home = -1,
                      .writer = -1, .locked = 0, .reader = 1, .now = 0};
-    assert_int_equal(h.access(h.state, 4, &wr), 180);
+    assert_int_equal(through(&h, 4, &wr), 180);
     assert_int_equal(mem_model_stats(m, 4)->invalidations, 1);
     sim_mem_op own = wr;
     own.writer = 4;
-    assert_int_equal(h.access(h.state, 4, &own), 11);
+    assert_int_equal(through(&h, 4, &own), 11);
     assert_int_equal(mem_model_stats(m, 4)->invalidations, 1);
-    assert_int_equal(h.access(h.state, 5, &own), 240);
+    assert_int_equal(through(&h, 5, &own), 240);
     assert_int_equal(mem_model_stats(m, 5)->interventions, 1);
     assert_int_equal(mem_model_stats(m, 5)->invalidations, 1);
-    assert_int_equal(h.access(h.state, 8, &own), 300);
+    assert_int_equal(through(&h, 8, &own), 300);
     mem_model_free(m);
 }
 
@@ -546,13 +556,13 @@ static void bandwidth_queueing(void **state)
                          .locked = 0, .reader = -1, .now = 0};
         for (int i = 0; i < 200; i++) {
             op.vaddr = (uint64_t)(i + 1) << 20, op.now = (uint64_t)i * 10;
-            assert_int_equal(h.access(h.state, 0, &op), 120); /* the first window: no wait yet */
+            assert_int_equal(through(&h, 0, &op), 120); /* the first window: no wait yet */
         }
         op.vaddr = 900u << 20, op.now = 20000;
-        assert_int_equal(h.access(h.state, 0, &op), 120 + expect[k]);
+        assert_int_equal(through(&h, 0, &op), 120 + expect[k]);
         assert_int_equal(mem_model_stats(m, 0)->bandwidth_stall_cycles, expect[k]);
         op.vaddr = 901u << 20, op.now = 100000;
-        assert_int_equal(h.access(h.state, 0, &op), 120);
+        assert_int_equal(through(&h, 0, &op), 120);
         mem_model_free(m);
     }
 }
@@ -568,7 +578,7 @@ static uint64_t stall_of(sim_memory_model h, mem_model *m, int home, uint64_t no
     uint64_t before = mem_model_stats(m, 0)->bandwidth_stall_cycles;
     sim_mem_op op = {.vaddr = (uint64_t)++*k << 20, .bytes = 8, .write = 0, .owner = -1,
                      .home = home, .writer = -1, .locked = 0, .reader = -1, .now = now};
-    h.access(h.state, 0, &op);
+    through(&h, 0, &op);
     return mem_model_stats(m, 0)->bandwidth_stall_cycles - before;
 }
 
@@ -610,9 +620,9 @@ static void contiguous_lines_overlap(void **state)
      * both (120, in full); then 3 L1 lines from the L2 (11 each), a miss
      * (120), 3 from the L2, a miss, 3 from the L2: (2 x 120 + 9 x 11) / 4
      * = 84.75, 85 cycles */
-    assert_int_equal(h.access(h.state, 0, &op), 120 + (2 * 120 + 9 * 11 + 3) / 4);
+    assert_int_equal(through(&h, 0, &op), 120 + (2 * 120 + 9 * 11 + 3) / 4);
     /* all 12 L1 lines now hit: 2, then 11 x 2 / 4 = 5.5, 6 */
-    assert_int_equal(h.access(h.state, 0, &op), 2 + 6);
+    assert_int_equal(through(&h, 0, &op), 2 + 6);
     assert_int_equal(mem_model_stats(m, 0)->local_misses, 3);
     assert_int_equal(mem_model_stats(m, 0)->l2_hits, 9);
     assert_int_equal(mem_model_stats(m, 0)->l1_hits, 12);
@@ -622,7 +632,7 @@ static void contiguous_lines_overlap(void **state)
     h.written_by(h.state, 1, 5 << 20, 256, 4, 1);
     sim_mem_op two = {.vaddr = 5 << 20, .bytes = 256, .write = 0, .owner = -1, .home = -1,
                       .writer = -1, .locked = 0, .reader = -1, .now = 0};
-    assert_int_equal(h.access(h.state, 1, &two), 240 + (240 + 6 * 11 + 3) / 4);
+    assert_int_equal(through(&h, 1, &two), 240 + (240 + 6 * 11 + 3) / 4);
     assert_int_equal(mem_model_stats(m, 1)->interventions, 2);
     /* an access issued the moment the last one ended continues its
      * stream: its first line overlaps too. vCPU 2 at clock 1000 reads 3
@@ -632,11 +642,11 @@ static void contiguous_lines_overlap(void **state)
      * full again: 205 */
     sim_mem_op s1 = {.vaddr = 9 << 20, .bytes = 3 * 128, .write = 0, .owner = -1, .home = -1,
                      .writer = -1, .locked = 0, .reader = -1, .now = 1000};
-    assert_int_equal(h.access(h.state, 2, &s1), 120 + (2 * 120 + 9 * 11 + 3) / 4);
+    assert_int_equal(through(&h, 2, &s1), 120 + (2 * 120 + 9 * 11 + 3) / 4);
     s1.vaddr += 3 * 128, s1.now = 1205;
-    assert_int_equal(h.access(h.state, 2, &s1), (3 * 120 + 9 * 11 + 3) / 4);
+    assert_int_equal(through(&h, 2, &s1), (3 * 120 + 9 * 11 + 3) / 4);
     s1.vaddr += 3 * 128, s1.now = 5000;
-    assert_int_equal(h.access(h.state, 2, &s1), 120 + (2 * 120 + 9 * 11 + 3) / 4);
+    assert_int_equal(through(&h, 2, &s1), 120 + (2 * 120 + 9 * 11 + 3) / 4);
     mem_model_free(m);
 }
 
@@ -660,10 +670,43 @@ static void stores_wait_for_no_line(void **state)
         sim_mem_op r = w;
         r.vaddr = 3 << 20, r.write = 0;
         const uint64_t full = 120 + (2 * 120 + 9 * 11 + 3) / 4;
-        assert_int_equal(h.access(h.state, 0, &w), buffered ? (3 * 120 + 9 * 11 + 3) / 4 : full);
-        assert_int_equal(h.access(h.state, 1, &r), full);
+        assert_int_equal(through(&h, 0, &w), buffered ? (3 * 120 + 9 * 11 + 3) / 4 : full);
+        assert_int_equal(through(&h, 1, &r), full);
         mem_model_free(m);
     }
+}
+
+/* Work before an access hides the lines behind its first, never the
+ * first itself, nor more than the work. On the machine of
+ * contiguous_lines_overlap (4 lines in flight), 384 cold bytes read: the
+ * first miss 120, the rest (2 x 120 + 9 x 11 + 3) / 4 = 85 in flight.
+ * With 50 cycles of work ahead: 120 + 85 - 50 = 155, 50 hidden; with
+ * 1000: 120, 85 hidden. Written with a store buffer and 1000 ahead, even
+ * the first line is in flight: (3 x 120 + 9 x 11 + 3) / 4 = 115, all
+ * hidden, 0 to pay. The model counts what it hid. */
+static void work_hides_lines_in_flight(void **state)
+{
+    (void)state;
+    mem_params p = origin16(PLACE_FIRST_TOUCH, 0);
+    p.outstanding_misses = 4;
+    p.store_buffer = 1;
+    mem_model *m = mem_model_new(&p, 3);
+    sim_memory_model h = mem_model_hooks(m);
+    sim_mem_op r = {.vaddr = 1 << 20, .bytes = 3 * 128, .write = 0, .owner = -1, .home = -1,
+                    .writer = -1, .locked = 0, .reader = -1, .now = 0};
+    uint64_t hidden = 0;
+    assert_int_equal(h.access(h.state, 0, &r, 50, &hidden), 155);
+    assert_int_equal(hidden, 50);
+    r.vaddr = 2 << 20;
+    assert_int_equal(h.access(h.state, 1, &r, 1000, &hidden), 120);
+    assert_int_equal(hidden, 85);
+    sim_mem_op w = r;
+    w.vaddr = 3 << 20, w.write = 1;
+    assert_int_equal(h.access(h.state, 2, &w, 1000, &hidden), 0);
+    assert_int_equal(hidden, 115);
+    assert_int_equal(mem_model_stats(m, 0)->hidden_cycles, 50);
+    assert_int_equal(mem_model_stats(m, 2)->hidden_cycles, 115);
+    mem_model_free(m);
 }
 
 /* Each region's misses, in a cache simulator's units (what `rcsim
@@ -680,21 +723,21 @@ static void misses_counted_by_region(void **state)
     sim_memory_model h = mem_model_hooks(m);
     sim_mem_op op = {.vaddr = 1 << 20, .bytes = 3 * 128, .write = 0, .owner = -1, .home = -1,
                      .writer = -1, .locked = 0, .reader = -1, .now = 0, .region = 2};
-    h.access(h.state, 0, &op);
+    through(&h, 0, &op);
     assert_int_equal(mem_model_stats(m, 0)->region_l1_misses[2], 12);
     assert_int_equal(mem_model_stats(m, 0)->region_l2_misses[2], 3);
-    h.access(h.state, 0, &op);
+    through(&h, 0, &op);
     assert_int_equal(mem_model_stats(m, 0)->region_l1_misses[2], 12);
     assert_int_equal(mem_model_stats(m, 0)->region_l2_misses[2], 3);
     sim_mem_op shared = {.vaddr = 2 << 20, .bytes = 256, .write = 0, .owner = -1, .home = -1,
                          .writer = -1, .locked = 0, .reader = 1, .now = 0, .region = 4};
-    h.access(h.state, 0, &shared);
-    h.access(h.state, 0, &shared);
+    through(&h, 0, &shared);
+    through(&h, 0, &shared);
     assert_int_equal(mem_model_stats(m, 0)->region_l1_misses[4], 16);
     assert_int_equal(mem_model_stats(m, 0)->region_l2_misses[4], 2);
     sim_mem_op outside = op;
     outside.vaddr = 3 << 20, outside.region = -1;
-    h.access(h.state, 0, &outside);
+    through(&h, 0, &outside);
     for (int r = 0; r < SIM_MAX_REGIONS; r++)
         if (r != 2 && r != 4)
             assert_int_equal(mem_model_stats(m, 0)->region_l1_misses[r], 0);
@@ -792,6 +835,7 @@ int main(void)
         cmocka_unit_test(bandwidth_waits_by_node),
         cmocka_unit_test(contiguous_lines_overlap),
         cmocka_unit_test(stores_wait_for_no_line),
+        cmocka_unit_test(work_hides_lines_in_flight),
         cmocka_unit_test(l2_eviction_empties_the_l1),
         cmocka_unit_test(misses_counted_by_region),
     };

@@ -390,30 +390,35 @@ static void display_stops_tracing_while_moving(void **state)
 }
 
 /* serial_rc's fixed requests: each idle tracer gets ceil(0.05 x 48 x 48 /
- * 2) = 58 samples a frame with 2 tracers, so every request is 58, the
- * samples traced are a multiple of 58, and there are 2 x 58 of them a
+ * 3) = 39 samples a frame with 3 tracers, so every request is 39, the
+ * samples traced are a multiple of 39, and there are 3 x 39 of them a
  * front-end frame; the adaptive policy's requests start at `batch` and
  * double, so its count differs. */
 static void serial_rc_fixed_requests(void **state)
 {
     (void)state;
     run_result r, a;
-    char *sets[] = {"method=serial_rc", "vcpus=3", "trace_fraction=0.05", "duration=0.5"};
+    char *sets[] = {"method=serial_rc", "vcpus=4", "trace_fraction=0.05", "duration=0.5"};
     run_sim(&r, "", sets, 4);
-    printf("  fixed: %llu samples traced (%llu requests of 58)\n",
-           (unsigned long long)r.traced, (unsigned long long)(r.traced / 58));
-    assert_true(r.traced >= 10 * 58);
-    assert_int_equal(r.traced % 58, 0);
+    printf("  fixed: %llu samples traced (%llu requests of 39)\n",
+           (unsigned long long)r.traced, (unsigned long long)(r.traced / 39));
+    assert_true(r.traced >= 10 * 39);
+    assert_int_equal(r.traced % 39, 0);
     /* the front end depth-tests the whole image once a frame, and the
-     * tracers keep up: both are asked for 58 in every frame but the
-     * last few (still in flight at the end: a request is answered a
-     * frame or more after it is made, as the tracers' 58 rays take
-     * longer than the front end's frame) */
+     * tracers keep up (three of them have time to spare): all are asked
+     * for 39 in every frame but the last few, still in flight at the end:
+     * a request is answered as many frames after it is made as the
+     * tracers' 39 rays take front-end frames, and one more for the answer
+     * to reach the front end */
     uint64_t frames = r.events[C_DEPTH_TEST] / (48 * 48);
-    printf("  %llu front-end frames: %llu samples expected at most\n",
-           (unsigned long long)frames, (unsigned long long)(frames * 2 * 58));
-    assert_true(r.traced <= frames * 2 * 58 && r.traced >= (frames - 3) * 2 * 58);
-    char *adaptive[] = {"method=serial_rc", "vcpus=3", "trace_fraction=0.05", "duration=0.5",
+    double per_request = r.seconds[C_TRACE_RAYS] / ((double)r.traced / 39);
+    uint64_t lag = (uint64_t)ceil(per_request / (r.elapsed / (double)frames)) + 1;
+    printf("  %llu front-end frames, %llu in flight: %llu to %llu samples expected\n",
+           (unsigned long long)frames, (unsigned long long)lag,
+           (unsigned long long)((frames - lag) * 3 * 39), (unsigned long long)(frames * 3 * 39));
+    assert_true(lag < frames / 4);
+    assert_true(r.traced <= frames * 3 * 39 && r.traced >= (frames - lag) * 3 * 39);
+    char *adaptive[] = {"method=serial_rc", "vcpus=4", "trace_fraction=0.05", "duration=0.5",
                         "requests=adaptive", "batch=50"};
     run_sim(&a, "", adaptive, 6);
     printf("  adaptive: %llu samples traced\n", (unsigned long long)a.traced);

@@ -430,9 +430,11 @@ static uint64_t logged_bytes[LOGGED];
 static int logged_owner[LOGGED], logged_write[LOGGED];
 static int nlogged;
 
-static uint64_t log_access(void *state, int vcpu, const sim_mem_op *op)
+static uint64_t log_access(void *state, int vcpu, const sim_mem_op *op, uint64_t work_ahead,
+                           uint64_t *hidden)
 {
-    (void)state, (void)vcpu;
+    (void)state, (void)vcpu, (void)work_ahead;
+    *hidden = 0;
     if (nlogged < LOGGED) {
         logged_va[nlogged] = op->vaddr;
         logged_owner[nlogged] = op->owner;

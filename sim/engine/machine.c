@@ -318,16 +318,34 @@ void charge_memory(vcpu *v, uint64_t cycles)
     clock_advance(v, cycles);
 }
 
+/* A region is one loop, as a component is: an out-of-order CPU runs its
+ * work while the lines behind an access's first are in flight, so the
+ * model may hide those lines under the work charged before them in the
+ * region (sim.h). What one access hides no later access hides again. */
+uint64_t model_access(vcpu *v, const sim_mem_op *op)
+{
+    const sim_memory_model *mm = v->m->cfg.memory;
+    uint64_t hidden = 0;
+    uint64_t cycles = mm->access(mm->state, v->id, op, v->work_ahead, &hidden);
+    assert(hidden <= v->work_ahead);
+    v->work_ahead -= hidden;
+    return cycles;
+}
+
 void sim_compute(int op, uint64_t n)
 {
     vcpu *v = self;
     if (!v || op < 0 || op >= SIM_MAX_OPS)
         return;
-    if (v->region >= 0 && v->region < SIM_MAX_REGIONS)
+    int in_region = v->region >= 0 && v->region < SIM_MAX_REGIONS;
+    if (in_region)
         v->st->region_ops[v->region][op] += n;
     if (v->m->simulated && n) {
         uint64_t per = v->m->cfg.op_cycles[op];
-        clock_advance(v, per && n > UINT64_MAX / per ? UINT64_MAX : per * n);
+        uint64_t cycles = per && n > UINT64_MAX / per ? UINT64_MAX : per * n;
+        if (in_region)
+            v->work_ahead = cycles > UINT64_MAX - v->work_ahead ? UINT64_MAX : v->work_ahead + cycles;
+        clock_advance(v, cycles);
     }
 }
 
@@ -349,7 +367,7 @@ void sim_access(const void *addr, size_t bytes, int write)
     uint64_t cycles;
     if (mm && memmap_lookup(&v->recent, addr, &op.vaddr, &op.owner, &op.reader)) {
         op.now = atomic_load(&v->clock);
-        cycles = mm->access(mm->state, v->id, &op);
+        cycles = model_access(v, &op);
     } else {
         cycles = flat_cycles(v->m, bytes); /* not sim_alloc'd, or no model */
     }
@@ -383,7 +401,7 @@ void sim_access_dirty(const void *addr, size_t bytes, int owner)
     uint64_t cycles;
     if (mm && memmap_lookup(&v->recent, addr, &op.vaddr, &op.owner, &op.reader)) {
         op.now = atomic_load(&v->clock);
-        cycles = mm->access(mm->state, v->id, &op);
+        cycles = model_access(v, &op);
     } else {
         cycles = flat_cycles(v->m, bytes);
     }
@@ -405,6 +423,7 @@ void sim_region_begin(int region)
     /* regions do not nest (sim.h): one ends before the next begins */
     assert(v->region < 0 && region >= 0 && region < SIM_MAX_REGIONS);
     v->region = region;
+    v->work_ahead = 0;
     if (v->m->simulated)
         v->region_c0 = atomic_load(&v->clock);
     else
@@ -430,5 +449,6 @@ void sim_region_end(int region, uint64_t events)
     v->st->events[region] += events;
     v->st->invocations[region]++;
     v->region = -1;
+    v->work_ahead = 0;
 }
 

@@ -120,7 +120,7 @@ static void post(vcpu *v, sim_mailbox *mb, sim_msg *m, size_t bytes)
         sim_mem_op op = {.vaddr = m->va, .bytes = bytes, .write = 1, .owner = v->id,
                          .home = m->home, .writer = -1, .locked = 0, .reader = -1,
                          .now = atomic_load(&v->clock), .region = v->region};
-        copy_cycles = mm->access(mm->state, v->id, &op);
+        copy_cycles = model_access(v, &op);
     }
     pthread_mutex_lock(&mb->mu);
     RC_GROW_OR_ABORT(mb->q, mb->nq, mb->capq, 64);
@@ -168,7 +168,7 @@ void sim_access_msg(const sim_msg *m)
         sim_mem_op op = {.vaddr = m->va, .bytes = m->bytes, .write = 0, .owner = m->from,
                          .home = m->home, .writer = m->from, .locked = 0, .reader = -1,
                          .now = atomic_load(&v->clock), .region = v->region};
-        cycles = mm->access(mm->state, v->id, &op);
+        cycles = model_access(v, &op);
     } else {
         cycles = flat_cycles(v->m, m->bytes);
     }
@@ -365,7 +365,7 @@ static void box_line_access(vcpu *v, const sim_mailbox *mb, int writer, int node
                      .owner = writer >= 0 ? writer : v->id, .home = node, .writer = -1,
                      .locked = 0, .reader = -1, .now = atomic_load(&v->clock),
                      .region = v->region};
-    charge_memory(v, mm->access(mm->state, v->id, &op));
+    charge_memory(v, model_access(v, &op));
 }
 
 sim_msg *sim_take_all(sim_mailbox *mb)
@@ -438,7 +438,7 @@ static void free_elsewhere(vcpu *v, const sim_msg *m)
     sim_mem_op op = {.vaddr = line, .bytes = 1, .write = 1, .owner = m->from, .home = m->home,
                      .writer = -1, .locked = 0, .reader = -1, .now = atomic_load(&v->clock),
                      .region = v->region};
-    charge_memory(v, mm->access(mm->state, v->id, &op));
+    charge_memory(v, model_access(v, &op));
     vcpu_charge(v, v->m->cfg.lock_cycles);
 }
 

@@ -94,9 +94,14 @@ void sim_memory_reset(void)
 
 void *sim_alloc(size_t bytes, int owner)
 {
-    void *p = calloc(1, bytes ? bytes : 1);
+    /* Zeroed by hand, not by calloc: the writes fault every page in now,
+     * before the run, so that no region's native time holds the kernel's
+     * first touch of a page (calloc's fresh pages fault on their first
+     * use, in the first clear of a tile or the first points of a cloud). */
+    void *p = malloc(bytes ? bytes : 1);
     if (!p)
         return NULL;
+    memset(p, 0, bytes ? bytes : 1);
     pthread_rwlock_wrlock(&map_lock);
     compact(); /* a new range may overlap a released one's */
     mapping *grown = RC_GROW(maps, nmaps, capmaps, 256);

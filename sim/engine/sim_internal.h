@@ -140,6 +140,8 @@ struct vcpu {
     sim_vcpu_stats *st;
     int region;
     uint64_t region_c0;     /* simulated: clock at region begin */
+    uint64_t work_ahead;    /* simulated: work charged in the region that lines
+                             * in flight may still hide (sim.h's access) */
     double region_s0;       /* native: wall time at region begin */
     double clock_cost;      /* native: what one reading of that clock adds */
     double cpu_s0;          /* native: the thread's CPU time at its start */
@@ -301,6 +303,10 @@ uint64_t memmap_mailbox_line(void);
 
 /* The flat cost of bytes the memory model cannot place: line_cycles per
  * line, by size alone (host addresses vary between runs). */
+/* One access through v's memory model, hiding lines in flight under the
+ * work v charged before it (machine.c). */
+uint64_t model_access(vcpu *v, const sim_mem_op *op);
+
 static inline uint64_t flat_cycles(const sim_machine *m, uint64_t bytes)
 {
     uint64_t lb = m->cfg.line_bytes ? m->cfg.line_bytes : 1;

@@ -167,12 +167,12 @@ int cmd_calibrate(int argc, char **argv)
         goto fail;
     }
     printf("calibrate: beyond L2 %.1f ns (DRAM %.1f ns), L1 hit %.2f ns (%ld KB, %ld-way, %ld B "
-           "lines), L2 hit %.2f ns (%ld KB, %ld-way, %ld B lines), %.2f GB/s, "
+           "lines), L2 hit %.2f ns (%ld KB, %ld-way, %ld B lines), %.2f GB/s (one core %.2f), "
            "lock %.1f ns, message %.1f ns, a line between cores %.1f ns, a message from the other "
            "core %.1f ns, 64 KB from the other core %.2f ns a line\n",
            hm.local_ns, hm.dram_ns, hm.l1_hit_ns, hm.l1_bytes >> 10, hm.l1_ways,
            hm.l1_line_bytes, hm.l2_hit_ns, hm.l2_bytes >> 10, hm.l2_ways, hm.line_bytes,
-           hm.bandwidth_gbs, hm.lock_ns, hm.message_ns, hm.handoff_ns, hm.cross_message_ns,
+           hm.bandwidth_gbs, hm.stream_gbs, hm.lock_ns, hm.message_ns, hm.handoff_ns, hm.cross_message_ns,
            hm.cross_bulk_line_ns);
     if (calibrate_write(prov, &hm, &cc, op_names, OP_COUNT, &err))
         goto fail;

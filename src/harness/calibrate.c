@@ -84,16 +84,17 @@ int calibrate_write(const char *path, const host_memory *hm, const calib_costs *
             clamped("local_ns", hm->local_ns), hm->dram_ns);
     fprintf(f, "remote_factor = 1\nhop_ns = 0\npage_bytes = %ld\nmigration_probability = 0\n",
             hm->page_bytes);
-    fprintf(f, "node_bandwidth_gbs = %.2f    ; streaming read, best of 3 over 256 MB\n",
+    fprintf(f, "node_bandwidth_gbs = %.2f    ; streaming reads over 8 MB, every core at once, "
+               "summed\n",
             clamped("node_bandwidth_gbs", hm->bandwidth_gbs));
     fprintf(f, "bandwidth_window_us = 50\n");
     /* as many misses in flight as cover the latency at the streaming rate,
      * within what a machine file may say (a loaded host measures a long
      * latency: 66 was seen, over the range) */
-    double per_line_ns = (double)hm->line_bytes / hm->bandwidth_gbs;
+    double per_line_ns = (double)hm->line_bytes / hm->stream_gbs;
     double outstanding = clamped("outstanding_misses", round(hm->local_ns / per_line_ns));
     fprintf(f, "outstanding_misses = %.0f      ; latency / line time at the streaming rate "
-               "(%.2f ns a line), within the key's range\n",
+               "(%.2f ns a line, one core over 8 MB), within the key's range\n",
             outstanding, per_line_ns);
     /* a store buffer: a store waits for less than half an L2 hit */
     fprintf(f, "store_buffer = %d            ; a store to an L2 line adds %.2f ns to loads that do "

@@ -12,7 +12,10 @@ typedef struct {
     long l1_bytes, l1_ways, l1_line_bytes;
     long l2_bytes, l2_ways, line_bytes, page_bytes;
     int l1_from_libc, l2_from_libc; /* 0: the C library did not report the cache; guessed */
-    double local_ns, dram_ns, l1_hit_ns, l2_hit_ns, bandwidth_gbs, lock_ns, message_ns;
+    double local_ns, dram_ns, l1_hit_ns, l2_hit_ns, lock_ns, message_ns;
+    /* streaming reads over 8 MB, where local_ns is measured: every core at
+     * once, summed (the node's), and one core alone */
+    double bandwidth_gbs, stream_gbs;
     /* between two cores (0 when there is one core): a line handed from one
      * to the other (half a ping-pong round trip), and a 256-byte message
      * the other core has just written, read */

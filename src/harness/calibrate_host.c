@@ -3,7 +3,8 @@
  *
  * Memory: latency by chasing pointers through a random cycle much larger
  * than the caches, the L2 hit time the same way inside half the L2, the
- * L2's geometry from the C library, streaming read bandwidth, and the host
+ * L2's geometry from the C library, streaming read bandwidth (one core's,
+ * and every core's at once), and the host
  * costs of a lock and of a message hand-off. One node, so no remote terms;
  * but its cores hand lines to each other, and that is measured too: a line
  * bounced between two cores pinned apart (ping-pong), and a message that
@@ -79,29 +80,6 @@ static double chase_ns(size_t bytes, long steps, size_t store_bytes)
 }
 
 /* GB/s of a streaming read over bytes (best of three passes). */
-static double read_gbs(size_t bytes)
-{
-    size_t n = bytes / sizeof(uint64_t);
-    uint64_t *a = malloc(n * sizeof *a);
-    if (!a)
-        return -1;
-    for (size_t i = 0; i < n; i++)
-        a[i] = i;
-    double best = 0;
-    uint64_t sum = 0;
-    for (int pass = 0; pass < 3; pass++) {
-        double t0 = now_s();
-        for (size_t i = 0; i < n; i++)
-            sum += a[i];
-        double gbs = (double)bytes / (now_s() - t0) / 1e9;
-        best = gbs > best ? gbs : best;
-    }
-    volatile uint64_t sink = sum;
-    (void)sink;
-    free(a);
-    return best;
-}
-
 static double lock_ns(void)
 {
     pthread_mutex_t mu = PTHREAD_MUTEX_INITIALIZER;
@@ -151,6 +129,85 @@ static int pin_to(int cpu)
     CPU_ZERO(&set);
     CPU_SET(cpu, &set);
     return pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+}
+
+/* Streaming reads: each core its own array, every line read, with four
+ * sums apart so that the loop's adds are not the bound (one sum of every
+ * word measures the adds, about 30 GB/s here at any size). The passes
+ * start together, once every array is made; a core's rate is its bytes
+ * over the time of all its passes. */
+enum { STREAM_PASSES = 5 };
+typedef struct {
+    size_t bytes;
+    int cpu; /* pinned there if it can be, or -1 */
+    atomic_int *ready, *go; /* NULL: alone */
+    double gbs; /* <= 0: failed */
+} stream_job;
+
+static void *stream_read(void *arg)
+{
+    stream_job *j = arg;
+    j->gbs = -1;
+    size_t n = j->bytes / sizeof(uint64_t) / 8 * 8;
+    if (j->cpu >= 0)
+        (void)pin_to(j->cpu); /* where it cannot be (a narrower CPU set), unpinned */
+    uint64_t *a = n ? malloc(n * sizeof *a) : NULL;
+    for (size_t i = 0; a && i < n; i++)
+        a[i] = i;
+    if (j->go) {
+        atomic_fetch_add(j->ready, 1);
+        while (!atomic_load(j->go))
+            sched_yield();
+    }
+    if (!a)
+        return NULL;
+    uint64_t s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+    double t0 = now_s();
+    for (int pass = 0; pass < STREAM_PASSES; pass++)
+        for (size_t i = 0; i < n; i += 8) {
+            s0 += a[i];
+            s1 += a[i + 2];
+            s2 += a[i + 4];
+            s3 += a[i + 6];
+        }
+    double t = now_s() - t0;
+    volatile uint64_t sink = s0 + s1 + s2 + s3;
+    (void)sink;
+    free(a);
+    j->gbs = t > 0 ? (double)(n * sizeof *a) * STREAM_PASSES / t / 1e9 : -1;
+    return NULL;
+}
+
+/* One core's streaming rate over arrays of bytes, and the node's: one
+ * stream on every core at once, summed (what all of a node's CPUs share).
+ * Returns the node's, or -1. */
+static double stream_gbs(size_t bytes, double *one_core)
+{
+    stream_job alone = {bytes, -1, NULL, NULL, 0};
+    stream_read(&alone);
+    *one_core = alone.gbs;
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    cores = cores < 1 ? 1 : cores > 64 ? 64 : cores;
+    if (cores == 1)
+        return alone.gbs;
+    stream_job jobs[64];
+    pthread_t t[64];
+    atomic_int ready = 0, go = 0;
+    long made = 0;
+    for (; made < cores; made++) {
+        jobs[made] = (stream_job){bytes, (int)made, &ready, &go, 0};
+        if (pthread_create(&t[made], NULL, stream_read, &jobs[made]))
+            break;
+    }
+    while (atomic_load(&ready) < made)
+        sched_yield();
+    atomic_store(&go, 1);
+    double sum = 0;
+    for (long i = 0; i < made; i++) {
+        pthread_join(t[i], NULL);
+        sum = jobs[i].gbs > 0 && sum >= 0 ? sum + jobs[i].gbs : -1;
+    }
+    return made == cores && sum > 0 ? sum : -1;
 }
 
 static void *pingpong_answer(void *arg)
@@ -285,11 +342,14 @@ int calibrate_memory(host_memory *hm)
     hm->store_wait_ns =
         chase_ns((size_t)hm->l1_bytes / 4, 4000000, (size_t)hm->l2_bytes / 2) -
         chase_ns((size_t)hm->l1_bytes / 4, 4000000, 0);
-    hm->bandwidth_gbs = read_gbs((size_t)256 << 20);
+    /* where local_ns is measured: the level beyond the L2 that the model
+     * calls memory */
+    hm->bandwidth_gbs = stream_gbs((size_t)8 << 20, &hm->stream_gbs);
     hm->lock_ns = lock_ns();
     hm->message_ns = message_ns();
     hm->handoff_ns = handoff_ns(&hm->cross_message_ns, &hm->cross_bulk_line_ns);
-    return hm->local_ns > 0 && hm->dram_ns > 0 && hm->l1_hit_ns > 0 && hm->l2_hit_ns > 0 && hm->bandwidth_gbs > 0 && hm->message_ns > 0
+    return hm->local_ns > 0 && hm->dram_ns > 0 && hm->l1_hit_ns > 0 && hm->l2_hit_ns > 0 && hm->bandwidth_gbs > 0 && hm->stream_gbs > 0 &&
+                   hm->message_ns > 0
                ? 0
                : -1;
 }
