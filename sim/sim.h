@@ -54,9 +54,9 @@ typedef struct {
 typedef struct {
     void *state;
     /* work_ahead: cycles of work the vCPU has charged (sim_compute) in its
-     * region since its last access; an out-of-order CPU runs that work
-     * while lines are in flight, so the model may hide lines behind the
-     * first under it. *hidden (never more than work_ahead) is what it
+     * region that no earlier access has hidden lines under yet; an
+     * out-of-order CPU runs that work while lines are in flight, so the
+     * model may hide lines behind the first under it. *hidden (never more than work_ahead) is what it
      * hid; the cycles returned are what is left to pay. */
     uint64_t (*access)(void *state, int vcpu, const sim_mem_op *op, uint64_t work_ahead,
                        uint64_t *hidden);

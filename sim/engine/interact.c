@@ -41,13 +41,14 @@ int stamp_visible(const vcpu *r, uint64_t t, int from)
 
 void vcpu_charge(vcpu *v, uint64_t cycles)
 {
-    if (v && v->m->simulated && cycles) {
-        /* a lock or a message is a synchronisation: the CPU waits for the
-         * loads and stores before it (the R10000's SYNC, x86's locked
-         * instructions), so no line after it hides under work before it */
-        v->work_ahead = 0;
+    if (!v || !v->m->simulated)
+        return;
+    /* a lock or a message is a synchronisation, whatever it costs: the CPU
+     * waits for the loads and stores before it (the R10000's SYNC, x86's
+     * locked instructions), so no line after it hides under work before it */
+    v->work_ahead = 0;
+    if (cycles)
         clock_advance(v, cycles);
-    }
 }
 
 
