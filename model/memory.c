@@ -166,7 +166,11 @@ int mem_home(const mem_model *m, uint64_t vaddr, int owner)
  * CPU issues the misses of independent accesses together. On a CPU with
  * a store buffer (store_buffer) a write of private memory overlaps its
  * first line too: its stores retire into the buffer, and nothing waits
- * for a line to arrive but the buffer's draining. */
+ * for a line to arrive but the buffer's draining. The work the region
+ * charged before the access (work_ahead) runs while the lines after the
+ * first are in flight, and hides them, but no more of it than the CPU's
+ * window (window_cycles) under each group of outstanding_misses lines:
+ * past that the oldest load stops the CPU until its line arrives. */
 typedef struct {
     uint64_t first, rest;
     uint64_t wait; /* queueing, which no overlap hides */
@@ -355,8 +359,14 @@ static uint64_t access(void *state, int vcpu, const sim_mem_op *op, uint64_t wor
     }
     uint64_t overlapped = first_hidden ? c.first + c.rest : c.rest;
     uint64_t in_flight = (overlapped + m->outstanding - 1) / m->outstanding;
-    /* the work before the access runs while those lines are in flight */
+    /* the work before the access runs while those lines are in flight, as
+     * much of it as the CPU's window holds under each group of them */
     *hidden = in_flight < work_ahead ? in_flight : work_ahead;
+    if (m->p.window_cycles) {
+        uint64_t lines = (uint64_t)c.lines - (first_hidden || c.lines == 0 ? 0 : 1);
+        uint64_t window = (lines + m->outstanding - 1) / m->outstanding * m->p.window_cycles;
+        *hidden = *hidden < window ? *hidden : window;
+    }
     m->st[vcpu].hidden_cycles += *hidden;
     uint64_t cost = (first_hidden ? 0 : c.first) + in_flight - *hidden + c.wait;
     m->stream_end[vcpu] = op->now + cost;

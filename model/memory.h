@@ -34,6 +34,9 @@ typedef struct {
     int outstanding_misses;      /* lines a CPU keeps in flight within one
                                   * contiguous access, hits and misses alike
                                   * (1: each pays in full) */
+    uint64_t window_cycles;      /* the work the CPU runs under one group
+                                  * of lines in flight before it stalls
+                                  * (its reorder window); 0: no bound */
     int store_buffer;            /* 1: a write of private memory waits for
                                   * none of its lines, its first one too
                                   * (an x86 core's store buffer); 0: it

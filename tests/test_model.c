@@ -501,6 +501,36 @@ static void work_hides_lines_in_flight(void **state)
     mem_model_free(m);
 }
 
+/* The window bounds the work that hides lines in flight: 20 cycles under
+ * each group of 4. The read of 384 cold bytes (twelve 32-byte L1 lines)
+ * pays its first line, 120, in full and its other eleven in three groups:
+ * 85 cycles in flight, of which 1000 cycles of work may hide 3 x 20 = 60:
+ * 145. The write overlaps all twelve (a store buffer), again 3 groups:
+ * 115 - 60 = 55. Less work than the window hides only itself: 50 of 60. */
+static void the_window_bounds_hidden_work(void **state)
+{
+    (void)state;
+    mem_params p = origin16(PLACE_FIRST_TOUCH, 0);
+    p.outstanding_misses = 4;
+    p.store_buffer = 1;
+    p.window_cycles = 20;
+    mem_model *m = mem_model_new(&p, 3);
+    sim_memory_model h = mem_model_hooks(m);
+    sim_mem_op r = {.vaddr = 1 << 20, .bytes = 3 * 128, .write = 0, .owner = -1, .home = -1,
+                    .writer = -1, .locked = 0, .reader = -1, .now = 0};
+    uint64_t hidden = 0;
+    assert_int_equal(h.access(h.state, 0, &r, 1000, &hidden), 145);
+    assert_int_equal(hidden, 60);
+    sim_mem_op w = r;
+    w.vaddr = 3 << 20, w.write = 1;
+    assert_int_equal(h.access(h.state, 1, &w, 1000, &hidden), 55);
+    assert_int_equal(hidden, 60);
+    r.vaddr = 2 << 20;
+    assert_int_equal(h.access(h.state, 2, &r, 50, &hidden), 155);
+    assert_int_equal(hidden, 50);
+    mem_model_free(m);
+}
+
 /* Each region's misses, in a cache simulator's units (what `rcsim
  * validate --counts` sets beside Valgrind's): L1-line misses, and lines
  * the L2 did not serve. 384 bytes from a cold cache in region 2: 12 L1
@@ -575,6 +605,7 @@ int main(void)
         cmocka_unit_test(contiguous_lines_overlap),
         cmocka_unit_test(stores_wait_for_no_line),
         cmocka_unit_test(work_hides_lines_in_flight),
+        cmocka_unit_test(the_window_bounds_hidden_work),
         cmocka_unit_test(l2_eviction_empties_the_l1),
         cmocka_unit_test(misses_counted_by_region),
     };

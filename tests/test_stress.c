@@ -126,15 +126,16 @@ static void assert_same(const run_result *a, const run_result *b, size_t npix)
     assert_memory_equal(a->last_frame, b->last_frame, npix * 3 * sizeof(float));
 }
 
-/* Each case: one run on one host thread, then two repeats on two. */
+/* Each case: one run on one host thread, then a repeat on two (the same
+ * results whatever the threads' timing: a second repeat on two found
+ * nothing the first did not, and cost a fifth of make test's plain pass). */
 static void sixty_four_vcpus_repeat_exactly(void **state)
 {
     (void)state;
     const char *scheds[] = {"scheduling=static", "scheduling=dynamic"};
     const char *syncs[] = {"sync=exact", "sync=quantum"};
-    /* the sanitizer builds are several times slower: one repeat of the
-     * case with the most freedom (a global tile list, quantum sync) */
-    int repeats = UNDER_SANITIZER ? 1 : 2;
+    /* the sanitizer builds are several times slower: only the case with
+     * the most freedom (a global tile list, quantum sync) */
     char name[64];
     for (int s = 0; s < 2; s++)
         for (int y = 0; y < 2; y++) {
@@ -149,12 +150,10 @@ static void sixty_four_vcpus_repeat_exactly(void **state)
             assert_true(first.elapsed >= 0.3);
             assert_true(first.events[C_ADD_POINTS] > 0 && first.frames_shown > 0);
             sets[2] = "host_threads=2";
-            for (int k = 0; k < repeats; k++) {
-                run_result again;
-                run(&again, sets, 3);
-                assert_same(&first, &again, 128 * 128);
-                run_result_free(&again);
-            }
+            run_result again;
+            run(&again, sets, 3);
+            assert_same(&first, &again, 128 * 128);
+            run_result_free(&again);
             run_result_free(&first);
         }
 }

@@ -96,6 +96,14 @@ int calibrate_write(const char *path, const host_memory *hm, const calib_costs *
     fprintf(f, "outstanding_misses = %.0f      ; latency / line time at the streaming rate "
                "(%.2f ns a line, one core over 8 MB), within the key's range\n",
             outstanding, per_line_ns);
+    /* the window: work issues at about half a core's width (the Origin
+     * files' estimate too), so it runs twice as long as the instructions
+     * that measured it; the range is full width to a quarter */
+    double window = clamped("window_cycles", cycles_of(2 * hm->window_ns));
+    fprintf(f, "window_cycles = %.0f [%.0f, %.0f] ; estimate: work at half the width runs "
+               "2x the %.1f ns of instructions a miss over 8 MB hides\n",
+            window, clamped("window_cycles", window / 2), clamped("window_cycles", window * 2),
+            hm->window_ns);
     /* a store buffer: a store waits for less than half an L2 hit */
     fprintf(f, "store_buffer = %d            ; a store to an L2 line adds %.2f ns to loads that do "
                "not wait for it (an L2 hit: %.2f ns)\n",

@@ -24,6 +24,9 @@ typedef struct {
     /* what a store to a line the L1 misses adds to a chase of loads that
      * do not depend on it: near 0 with a store buffer, an L2 hit without */
     double store_wait_ns;
+    /* the most work (instructions at the core's full width) a chase over
+     * 8 MB hides under a miss: the core's reorder window */
+    double window_ns;
 } host_memory;
 
 typedef struct {

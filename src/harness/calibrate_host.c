@@ -34,11 +34,17 @@ static double now_s(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
+/* sixteen instructions that need nothing: work an out-of-order core can
+ * run while a load waits */
+#define NOP4 "nop\n\tnop\n\tnop\n\tnop\n\t"
+#define NOP16() __asm__ volatile(NOP4 NOP4 NOP4 NOP4)
+
 /* ns per dependent load through a random cycle over bytes of memory;
  * with store_bytes, each step also stores to a line of that much other
  * memory, picked by the load (a store a step, never waited for by the
- * next load unless the core waits for a store's line). */
-static double chase_ns(size_t bytes, long steps, size_t store_bytes)
+ * next load unless the core waits for a store's line); with fill, each
+ * step also runs fill x 16 instructions that do not need the load. */
+static double chase_ns(size_t bytes, long steps, size_t store_bytes, int fill)
 {
     size_t n = bytes / sizeof(size_t), lines = store_bytes / 64;
     size_t *next = malloc(n * sizeof *next), *order = malloc(n * sizeof *order);
@@ -68,6 +74,12 @@ static double chase_ns(size_t bytes, long steps, size_t store_bytes)
             p = next[p];
             st[(p * 7919 % lines) * stride] = p;
         }
+    else if (fill)
+        for (long k = 0; k < steps; k++) {
+            p = next[p];
+            for (int f = 0; f < fill; f++)
+                NOP16();
+        }
     else
         for (long k = 0; k < steps; k++)
             p = next[p];
@@ -77,6 +89,24 @@ static double chase_ns(size_t bytes, long steps, size_t store_bytes)
     free(next);
     free(st);
     return ns;
+}
+
+/* The work the core runs past a load that waits, in ns of instructions
+ * that issue at its full width: the most of fill instructions that a
+ * chase over 8 MB (where local_ns is measured) hides under its misses,
+ * over fills from 64 to 2048 instructions a load (the window is full
+ * where the rest no longer hides). */
+static double window_ns(void)
+{
+    const size_t mem = (size_t)8 << 20, l1 = 8192;
+    const long steps = 1000000;
+    double mem0 = chase_ns(mem, steps, 0, 0), l1_0 = chase_ns(l1, steps, 0, 0), best = 0;
+    for (int fill = 4; fill <= 128; fill *= 2) {
+        double work = chase_ns(l1, steps, 0, fill) - l1_0;
+        double added = chase_ns(mem, steps, 0, fill) - mem0;
+        best = fmax(best, work - added);
+    }
+    return best;
 }
 
 /* GB/s of a streaming read over bytes (best of three passes). */
@@ -333,18 +363,19 @@ int calibrate_memory(host_memory *hm)
     if (hm->l1_bytes < hm->l1_ways * hm->l1_line_bytes)
         hm->l1_ways = hm->l1_bytes / hm->l1_line_bytes;
     hm->page_bytes = pow2_below(sysconf(_SC_PAGESIZE) > 0 ? sysconf(_SC_PAGESIZE) : 4096);
-    hm->local_ns = chase_ns((size_t)8 << 20, 4000000, 0);
-    hm->dram_ns = chase_ns((size_t)256 << 20, 4000000, 0);
-    hm->l2_hit_ns = chase_ns((size_t)hm->l2_bytes / 2, 4000000, 0);
-    hm->l1_hit_ns = chase_ns((size_t)hm->l1_bytes / 2, 4000000, 0);
+    hm->local_ns = chase_ns((size_t)8 << 20, 4000000, 0, 0);
+    hm->dram_ns = chase_ns((size_t)256 << 20, 4000000, 0, 0);
+    hm->l2_hit_ns = chase_ns((size_t)hm->l2_bytes / 2, 4000000, 0, 0);
+    hm->l1_hit_ns = chase_ns((size_t)hm->l1_bytes / 2, 4000000, 0, 0);
     /* a store a step to lines that miss the L1 (L2 hits): what it adds to
      * a chase inside the L1 is what a store waits for its line */
     hm->store_wait_ns =
-        chase_ns((size_t)hm->l1_bytes / 4, 4000000, (size_t)hm->l2_bytes / 2) -
-        chase_ns((size_t)hm->l1_bytes / 4, 4000000, 0);
+        chase_ns((size_t)hm->l1_bytes / 4, 4000000, (size_t)hm->l2_bytes / 2, 0) -
+        chase_ns((size_t)hm->l1_bytes / 4, 4000000, 0, 0);
     /* where local_ns is measured: the level beyond the L2 that the model
      * calls memory */
     hm->bandwidth_gbs = stream_gbs((size_t)8 << 20, &hm->stream_gbs);
+    hm->window_ns = window_ns();
     hm->lock_ns = lock_ns();
     hm->message_ns = message_ns();
     hm->handoff_ns = handoff_ns(&hm->cross_message_ns, &hm->cross_bulk_line_ns);

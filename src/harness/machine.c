@@ -99,6 +99,12 @@ static const machine_key machine_keys[] = {
      * what a host may measure */
     {"memory", "outstanding_misses", 1, 1, 64, 0,
      "misses", "misses one CPU keeps in flight"},
+    /* the R10000's 32-entry active list (MIPS R10000 user's manual, ch. 1)
+     * and the R12000's 48 hold the instructions past a load that waits;
+     * 0 (or left out): no bound, as on a host whose window outlasts a
+     * miss */
+    {"memory", "window_cycles", 1, 0, 1e5, 1,
+     "cycles", "the work a CPU runs past a line it waits for (its reorder window)"},
     /* x86 cores retire stores into a store buffer and do not wait for
      * their lines (Intel's and AMD's optimisation manuals); the R10000
      * keeps a store in its address queue until it graduates, with its
@@ -244,7 +250,7 @@ static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
 {
     long lb, lc, mc, kc, l2, ways, hit, page, l1, l1_ways, l1_line, l1_hit;
     double local_ns, factor, hop_ns, mig, gbs, window_us, intervention_ns, intervention_line_ns;
-    long outstanding, store_buffer;
+    long outstanding, store_buffer, window;
     /* Physical ranges: a machine that no hardware could be is refused
      * here, with the key, rather than crashing or spinning later. */
     if (get_long(mf, m, "memory", "line_bytes", &lb, err) ||
@@ -268,7 +274,8 @@ static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
         get_double(mf, m, "memory", "intervention_ns", &intervention_ns, err) ||
         get_double(mf, m, "memory", "intervention_line_ns", &intervention_line_ns, err) ||
         get_long(mf, m, "memory", "outstanding_misses", &outstanding, err) ||
-        get_long(mf, m, "memory", "store_buffer", &store_buffer, err))
+        get_long(mf, m, "memory", "store_buffer", &store_buffer, err) ||
+        get_long(mf, m, "memory", "window_cycles", &window, err))
         return -1;
     const char *pow2_keys[] = {"line_bytes", "l2_bytes", "l2_ways", "page_bytes",
                                "l1_bytes", "l1_ways", "l1_line_bytes"};
@@ -321,6 +328,7 @@ static int load_memory(cfg_file *mf, run_machine *m, rc_err *err)
     mp->bandwidth_window_us = window_us;
     mp->outstanding_misses = (int)outstanding;
     mp->store_buffer = (int)store_buffer;
+    mp->window_cycles = (uint64_t)window;
     return 0;
 }
 
