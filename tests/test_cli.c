@@ -508,12 +508,18 @@ static void progress_line_on_a_terminal_only(void **state)
     /* a run of over a second on the host (the line comes twice a second):
      * 32x32 with 4 renderers for 1 s took 0.36 s once the engine got
      * faster, and showed no line */
-    const char *sets = "--set width=64 --set height=64 --set tile_size=8 --set vcpus=8 "
-                       "--set duration=2.0";
+    /* the sanitizer builds are several times slower: half the run */
+    const char *duration = SAN_SMALL("2.0", "1.0");
+    char sets[200];
+    snprintf(sets, sizeof sets,
+             "--set width=64 --set height=64 --set tile_size=8 --set vcpus=8 --set duration=%s",
+             duration);
     char err[4096];
+    char dur[40];
+    snprintf(dur, sizeof dur, "duration=%s", duration);
     const char *args[] = {"run", "configs/experiments/quickstart.ini", "--set", "width=64",
                           "--set", "height=64", "--set", "tile_size=8", "--set", "vcpus=8",
-                          "--set", "duration=2.0", "--db", cli_db(), NULL};
+                          "--set", dur, "--db", cli_db(), NULL};
     unlink(cli_db());
     assert_int_equal(run(err, sizeof err, args), 0);
     assert_null(strstr(err, "virtual s"));
@@ -531,7 +537,9 @@ static void progress_line_on_a_terminal_only(void **state)
     /* a progress line starts with a carriage return (whatever time it
      * has reached); the terminal ends the run's own lines with \r\n */
     const char *line = strstr(seen, "\rrun: "), *table = strstr(seen, "samples/s");
-    if (!line || !strstr(line, "of 2.000 virtual s"))
+    char of[40];
+    snprintf(of, sizeof of, "of %s00 virtual s", duration);
+    if (!line || !strstr(line, of))
         fail_msg("no progress line on the terminal:\n%s", seen);
     /* the last progress line comes before the table */
     const char *last = line;

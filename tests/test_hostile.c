@@ -111,7 +111,7 @@ static void time_always_advances(void **state)
     }
     char *m = variant("zero.ini", text, "l2_hit_cycles = 11 [10, 12]", "l2_hit_cycles = 1");
     char *m0 = variant("zero0.ini", text, "l2_hit_cycles = 11 [10, 12]", "l2_hit_cycles = 0");
-    run_refused(kept(base_config("z0.ini", m0, NULL)), NULL, "l2_hit_cycles", "1..1000");
+    run_refused(kept(base_config("z0.ini", m0, NULL)), NULL, "l2_hit_cycles", "1..10000");
     char *c = base_config("z.ini", m, NULL);
     char *db = tmp_path("zero.db");
     unlink(db);

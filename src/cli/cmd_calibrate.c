@@ -147,11 +147,11 @@ int cmd_calibrate(int argc, char **argv)
         goto fail;
     origin_beside(machine, origin, sizeof origin);
     /* the cost table to start from (and the ratios a fit keeps where its
-     * cases cannot tell two ops apart): the Origin's, a cycle read as one
-     * of the host's nominal cycles */
+     * cases cannot tell two ops apart): the Origin's (calibrate_start_costs) */
     if (load_cases(config, origin, &cases, &n, &err) ||
         calibrate_costs_of(cases[0].machine_path, &cc, NULL, &err))
         goto fail;
+    calibrate_start_costs(&cc);
     for (; loaded < n; loaded++)
         if (scene_load(cases[loaded].scene_path, &s[loaded], &err))
             goto fail;

@@ -13,10 +13,11 @@
  * what they are made of (op counts and memory cycles per region). The ops
  * are scaled until prediction meets measurement (calibrate_fit says how
  * two cases share the work); three times, since memory and waiting do not
- * scale. The clock is nominal: 10 GHz, so a cycle is a tenth of a
- * nanosecond, fine enough for what the host does in under a nanosecond
- * (it clears a pixel in about 0.3 ns), which whole cycles of 1 ns could
- * not say. */
+ * scale. The clock is nominal: 100 GHz, so a cycle is a hundredth of a
+ * nanosecond, fine enough for what the host does in under a nanosecond:
+ * it clears a pixel in about 0.33 ns, which tenths of a nanosecond could
+ * only say as 0.3 or 0.4, 10% and 20% off, and several ops fitted to the
+ * least a tenth could say, 1 cycle. */
 #include "calibrate.h"
 
 #include <assert.h>
@@ -35,7 +36,8 @@
 #include "sensitivity.h"
 
 /* The host's nominal clock (calibrate's machine files): cycles per ns. */
-#define HOST_CYCLES_PER_NS 10
+#define HOST_CYCLES_PER_NS 100
+_Static_assert(HOST_CYCLES_PER_NS % 10 == 0, "the start table scales by whole numbers");
 
 static double cycles_of(double ns) { return round(ns * HOST_CYCLES_PER_NS); }
 
@@ -155,6 +157,12 @@ int calibrate_costs_of(const char *path, calib_costs *cc, double *clock_hz, rc_e
     if (clock_hz)
         *clock_hz = sc.clock_hz;
     return 0;
+}
+
+void calibrate_start_costs(calib_costs *cc)
+{
+    for (int i = 0; i < OP_COUNT; i++)
+        cc->cycles[i] *= HOST_CYCLES_PER_NS / 10;
 }
 
 void calibrate_print_header(FILE *out)

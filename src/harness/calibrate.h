@@ -76,6 +76,13 @@ void calibrate_fit(const calib_case *cases, int ncases, double clock_hz, int nop
  * that a fit can scale it) and its clock; either may be NULL. */
 int calibrate_costs_of(const char *path, calib_costs *cc, double *clock_hz, rc_err *err);
 
+/* The Origin's cost table (cc, in its cycles) as the table a fit starts
+ * from: an Origin cycle read as 0.1 ns of the host (the R12000's cycle is
+ * 2.5 ns; a host core does an op some 25 times faster, an estimate that
+ * only the first pass sees). The fit keeps the table's ratios where its
+ * cases cannot tell two ops apart. */
+void calibrate_start_costs(calib_costs *cc);
+
 /* machine_text (a machine file) with each [costs] value of names[0..nops)
  * replaced by cc's, the rest (comments included) as it was; NULL when a
  * cost is not in the file. Caller frees. */

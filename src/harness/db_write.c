@@ -215,10 +215,10 @@ long db_write_run(sqlite3 *db, const run_config *rc, const scene *s, const run_r
 
 /* A --where is the user's SQL, and a recursive CTE in it can run for
  * ever or fill memory: the report stops after REPORT_MAX_STEPS of
- * SQLite's virtual machine (about 10 s on the 2-core development host; a
+ * SQLite's virtual machine (about 2.5 s on the 2-core development host; a
  * report of 100,000 runs takes about 10^7) and past REPORT_MAX_HEAP.
  * Regression test: test_hostile3 runaway_where_is_stopped. */
-#define REPORT_MAX_STEPS 400000000LL
+#define REPORT_MAX_STEPS 100000000LL
 #define REPORT_STEPS_A_CALL 1000
 #define REPORT_MAX_HEAP (512LL << 20)
 
