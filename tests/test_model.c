@@ -468,6 +468,49 @@ static void stores_wait_for_no_line(void **state)
     }
 }
 
+/* The machine of contiguous_lines_overlap (4 lines in flight) with a
+ * store buffer and the window given (0: none), for 3 vCPUs. */
+static mem_model *four_in_flight(uint64_t window)
+{
+    mem_params p = origin16(PLACE_FIRST_TOUCH, 0);
+    p.outstanding_misses = 4;
+    p.store_buffer = 1;
+    p.window_cycles = window;
+    return mem_model_new(&p, 3);
+}
+
+/* 384 cold bytes at vaddr read (or written) by vcpu with ahead cycles of
+ * work before it: what it costs, and in *hidden what the work hid. */
+static uint64_t cold_access(mem_model *m, int vcpu, uint64_t vaddr, int write, uint64_t ahead,
+                            uint64_t *hidden)
+{
+    sim_memory_model h = mem_model_hooks(m);
+    sim_mem_op op = {.vaddr = vaddr, .bytes = 3 * 128, .write = write, .owner = -1, .home = -1,
+                     .writer = -1, .locked = 0, .reader = -1, .now = 0};
+    return h.access(h.state, vcpu, &op, ahead, hidden);
+}
+
+/* Each row: a vCPU's cold access (write or read, the work ahead) and
+ * what it must cost and hide. */
+typedef struct {
+    int vcpu, write;
+    uint64_t vaddr, ahead, cost, hidden;
+} hiding_case;
+
+static void check_hiding(uint64_t window, const hiding_case *rows, int n)
+{
+    mem_model *m = four_in_flight(window);
+    for (int i = 0; i < n; i++) {
+        uint64_t hidden = 0;
+        assert_int_equal(cold_access(m, rows[i].vcpu, rows[i].vaddr, rows[i].write,
+                                     rows[i].ahead, &hidden),
+                         rows[i].cost);
+        assert_int_equal(hidden, rows[i].hidden);
+        assert_int_equal(mem_model_stats(m, rows[i].vcpu)->hidden_cycles, rows[i].hidden);
+    }
+    mem_model_free(m);
+}
+
 /* Work before an access hides the lines behind its first, never the
  * first itself, nor more than the work. On the machine of
  * contiguous_lines_overlap (4 lines in flight), 384 cold bytes read: the
@@ -479,26 +522,9 @@ static void stores_wait_for_no_line(void **state)
 static void work_hides_lines_in_flight(void **state)
 {
     (void)state;
-    mem_params p = origin16(PLACE_FIRST_TOUCH, 0);
-    p.outstanding_misses = 4;
-    p.store_buffer = 1;
-    mem_model *m = mem_model_new(&p, 3);
-    sim_memory_model h = mem_model_hooks(m);
-    sim_mem_op r = {.vaddr = 1 << 20, .bytes = 3 * 128, .write = 0, .owner = -1, .home = -1,
-                    .writer = -1, .locked = 0, .reader = -1, .now = 0};
-    uint64_t hidden = 0;
-    assert_int_equal(h.access(h.state, 0, &r, 50, &hidden), 155);
-    assert_int_equal(hidden, 50);
-    r.vaddr = 2 << 20;
-    assert_int_equal(h.access(h.state, 1, &r, 1000, &hidden), 120);
-    assert_int_equal(hidden, 85);
-    sim_mem_op w = r;
-    w.vaddr = 3 << 20, w.write = 1;
-    assert_int_equal(h.access(h.state, 2, &w, 1000, &hidden), 0);
-    assert_int_equal(hidden, 115);
-    assert_int_equal(mem_model_stats(m, 0)->hidden_cycles, 50);
-    assert_int_equal(mem_model_stats(m, 2)->hidden_cycles, 115);
-    mem_model_free(m);
+    const hiding_case rows[] = {
+        {0, 0, 1 << 20, 50, 155, 50}, {1, 0, 2 << 20, 1000, 120, 85}, {2, 1, 3 << 20, 1000, 0, 115}};
+    check_hiding(0, rows, 3);
 }
 
 /* The window bounds the work that hides lines in flight: 20 cycles under
@@ -510,25 +536,9 @@ static void work_hides_lines_in_flight(void **state)
 static void the_window_bounds_hidden_work(void **state)
 {
     (void)state;
-    mem_params p = origin16(PLACE_FIRST_TOUCH, 0);
-    p.outstanding_misses = 4;
-    p.store_buffer = 1;
-    p.window_cycles = 20;
-    mem_model *m = mem_model_new(&p, 3);
-    sim_memory_model h = mem_model_hooks(m);
-    sim_mem_op r = {.vaddr = 1 << 20, .bytes = 3 * 128, .write = 0, .owner = -1, .home = -1,
-                    .writer = -1, .locked = 0, .reader = -1, .now = 0};
-    uint64_t hidden = 0;
-    assert_int_equal(h.access(h.state, 0, &r, 1000, &hidden), 145);
-    assert_int_equal(hidden, 60);
-    sim_mem_op w = r;
-    w.vaddr = 3 << 20, w.write = 1;
-    assert_int_equal(h.access(h.state, 1, &w, 1000, &hidden), 55);
-    assert_int_equal(hidden, 60);
-    r.vaddr = 2 << 20;
-    assert_int_equal(h.access(h.state, 2, &r, 50, &hidden), 155);
-    assert_int_equal(hidden, 50);
-    mem_model_free(m);
+    const hiding_case rows[] = {
+        {0, 0, 1 << 20, 1000, 145, 60}, {1, 1, 3 << 20, 1000, 55, 60}, {2, 0, 2 << 20, 50, 155, 50}};
+    check_hiding(20, rows, 3);
 }
 
 /* Each region's misses, in a cache simulator's units (what `rcsim
