@@ -334,6 +334,10 @@ static void through_l1(mem_model *m, int vcpu, int here, const sim_mem_op *op, a
     }
 }
 
+/* n in groups of k, the last one partly full: n lines in flight k at a
+ * time take that many latencies */
+static uint64_t groups(uint64_t n, uint64_t k) { return (n + k - 1) / k; }
+
 static uint64_t access(void *state, int vcpu, const sim_mem_op *op, uint64_t work_ahead,
                        uint64_t *hidden)
 {
@@ -358,13 +362,13 @@ static uint64_t access(void *state, int vcpu, const sim_mem_op *op, uint64_t wor
         count_l1_misses(m, vcpu, op, (end >> l1_shift) - (op->vaddr >> l1_shift) + 1);
     }
     uint64_t overlapped = first_hidden ? c.first + c.rest : c.rest;
-    uint64_t in_flight = (overlapped + m->outstanding - 1) / m->outstanding;
+    uint64_t in_flight = groups(overlapped, m->outstanding);
     /* the work before the access runs while those lines are in flight, as
      * much of it as the CPU's window holds under each group of them */
     *hidden = in_flight < work_ahead ? in_flight : work_ahead;
     if (m->p.window_cycles) {
         uint64_t lines = (uint64_t)c.lines - (first_hidden || c.lines == 0 ? 0 : 1);
-        uint64_t window = (lines + m->outstanding - 1) / m->outstanding * m->p.window_cycles;
+        uint64_t window = groups(lines, m->outstanding) * m->p.window_cycles;
         *hidden = *hidden < window ? *hidden : window;
     }
     m->st[vcpu].hidden_cycles += *hidden;

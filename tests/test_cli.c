@@ -509,14 +509,12 @@ static void progress_line_on_a_terminal_only(void **state)
      * 32x32 with 4 renderers for 1 s took 0.36 s once the engine got
      * faster, and showed no line */
     /* the sanitizer builds are several times slower: half the run */
-    const char *duration = SAN_SMALL("2.0", "1.0");
-    char sets[200];
+    const double duration = SAN_SMALL(2.0, 1.0);
+    char dur[40], sets[200];
+    snprintf(dur, sizeof dur, "duration=%.1f", duration);
     snprintf(sets, sizeof sets,
-             "--set width=64 --set height=64 --set tile_size=8 --set vcpus=8 --set duration=%s",
-             duration);
+             "--set width=64 --set height=64 --set tile_size=8 --set vcpus=8 --set %s", dur);
     char err[4096];
-    char dur[40];
-    snprintf(dur, sizeof dur, "duration=%s", duration);
     const char *args[] = {"run", "configs/experiments/quickstart.ini", "--set", "width=64",
                           "--set", "height=64", "--set", "tile_size=8", "--set", "vcpus=8",
                           "--set", dur, "--db", cli_db(), NULL};
@@ -538,7 +536,7 @@ static void progress_line_on_a_terminal_only(void **state)
      * has reached); the terminal ends the run's own lines with \r\n */
     const char *line = strstr(seen, "\rrun: "), *table = strstr(seen, "samples/s");
     char of[40];
-    snprintf(of, sizeof of, "of %s00 virtual s", duration);
+    snprintf(of, sizeof of, "of %.3f virtual s", duration);
     if (!line || !strstr(line, of))
         fail_msg("no progress line on the terminal:\n%s", seen);
     /* the last progress line comes before the table */
