@@ -164,9 +164,11 @@ int mem_home(const mem_model *m, uint64_t vaddr, int owner)
  * work charged between (a tile's arrays cleared one after another),
  * continues its stream: its first line overlaps too, as an out-of-order
  * CPU issues the misses of independent accesses together. On a CPU with
- * a store buffer (store_buffer) a write of private memory overlaps its
- * first line too: its stores retire into the buffer, and nothing waits
- * for a line to arrive but the buffer's draining. The work the region
+ * a store buffer (store_buffer) a write of private memory whose first
+ * line is in the L1 or the L2 overlaps that line too: its stores retire
+ * into the buffer. A first line from beyond the L2 is waited for, as a
+ * read's is: the buffer fills behind the store that misses (the host's
+ * cold tile arrays make clear_tile 3x slower, model/README). The work the region
  * charged before the access (work_ahead) runs while the lines after the
  * first are in flight, and hides them, but no more of it than the CPU's
  * window (window_cycles) under each group of outstanding_misses lines:
@@ -352,7 +354,8 @@ static uint64_t access(void *state, int vcpu, const sim_mem_op *op, uint64_t wor
     int first_hidden = c.continues;
     if (!op->locked && op->reader < 0 && (op->writer < 0 || op->writer == vcpu)) {
         through_l1(m, vcpu, here, op, &c);
-        first_hidden |= op->write && m->p.store_buffer;
+        first_hidden |= op->write && m->p.store_buffer && c.lines > 0 &&
+                        c.first <= m->p.l2_hit_cycles;
     } else {
         uint64_t shift = m->l2[vcpu].line_shift, end = op->vaddr + op->bytes - 1;
         uint64_t first = op->vaddr >> shift, last = end >> shift;

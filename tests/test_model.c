@@ -442,13 +442,19 @@ static void contiguous_lines_overlap(void **state)
     mem_model_free(m);
 }
 
-/* A store buffer (x86): a write of private memory waits for none of its
- * lines. On the machine of contiguous_lines_overlap with store_buffer,
- * 384 cold bytes written: its 3 misses (120) and 9 L2 hits (11) all
- * overlap, (3 x 120 + 9 x 11 + 3) / 4 = 115; read, the first line pays in
- * full as before: 120 + (2 x 120 + 9 x 11 + 3) / 4 = 205. Without the
- * buffer (the R10000) the write pays as the read: 205. */
-static void stores_wait_for_no_line(void **state)
+/* A store buffer (x86): a write of private memory whose first line is in
+ * a cache waits for none of its lines; one whose first line is beyond
+ * the L2 waits for it, as a read does. On the machine of
+ * contiguous_lines_overlap, with and without the buffer:
+ * - 384 cold bytes written pay as read: 120 + (2 x 120 + 9 x 11 + 3) / 4
+ *   = 205;
+ * - the same 12 L1 lines written again, all hits (2): with the buffer
+ *   (12 x 2 + 3) / 4 = 6, without 2 + (11 x 2 + 3) / 4 = 8;
+ * - one L2 line (4 L1 lines) read, pushed out of the two-way L1 by the
+ *   lines 32 and 64 KB on, and written: its first L1 line asks the L2
+ *   (11), the other three find it there (11): with the buffer
+ *   (4 x 11 + 3) / 4 = 11, without 11 + (3 x 11 + 3) / 4 = 20. */
+static void stores_wait_only_for_lines_beyond_the_l2(void **state)
 {
     (void)state;
     for (int buffered = 0; buffered < 2; buffered++) {
@@ -459,11 +465,18 @@ static void stores_wait_for_no_line(void **state)
         sim_memory_model h = mem_model_hooks(m);
         sim_mem_op w = {.vaddr = 1 << 20, .bytes = 3 * 128, .write = 1, .owner = -1,
                         .home = -1, .writer = -1, .locked = 0, .reader = -1, .now = 0};
-        sim_mem_op r = w;
-        r.vaddr = 3 << 20, r.write = 0;
-        const uint64_t full = 120 + (2 * 120 + 9 * 11 + 3) / 4;
-        assert_int_equal(through(&h, 0, &w), buffered ? (3 * 120 + 9 * 11 + 3) / 4 : full);
-        assert_int_equal(through(&h, 1, &r), full);
+        assert_int_equal(through(&h, 0, &w), 120 + (2 * 120 + 9 * 11 + 3) / 4);
+        assert_int_equal(through(&h, 0, &w), buffered ? (12 * 2 + 3) / 4 : 2 + (11 * 2 + 3) / 4);
+        sim_mem_op one = {.vaddr = 8 << 20, .bytes = 128, .write = 0, .owner = -1, .home = -1,
+                          .writer = -1, .locked = 0, .reader = -1, .now = 0};
+        through(&h, 1, &one);
+        for (int k = 1; k <= 2; k++) {
+            sim_mem_op away = one;
+            away.vaddr += (uint64_t)k * 32768;
+            through(&h, 1, &away);
+        }
+        one.write = 1;
+        assert_int_equal(through(&h, 1, &one), buffered ? (4 * 11 + 3) / 4 : 11 + (3 * 11 + 3) / 4);
         mem_model_free(m);
     }
 }
@@ -516,14 +529,13 @@ static void check_hiding(uint64_t window, const hiding_case *rows, int n)
  * contiguous_lines_overlap (4 lines in flight), 384 cold bytes read: the
  * first miss 120, the rest (2 x 120 + 9 x 11 + 3) / 4 = 85 in flight.
  * With 50 cycles of work ahead: 120 + 85 - 50 = 155, 50 hidden; with
- * 1000: 120, 85 hidden. Written with a store buffer and 1000 ahead, even
- * the first line is in flight: (3 x 120 + 9 x 11 + 3) / 4 = 115, all
- * hidden, 0 to pay. The model counts what it hid. */
+ * 1000: 120, 85 hidden. Written with a store buffer, cold lines cost as
+ * read: 120, 85 hidden. The model counts what it hid. */
 static void work_hides_lines_in_flight(void **state)
 {
     (void)state;
     const hiding_case rows[] = {
-        {0, 0, 1 << 20, 50, 155, 50}, {1, 0, 2 << 20, 1000, 120, 85}, {2, 1, 3 << 20, 1000, 0, 115}};
+        {0, 0, 1 << 20, 50, 155, 50}, {1, 0, 2 << 20, 1000, 120, 85}, {2, 1, 3 << 20, 1000, 120, 85}};
     check_hiding(0, rows, 3);
 }
 
@@ -531,13 +543,13 @@ static void work_hides_lines_in_flight(void **state)
  * each group of 4. The read of 384 cold bytes (twelve 32-byte L1 lines)
  * pays its first line, 120, in full and its other eleven in three groups:
  * 85 cycles in flight, of which 1000 cycles of work may hide 3 x 20 = 60:
- * 145. The write overlaps all twelve (a store buffer), again 3 groups:
- * 115 - 60 = 55. Less work than the window hides only itself: 50 of 60. */
+ * 145. A write of cold lines, with a store buffer, waits as the read:
+ * 145. Less work than the window hides only itself: 50 of 60. */
 static void the_window_bounds_hidden_work(void **state)
 {
     (void)state;
     const hiding_case rows[] = {
-        {0, 0, 1 << 20, 1000, 145, 60}, {1, 1, 3 << 20, 1000, 55, 60}, {2, 0, 2 << 20, 50, 155, 50}};
+        {0, 0, 1 << 20, 1000, 145, 60}, {1, 1, 3 << 20, 1000, 145, 60}, {2, 0, 2 << 20, 50, 155, 50}};
     check_hiding(20, rows, 3);
 }
 
@@ -613,7 +625,7 @@ int main(void)
         cmocka_unit_test(bandwidth_queueing),
         cmocka_unit_test(bandwidth_waits_by_node),
         cmocka_unit_test(contiguous_lines_overlap),
-        cmocka_unit_test(stores_wait_for_no_line),
+        cmocka_unit_test(stores_wait_only_for_lines_beyond_the_l2),
         cmocka_unit_test(work_hides_lines_in_flight),
         cmocka_unit_test(the_window_bounds_hidden_work),
         cmocka_unit_test(l2_eviction_empties_the_l1),

@@ -111,7 +111,9 @@ static const machine_key machine_keys[] = {
      * line in the cache (MIPS R10000 user's manual, ch. 1): 0, or left
      * out, as the Origin files do */
     {"memory", "store_buffer", 1, 0, 1, 1,
-     "", "1: a write waits for none of its lines (a store buffer); 0: for its first, as a read"},
+     "", "1: a write whose first line is in the L1 or L2 waits for none of its lines (a store "
+         "buffer), one whose first line is beyond the L2 waits for it; 0: every write waits "
+         "for its first line, as a read"},
     /* a line dirty in another CPU's cache on the same node; 0 (or left
      * out): as a local miss, which is what the Origin files assume */
     {"memory", "intervention_ns", 0, 0, 1e5, 1,
