@@ -367,8 +367,10 @@ static uint64_t access(void *state, int vcpu, const sim_mem_op *op, uint64_t wor
     uint64_t overlapped = first_hidden ? c.first + c.rest : c.rest;
     uint64_t in_flight = groups(overlapped, m->outstanding);
     /* the work before the access runs while those lines are in flight, as
-     * much of it as the CPU's window holds under each group of them */
-    *hidden = in_flight < work_ahead ? in_flight : work_ahead;
+     * much of it as the CPU's window holds under each group of them; not
+     * under a write's: a store that waits for its line holds its entry in
+     * the store queue, and the stores after it queue behind it */
+    *hidden = op->write ? 0 : in_flight < work_ahead ? in_flight : work_ahead;
     if (m->p.window_cycles) {
         uint64_t lines = (uint64_t)c.lines - (first_hidden || c.lines == 0 ? 0 : 1);
         uint64_t window = groups(lines, m->outstanding) * m->p.window_cycles;

@@ -529,13 +529,15 @@ static void check_hiding(uint64_t window, const hiding_case *rows, int n)
  * contiguous_lines_overlap (4 lines in flight), 384 cold bytes read: the
  * first miss 120, the rest (2 x 120 + 9 x 11 + 3) / 4 = 85 in flight.
  * With 50 cycles of work ahead: 120 + 85 - 50 = 155, 50 hidden; with
- * 1000: 120, 85 hidden. Written with a store buffer, cold lines cost as
- * read: 120, 85 hidden. The model counts what it hid. */
+ * 1000: 120, 85 hidden. Written (with a store buffer), cold lines pay
+ * their first line as a read does and none is hidden: a store that waits
+ * holds its queue entry, and the stores after it wait behind it: 205.
+ * The model counts what it hid. */
 static void work_hides_lines_in_flight(void **state)
 {
     (void)state;
     const hiding_case rows[] = {
-        {0, 0, 1 << 20, 50, 155, 50}, {1, 0, 2 << 20, 1000, 120, 85}, {2, 1, 3 << 20, 1000, 120, 85}};
+        {0, 0, 1 << 20, 50, 155, 50}, {1, 0, 2 << 20, 1000, 120, 85}, {2, 1, 3 << 20, 1000, 205, 0}};
     check_hiding(0, rows, 3);
 }
 
@@ -543,13 +545,13 @@ static void work_hides_lines_in_flight(void **state)
  * each group of 4. The read of 384 cold bytes (twelve 32-byte L1 lines)
  * pays its first line, 120, in full and its other eleven in three groups:
  * 85 cycles in flight, of which 1000 cycles of work may hide 3 x 20 = 60:
- * 145. A write of cold lines, with a store buffer, waits as the read:
- * 145. Less work than the window hides only itself: 50 of 60. */
+ * 145. A write of cold lines hides nothing: 205. Less work than the
+ * window hides only itself: 50 of 60. */
 static void the_window_bounds_hidden_work(void **state)
 {
     (void)state;
     const hiding_case rows[] = {
-        {0, 0, 1 << 20, 1000, 145, 60}, {1, 1, 3 << 20, 1000, 145, 60}, {2, 0, 2 << 20, 50, 155, 50}};
+        {0, 0, 1 << 20, 1000, 145, 60}, {1, 1, 3 << 20, 1000, 205, 0}, {2, 0, 2 << 20, 50, 155, 50}};
     check_hiding(20, rows, 3);
 }
 

@@ -389,36 +389,42 @@ static void display_stops_tracing_while_moving(void **state)
     run_result_free(&d);
 }
 
-/* serial_rc's fixed requests: each idle tracer gets ceil(0.05 x 48 x 48 /
- * 3) = 39 samples a frame with 3 tracers, so every request is 39, the
- * samples traced are a multiple of 39, and there are 3 x 39 of them a
+/* serial_rc's fixed requests: each idle tracer gets ceil(0.02 x 48 x 48 /
+ * 3) = 16 samples a frame with 3 tracers, so every request is 16, the
+ * samples traced are a multiple of 16, and there are 3 x 16 of them a
  * front-end frame; the adaptive policy's requests start at `batch` and
  * double, so its count differs. */
 static void serial_rc_fixed_requests(void **state)
 {
     (void)state;
     run_result r, a;
-    char *sets[] = {"method=serial_rc", "vcpus=4", "trace_fraction=0.05", "duration=0.5"};
+    char *sets[] = {"method=serial_rc", "vcpus=4", "trace_fraction=0.02", "duration=0.5"};
     run_sim(&r, "", sets, 4);
-    printf("  fixed: %llu samples traced (%llu requests of 39)\n",
-           (unsigned long long)r.traced, (unsigned long long)(r.traced / 39));
-    assert_true(r.traced >= 10 * 39);
-    assert_int_equal(r.traced % 39, 0);
+    printf("  fixed: %llu samples traced (%llu requests of 16)\n",
+           (unsigned long long)r.traced, (unsigned long long)(r.traced / 16));
+    assert_true(r.traced >= 10 * 16);
+    assert_int_equal(r.traced % 16, 0);
     /* the front end depth-tests the whole image once a frame, and the
-     * tracers keep up (three of them have time to spare): all are asked
-     * for 39 in every frame but the last few, still in flight at the end:
+     * tracers keep up (three of them have time to spare: a tracer whose
+     * request outlasts a frame, or waits in its queue past one, is not
+     * asked in the next, so a request takes well under half a frame; at
+     * 5% and 3% of the image some did not): all are asked
+     * for 16 in every frame but the last few, still in flight at the end:
      * a request is answered as many frames after it is made as the
-     * tracers' 39 rays take front-end frames, and one more for the answer
+     * tracers' 16 rays take front-end frames, and one more for the answer
      * to reach the front end */
     uint64_t frames = r.events[C_DEPTH_TEST] / (48 * 48);
-    double per_request = r.seconds[C_TRACE_RAYS] / ((double)r.traced / 39);
+    double per_request = r.seconds[C_TRACE_RAYS] / ((double)r.traced / 16);
     uint64_t lag = (uint64_t)ceil(per_request / (r.elapsed / (double)frames)) + 1;
     printf("  %llu front-end frames, %llu in flight: %llu to %llu samples expected\n",
            (unsigned long long)frames, (unsigned long long)lag,
-           (unsigned long long)((frames - lag) * 3 * 39), (unsigned long long)(frames * 3 * 39));
+           (unsigned long long)((frames - lag) * 3 * 16), (unsigned long long)(frames * 3 * 16));
+    printf("  a request %.1f us, a frame %.1f us\n", 1e6 * per_request,
+           1e6 * r.elapsed / (double)frames);
+    assert_true(per_request < 0.5 * r.elapsed / (double)frames);
     assert_true(lag < frames / 4);
-    assert_true(r.traced <= frames * 3 * 39 && r.traced >= (frames - lag) * 3 * 39);
-    char *adaptive[] = {"method=serial_rc", "vcpus=4", "trace_fraction=0.05", "duration=0.5",
+    assert_true(r.traced <= frames * 3 * 16 && r.traced >= (frames - lag) * 3 * 16);
+    char *adaptive[] = {"method=serial_rc", "vcpus=4", "trace_fraction=0.02", "duration=0.5",
                         "requests=adaptive", "batch=50"};
     run_sim(&a, "", adaptive, 6);
     printf("  adaptive: %llu samples traced\n", (unsigned long long)a.traced);

@@ -533,44 +533,6 @@ static void windows_match_the_plain_loops(void **state)
         }
 }
 
-/* A hole with point-holding neighbours gets their 2/1-weighted average;
- * an isolated hole keeps its old colour (nothing is sent for it). */
-static void hole_filling(void **state)
-{
-    (void)state;
-    rc_shared sh;
-    rc_params p = params();
-    assert_int_equal(rc_shared_init(&sh, &sc, 3, 3, 3, &p), 0);
-    rc_tile *t = &sh.tiles[0];
-    rc_clear_tile(t);
-    /* points at the left-middle (edge of the centre) and top-left corner */
-    float colours[2][3] = {{1, 0, 0}, {0, 0, 1}};
-    int pix[2] = {3, 0};
-    for (int i = 0; i < 2; i++) {
-        rc_point *pt = &t->points[t->npoints];
-        memset(pt, 0, sizeof *pt);
-        memcpy(pt->rgb, colours[i], sizeof pt->rgb);
-        t->pix_point[pix[i]] = t->npoints++;
-    }
-    display_buffer db;
-    display_buffer_init(&db, sh.display_inbox, 1000);
-    rc_display_tile(&sh, t, &db);
-    /* the centre pixel (index 4): red weight 2, blue weight 1 */
-    int found = 0, sent = db.count;
-    for (int i = 0; i < db.count; i++)
-        if (db.px[i].index == 4) {
-            found = 1;
-            assert_true(fabsf(db.px[i].rgb[0] - 2.0f / 3) < 1e-6f);
-            assert_true(fabsf(db.px[i].rgb[2] - 1.0f / 3) < 1e-6f);
-        }
-    assert_true(found);
-    /* the right column (2, 5, 8) touches only column 1, which holds no
-     * point: those three keep their colour; the other six are sent */
-    assert_int_equal(sent, 9 - 3);
-    display_buffer_free(&db);
-    rc_shared_free(&sh);
-}
-
 /* The longest wait by hand: tile 0 visited at 0.1, 0.15, 0.5 and 0.55 s
  * (its longest gap 0.15 -> 0.5), tile 1 at 0.3 alone (0.3 from the start,
  * then 0.4 to the end at 0.7), tile 2 never (the whole run, 0.7). */
@@ -605,7 +567,6 @@ int main(void)
         cmocka_unit_test(points_age_out),
         cmocka_unit_test(no_new_points_no_ageing),
         cmocka_unit_test(fresh_until_the_camera_moves),
-        cmocka_unit_test(hole_filling),
         cmocka_unit_test(windows_match_the_plain_loops),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -160,15 +160,6 @@ static void place_mixes(rc_padded *pd, int n)
     }
 }
 
-/* The pixels of the tile holding a point, from its padded rows' counts. */
-static int64_t points_shown(const rc_padded *pd, int W, int h)
-{
-    int64_t n = 0;
-    for (int y = 1; y <= h; y++)
-        n += pd->left[y * (W + 1) + W];
-    return n;
-}
-
 /* Every pixel of the tile to the display: a pixel with a point shows its
  * colour, a hole with a neighbour its mix, a hole without one the hole
  * colour (or nothing, keeping the old). */
@@ -183,17 +174,25 @@ void rc_display_tile(rc_shared *sh, rc_tile *t, display_buffer *db)
     place_mixes(&pd, nmixed);
     const float hole[3] = {(float)sh->p.hole_color.x, (float)sh->p.hole_color.y,
                            (float)sh->p.hole_color.z};
+    uint64_t pushed = 0;
     for (int y = 0; y < h; y++) {
         if (sh->p.hole_keep && row_alone(&pd, W, y))
             continue; /* nothing to send */
+        pushed += (uint64_t)w;
         const uint32_t index = (uint32_t)((t->y0 + y) * sh->width + t->x0);
         const float(*row)[4] = (const float(*)[4])(const void *)&pd.cell[(y + 1) * W + 1];
         display_buffer_push_cells(db, index, row, w, sh->p.hole_keep ? NULL : hole);
     }
-    /* every hole is filtered, whether it is then sent or kept */
-    const uint64_t filtered = (uint64_t)((int64_t)w * h - points_shown(&pd, W, h));
-    sim_compute(OP_PIXEL_FILTER, filtered);
-    sim_compute(OP_PIXEL_SEND, (uint64_t)w * h);
+    /* What the code did: every pixel laid out, the holes with a neighbour
+     * mixed (a hole without one takes the hole colour, or is kept), and
+     * the pixels of each row not skipped pushed. Natively (this host, 9
+     * cases of both scenes, 8x8 to 64x64 tiles, still and turning) the
+     * time fits 161 ns a call, 0.67 ns a pixel, 5.8 ns a mixed hole and
+     * 6.2 ns a pushed pixel within 9%; a charge per hole, all alike,
+     * missed by up to 58% (model/README). */
+    sim_compute(OP_PIXEL_PAD, (uint64_t)w * h);
+    sim_compute(OP_PIXEL_FILTER, (uint64_t)nmixed);
+    sim_compute(OP_PIXEL_SEND, pushed);
     /* the padded cells and row counts built from the pixel map and the
      * shown points' colours (the cloud, read once), then the holes that
      * have a neighbour and their mixes */

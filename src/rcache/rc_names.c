@@ -11,7 +11,7 @@ const char *const op_names[OP_COUNT + 1] = {
     "pixel_clear", "point_copy", "point_transform", "ztest", "depth_test_pixel",
     "primary_ray", "shadow_ray", "reflect_ray", "newton_iter", "leaf_test", "shade_light",
     "pixel_filter", "pixel_send", "display_pixel", "depth_test_hole", "add_message",
-    "clear_tile_call", "add_points_call", "project_points_call", "depth_test_call",
+    "pixel_pad", "clear_tile_call", "add_points_call", "project_points_call", "depth_test_call",
     "trace_rays_call", "display_tile_call", NULL};
 _Static_assert(sizeof op_names / sizeof op_names[0] == OP_COUNT + 1, "an op without a name");
 _Static_assert(C_CLEAR_TILE == 0 && C_DISPLAY_TILE == 5 && C_COUNT == 6,
@@ -29,11 +29,13 @@ const char *const op_abouts[OP_COUNT] = {
     "a Newton step on a Bezier leaf (trace_rays; Martin et al. 2000)",
     "a ray against a Bezier leaf's box and hull (trace_rays)",
     "one light's shading of a point (trace_rays)",
-    "a hole filled from its 3x3 neighbours (display_tile)",
-    "a pixel written into a batch for the display (display_tile)",
+    "a hole with a neighbour filled from its 3x3 neighbourhood (display_tile)",
+    "a pixel written into a batch for the display, in a row that has a point near it "
+    "(display_tile)",
     "a pixel the display thread copies into its frame (the display)",
     "a pixel without a point, its neighbourhood skipped (depth_test)",
     "a message of points copied from and freed (add_points)",
+    "a tile pixel laid out with its border, its point's colour fetched (display_tile)",
     "one call of clear_tile, whatever its size",
     "one call of add_points (a visit whose inbox held messages), whatever its size",
     "one call of project_points, whatever its size",

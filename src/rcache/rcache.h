@@ -48,6 +48,7 @@ enum {
     OP_DISPLAY_PIXEL,
     OP_DEPTH_TEST_HOLE, /* a pixel without a point: its neighbourhood skipped */
     OP_ADD_MESSAGE,     /* one message of points taken, copied from and freed */
+    OP_PIXEL_PAD,       /* a tile pixel laid out with its border (display_tile) */
     /* What one call of each component costs whatever its size (the call,
      * its set-up, the region's bookkeeping): OP_CALL + the component. */
     OP_CALL,
