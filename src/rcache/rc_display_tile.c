@@ -189,7 +189,7 @@ void rc_display_tile(rc_shared *sh, rc_tile *t, display_buffer *db)
      * cases of both scenes, 8x8 to 64x64 tiles, still and turning) the
      * time fits 161 ns a call, 0.67 ns a pixel, 5.8 ns a mixed hole and
      * 6.2 ns a pushed pixel within 9%; a charge per hole, all alike,
-     * missed by up to 58% (model/README). */
+     * missed by up to 58% (src/README.md). */
     sim_compute(OP_PIXEL_PAD, (uint64_t)w * h);
     sim_compute(OP_PIXEL_FILTER, (uint64_t)nmixed);
     sim_compute(OP_PIXEL_SEND, pushed);
