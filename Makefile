@@ -173,7 +173,7 @@ test-asan: deps
 
 # ThreadSanitizer over the threaded parts: the engine, native runs of all
 # methods (render cache, display) and simulated runs. No suppressions.
-TSAN_TESTS := test_simulated test_methods test_engine test_engine_memory test_rcache
+TSAN_TESTS := test_simulated test_methods test_engine test_engine_sched test_engine_memory test_rcache
 test-tsan: deps
 	@$(MAKE) --no-print-directory -j$(NPROC) BUILD=build/tsan SAN=tsan build/tsan/rcsim \
 	  $(addprefix build/tsan/tests/,$(TSAN_TESTS))
