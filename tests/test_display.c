@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "rcache.h"
+#include "engine_config.h"
 
 static scene sc;
 
@@ -38,6 +39,15 @@ static rc_params display_params(int hole_keep)
     return p;
 }
 
+/* A point of colour rgb in pixel q of tile t (a cleared tile's cloud). */
+static void put_point(rc_tile *t, int q, const float rgb[3])
+{
+    rc_point *pt = &t->points[t->npoints];
+    memset(pt, 0, sizeof *pt);
+    memcpy(pt->rgb, rgb, sizeof pt->rgb);
+    t->pix_point[q] = t->npoints++;
+}
+
 /* A hole with point-holding neighbours gets their 2/1-weighted average;
  * an isolated hole keeps its old colour (nothing is sent for it). */
 static void hole_filling(void **state)
@@ -49,14 +59,9 @@ static void hole_filling(void **state)
     rc_tile *t = &sh.tiles[0];
     rc_clear_tile(t);
     /* points at the left-middle (edge of the centre) and top-left corner */
-    float colours[2][3] = {{1, 0, 0}, {0, 0, 1}};
-    int pix[2] = {3, 0};
-    for (int i = 0; i < 2; i++) {
-        rc_point *pt = &t->points[t->npoints];
-        memset(pt, 0, sizeof *pt);
-        memcpy(pt->rgb, colours[i], sizeof pt->rgb);
-        t->pix_point[pix[i]] = t->npoints++;
-    }
+    const float red[3] = {1, 0, 0}, blue[3] = {0, 0, 1};
+    put_point(t, 3, red);
+    put_point(t, 0, blue);
     display_buffer db;
     display_buffer_init(&db, sh.display_inbox, 1000);
     rc_display_tile(&sh, t, &db);
@@ -76,14 +81,10 @@ static void hole_filling(void **state)
     rc_shared_free(&sh);
 }
 
-typedef struct {
-    rc_shared *sh;
-} display_job;
-
 static void display_one_tile(int vcpu, void *arg)
 {
     (void)vcpu;
-    rc_shared *sh = ((display_job *)arg)->sh;
+    rc_shared *sh = arg;
     display_buffer db;
     display_buffer_init(&db, sh->display_inbox, 1000);
     rc_display_tile(sh, &sh->tiles[0], &db);
@@ -106,26 +107,20 @@ static void display_charged_for_what_it_does(void **state)
         assert_int_equal(rc_shared_init(&sh, &sc, 6, 6, 6, &p), 0);
         rc_tile *t = &sh.tiles[0];
         rc_clear_tile(t);
-        for (int i = 0; i < 2; i++) {
-            rc_point *pt = &t->points[t->npoints];
-            memset(pt, 0, sizeof *pt);
-            pt->rgb[0] = 1;
-            t->pix_point[i] = t->npoints++;
-        }
-        sim_config c;
-        memset(&c, 0, sizeof c);
-        c.vcpus = 1, c.host_threads = 1, c.duration = 1.0;
+        const float red[3] = {1, 0, 0};
+        put_point(t, 0, red);
+        put_point(t, 1, red);
+        /* the engine's test machine, counting the render cache's ops */
+        sim_config c = config(1, 1, 1.0);
         c.region_names = component_names, c.op_names = op_names;
-        c.clock_hz = 1e9, c.line_bytes = 128, c.sync = SIM_EXACT;
         sim_machine *m = sim_simulated_new(&c);
         assert_non_null(m);
-        display_job job = {&sh};
-        assert_int_equal(sim_run(m, display_one_tile, &job), 0);
-        const uint64_t *ops = sim_result_of(m)->per_vcpu[0].region_ops[C_DISPLAY_TILE];
-        assert_int_equal(ops[OP_PIXEL_PAD], 36);
-        assert_int_equal(ops[OP_PIXEL_FILTER], 4);
-        assert_int_equal(ops[OP_PIXEL_SEND], keep ? 12 : 36);
-        assert_int_equal(ops[OP_CALL + C_DISPLAY_TILE], 1);
+        assert_int_equal(sim_run(m, display_one_tile, &sh), 0);
+        const uint64_t *n = sim_result_of(m)->per_vcpu[0].region_ops[C_DISPLAY_TILE];
+        assert_int_equal(n[OP_PIXEL_PAD], 36);
+        assert_int_equal(n[OP_PIXEL_FILTER], 4);
+        assert_int_equal(n[OP_PIXEL_SEND], keep ? 12 : 36);
+        assert_int_equal(n[OP_CALL + C_DISPLAY_TILE], 1);
         sim_free(m);
         rc_shared_free(&sh);
     }
